@@ -1,0 +1,69 @@
+"""The ``c3po`` console script: dispatches to the subcommand modules in :mod:`c3po.commands`.
+
+Contract (SPEC 9): a subcommand that reports figures accepts ``--json`` and then prints exactly
+one JSON object as the last line of stdout; bad input exits with status 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from c3po import __version__
+from c3po.commands import COMMANDS
+from c3po.errors import C3POError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="c3po", description="Human-to-robot motion retargeting with reinforcement learning."
+    )
+    parser.add_argument("--version", action="version", version=f"c3po {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"c3po.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"c3po.commands.{name}":
+                continue  # subcommand not part of this build
+            raise
+        module.register(subparsers)
+    return parser
+
+
+def emit_json(obj: Any) -> None:
+    """Print ``obj`` as the single-line JSON object that ends a ``--json`` command's stdout."""
+    print(json.dumps(obj, sort_keys=True, default=_jsonable))
+
+
+def _jsonable(value: Any) -> Any:
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if hasattr(value, "__fspath__"):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        status = args.func(args)
+    except C3POError as exc:
+        print(f"c3po: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("c3po: interrupted", file=sys.stderr)
+        return 130
+    return int(status or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

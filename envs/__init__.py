@@ -1,0 +1,1 @@
+"""TorchRL environments and transforms: the batched phase-2 retargeting environment."""

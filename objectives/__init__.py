@@ -1,0 +1,5 @@
+"""Objectives: the phase-2 arm-direction reward, value estimators and the phase-3 reward."""
+
+from c3po.objectives.reward import arm_vectors, phase2_reward, segment_angles
+
+__all__ = ["arm_vectors", "phase2_reward", "segment_angles"]

@@ -1,0 +1,1 @@
+"""YAML recipes composing the phases (package data)."""
