@@ -1,0 +1,37 @@
+"""``c3po train RECIPE [key=value ...]``: run the phases a recipe names (SPEC 9)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "train",
+        help="run a recipe's phases (e.g. c3po train nao phases=[1])",
+        description="Run the phases of RECIPE (a name from `c3po recipes` or a .yaml path) and "
+        "write a run folder with the resolved recipe, checkpoints, metrics and summary.json. "
+        "Overrides: phases=[1] budget=smoke|quick|paper ablation=... value=... data=FILE "
+        "seed=N run_dir=DIR logger=csv|wandb resume=true, or any recipe key (phase1.epochs=3).",
+    )
+    p.add_argument("recipe", help="recipe name or path to a recipe .yaml")
+    p.add_argument("overrides", nargs="*", metavar="key=value", help="recipe overrides")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from c3po.cli import emit_json
+    from c3po.recipe import load_recipe
+    from c3po.train import train
+
+    recipe = load_recipe(args.recipe, args.overrides)
+    summary = train(recipe, progress=not args.no_progress)
+    for phase, figures in summary["phases"].items():
+        shown = {k: v for k, v in figures.items() if isinstance(v, float)}
+        print(f"phase {phase}: " + ", ".join(f"{k}={v:.4g}" for k, v in shown.items()))
+    print(f"run folder: {summary['run_dir']} ({summary['seconds']:.1f} s)")
+    if args.json:
+        emit_json(summary)
+    return 0

@@ -1,0 +1,70 @@
+"""Metric loggers (SPEC 11): TorchRL's CSV logger by default, wandb (offline or online) on request.
+
+Metric names share one namespace across phases and runs: ``train/loss_*``, ``train/reward``,
+``eval/...``, ``perf/fps_*``. The run group is the recipe name; tags are robot, ablation and
+value estimator. With the CSV logger every scalar is a file
+``<run_dir>/metrics/scalars/<name>.csv`` of ``step,value`` lines (TorchRL's layout).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from c3po.errors import C3POError
+
+EXPERIMENT_NAME = "metrics"
+
+
+def make_logger(
+    kind: str,
+    run_dir: str | Path,
+    *,
+    group: str,
+    tags: Sequence[str] = (),
+    config: Mapping[str, Any] | None = None,
+    wandb_options: Mapping[str, Any] | None = None,
+):
+    """A TorchRL ``Logger`` writing under ``run_dir``: ``kind`` is ``"csv"`` or ``"wandb"``."""
+    from torchrl.record.loggers import get_logger
+
+    run_dir = Path(run_dir)
+    if kind == "csv":
+        return get_logger("csv", logger_name=str(run_dir), experiment_name=EXPERIMENT_NAME)
+    if kind == "wandb":
+        options = dict(wandb_options or {})
+        wandb_kwargs = {
+            "offline": bool(options.get("offline", True)),
+            "project": options.get("project", "c3po"),
+            "group": group,
+            "tags": list(tags),
+            "config": dict(config or {}),
+        }
+        if options.get("entity"):
+            wandb_kwargs["entity"] = options["entity"]
+        try:
+            return get_logger(
+                "wandb", logger_name=str(run_dir), experiment_name=group, wandb_kwargs=wandb_kwargs
+            )
+        except ImportError:
+            raise C3POError("logger=wandb needs the wandb package (pip install wandb)") from None
+    raise C3POError(f"recipe key 'logger': {kind!r} is not one of csv, wandb")
+
+
+def log_metrics(logger, metrics: Mapping[str, float], step: int) -> None:
+    """Log every scalar of ``metrics`` at ``step`` (no-op without a logger)."""
+    if logger is None:
+        return
+    for name, value in metrics.items():
+        logger.log_scalar(name, float(value), step=step)
+
+
+def read_scalar(run_dir: str | Path, name: str) -> list[tuple[int, float]]:
+    """The (step, value) pairs of one CSV-logged scalar, e.g. ``"train/loss_skeleton"``."""
+    path = Path(run_dir) / EXPERIMENT_NAME / "scalars" / f"{name}.csv"
+    rows = []
+    for line in path.read_text().splitlines():
+        step, value = line.split(",")
+        rows.append((int(step), float(value)))
+    return rows

@@ -1,0 +1,357 @@
+"""Recipes: YAML experiment descriptions validated against dataclass schemas (SPEC 1, 9).
+
+A recipe names a robot, the phases to run and the options of each phase. Loading one merges,
+in this order (later wins):
+
+1. the schema defaults below (the paper's values, SPEC 5-7);
+2. the recipe's ``base`` recipes, if it names any (``base: nao`` or ``base: [a, b]``);
+3. the recipe file itself;
+4. the shortcuts ``budget``, ``ablation`` and ``value`` (each sets several group fields);
+5. the ``key=value`` overrides of the command line (``phase1.epochs=3`` beats ``budget``).
+
+OmegaConf struct mode makes an unknown or mistyped key fail at load, naming the key and the
+file (or "command line") it came from; enumerations are checked with the allowed values listed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from c3po.errors import C3POError, InputFileError
+
+RECIPE_SUFFIX = ".yaml"
+
+
+@dataclass
+class Phase1Config:
+    """Phase 1, the two latent manifolds (SPEC 5)."""
+
+    epochs: int = 10
+    batch_size: int = 128
+    lr: float = 1e-4
+    weight_decay: float = 1e-6
+    beta: float = 0.0  # weight of the KL term; 0 is the authors' code (see docs/phase1.md)
+    latent: str = "mean"  # run-time code: encoder mean, or a sample (the authors' choice)
+    normalize: bool = False  # per-feature standardisation of the VAE inputs
+    frames_per_class: int = 20000  # augmented robot reference frames per class
+    noise: str = "gaussian"  # augmentation noise: gaussian (code) or uniform (paper)
+    noise_scale: float = 0.05  # rad: sigma (gaussian) or half-width (uniform)
+    test_fraction: float = 0.1  # robot frames held out for the reconstruction error
+    max_skeleton_frames: int | None = None  # subset of the training skeletons (None: all)
+
+
+@dataclass
+class Phase2Config:
+    """Phase 2, PPO on the latent mapping (SPEC 6.5 defaults)."""
+
+    reward_skeleton: str = "filtered"  # raw | filtered (the paper's filtering path)
+    critic: str = "cyclic"  # acyclic | cyclic
+    estimator: str = "gae"  # td0 | gae | tdlambda | mc
+    n_steps: int = 1  # horizon of the n-step MC estimator
+    gamma: float = 0.98
+    lmbda: float = 0.95
+    frames: int = 1_000_000
+    frames_per_batch: int = 2048
+    num_envs: int = 8
+    epochs: int = 5
+    minibatch_size: int = 64
+    clip_epsilon: float = 0.2
+    actor_lr: float = 1e-4
+    critic_lr: float = 2e-4
+    adam_eps: float = 1e-5
+    critic_coeff: float = 1.0
+    entropy_coeff: float = 5e-3
+    max_grad_norm: float = 0.5
+    hidden_size: int = 512
+    num_layers: int = 3
+    init_log_std: float = 0.0
+    normalize_advantage: bool = True
+    reward_scaling: bool = False
+    reward_lag: int = 0  # 0: score against frame t (default); 1: frame t+1 (authors' code)
+    servo: str = "servo"  # servo (rate-limited position servo) | kinematic
+    eval_frames: int = 5000
+    eval_lowpass: float | None = None  # e.g. 0.9 for the authors' 0.9/0.1 command filter
+
+
+@dataclass
+class Phase3Config:
+    """Phase 3, fine-tuning by direct teaching (SPEC 7)."""
+
+    frames_per_class: int = 512  # ground-truth triples per class
+    teacher_noise: float = 1e-3  # variance of the human teaching error in Eq. 9
+    reward: str = "latent"  # latent (the paper, Eq. 9-10) | joint (TeachMe's joint-space error)
+    frames: int = 100_000
+    frames_per_batch: int = 256
+    actor_lr: float = 2e-4
+    critic_lr: float = 2e-4
+    data: str | None = None  # ground-truth file; None: produced by the built-in teacher
+
+
+@dataclass
+class WandbConfig:
+    """Options for ``logger=wandb`` (passed inside TorchRL's ``wandb_kwargs``)."""
+
+    project: str = "c3po"
+    offline: bool = True  # no account needed
+    entity: str | None = None
+
+
+@dataclass
+class Recipe:
+    """A complete, resolved experiment."""
+
+    name: str = "unnamed"
+    description: str = ""
+    base: Any = None  # names of recipes merged underneath (str or list); resolved at load
+    robot: str = "nao"  # robot name or path to a robot folder
+    phases: list[int] = field(default_factory=lambda: [1, 2, 3])
+    budget: str = "paper"  # smoke | quick | paper
+    ablation: str | None = None  # shortcut for phase2.reward_skeleton + phase2.critic
+    value: str | None = None  # shortcut for phase2.estimator + phase2.n_steps
+    seed: int = 0
+    data: str | None = None  # prepared dataset (.npz); None: the embedded synthetic set
+    run_dir: str | None = None  # default: runs/<name>-s<seed>
+    logger: str = "csv"  # csv | wandb
+    resume: bool = False  # skip phases whose final checkpoint is valid for this recipe
+    overwrite: bool = False  # allow reusing a run_dir that holds another run
+    device: str = "cpu"
+    wandb: WandbConfig = field(default_factory=WandbConfig)
+    phase1: Phase1Config = field(default_factory=Phase1Config)
+    phase2: Phase2Config = field(default_factory=Phase2Config)
+    phase3: Phase3Config = field(default_factory=Phase3Config)
+
+
+# Allowed values of the enumerated fields (dotted key -> values).
+CHOICES: dict[str, tuple[str, ...]] = {
+    "budget": ("smoke", "quick", "paper"),
+    "ablation": ("raw_acyclic", "raw_cyclic", "filtered_acyclic", "filtered_cyclic"),
+    "value": ("td0", "gae", "mc1", "mc3", "mc5"),
+    "logger": ("csv", "wandb"),
+    "device": ("cpu", "cuda"),
+    "phase1.latent": ("mean", "sample"),
+    "phase1.noise": ("gaussian", "uniform"),
+    "phase2.reward_skeleton": ("raw", "filtered"),
+    "phase2.critic": ("acyclic", "cyclic"),
+    "phase2.estimator": ("td0", "gae", "tdlambda", "mc"),
+    "phase2.servo": ("servo", "kinematic"),
+    "phase3.reward": ("latent", "joint"),
+}
+KNOWN_PHASES = (1, 2, 3)
+
+# budget=...: the fields each budget sets ("paper" keeps the recipe's values, the SPEC's).
+BUDGETS: dict[str, dict[str, Any]] = {
+    "smoke": {
+        "phase1.epochs": 1,
+        "phase1.frames_per_class": 500,
+        "phase1.max_skeleton_frames": 2000,
+        "phase2.frames": 4096,
+        "phase2.frames_per_batch": 1024,
+        "phase2.eval_frames": 500,
+        "phase3.frames": 1024,
+        "phase3.frames_per_class": 64,
+    },
+    "quick": {
+        "phase1.epochs": 5,
+        "phase1.frames_per_class": 5000,
+        "phase2.frames": 200_000,
+        "phase3.frames": 20_000,
+    },
+    "paper": {},
+}
+
+
+def _ablation_fields(name: str) -> dict[str, Any]:
+    skeleton, critic = name.split("_")
+    return {"phase2.reward_skeleton": skeleton, "phase2.critic": critic}
+
+
+def _value_fields(name: str) -> dict[str, Any]:
+    if name.startswith("mc"):
+        return {"phase2.estimator": "mc", "phase2.n_steps": int(name[2:])}
+    return {"phase2.estimator": name}
+
+
+def recipes_dir() -> Path:
+    """Folder of the shipped recipe files (package data ``c3po.recipes``)."""
+    return Path(str(resources.files("c3po.recipes")))
+
+
+def available_recipes() -> dict[str, str]:
+    """Shipped recipes: name -> one-line description (files starting with ``_`` are bases)."""
+    found = {}
+    for path in sorted(recipes_dir().glob(f"*{RECIPE_SUFFIX}")):
+        if path.name.startswith("_"):
+            continue
+        raw = _read_yaml(path)
+        desc = raw.get("description", "") if isinstance(raw, dict) else ""
+        found[path.stem] = " ".join(str(desc).split())
+    return found
+
+
+def find_recipe(name_or_path: str | Path) -> Path:
+    """A recipe name (shipped) or a path to a YAML file -> its path."""
+    candidate = Path(name_or_path)
+    shipped = recipes_dir() / f"{name_or_path}{RECIPE_SUFFIX}"
+    if candidate.suffix not in (".yaml", ".yml") and shipped.is_file():
+        return shipped
+    if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
+        if not candidate.is_file():
+            raise C3POError(f"recipe file {candidate} does not exist")
+        return candidate
+    names = ", ".join(available_recipes()) or "none"
+    raise C3POError(f"unknown recipe {str(name_or_path)!r} (available: {names}; or a .yaml path)")
+
+
+def _read_yaml(path: Path) -> Any:
+    import yaml
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return yaml.safe_load(fh) or {}
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise InputFileError(path, problem, line=None if line is None else line + 1) from None
+    except OSError as exc:
+        raise InputFileError(path, exc.strerror or "cannot read") from None
+
+
+def _merge(base, other, source: str):
+    """OmegaConf merge that turns schema violations into one-line errors naming ``source``."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+
+    try:
+        return OmegaConf.merge(base, other)
+    except ConfigKeyError as exc:
+        key = exc.full_key or exc.key
+        raise C3POError(f"{source}: unknown recipe key {key!r}") from None
+    except OmegaConfBaseException as exc:
+        key = exc.full_key or exc.key
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise C3POError(f"{source}: bad value for {key!r}: {first}") from None
+
+
+def _file_layers(path: Path, seen: tuple[Path, ...] = ()) -> list[tuple[Any, str]]:
+    """The YAML layers of a recipe file, its bases first, as (config, source) pairs."""
+    from omegaconf import OmegaConf
+
+    path = path.resolve()
+    if path in seen:
+        raise InputFileError(path, "recipe 'base' chain loops back to this file")
+    raw = _read_yaml(path)
+    if not isinstance(raw, dict):
+        raise InputFileError(path, "a recipe must be a mapping of keys to values")
+    bases = raw.pop("base", None)
+    layers: list[tuple[Any, str]] = []
+    for name in [bases] if isinstance(bases, str) else bases or []:
+        base_path = path.parent / f"{name}{RECIPE_SUFFIX}"
+        if not base_path.is_file():
+            base_path = find_recipe(name)
+        layers += _file_layers(base_path, (*seen, path))
+    layers.append((OmegaConf.create(raw), str(path)))
+    return layers
+
+
+def parse_overrides(overrides: Sequence[str]):
+    """``key=value`` strings -> an OmegaConf config (values parsed as YAML: ``[1,2]``, ``3``)."""
+    from omegaconf import OmegaConf
+
+    for item in overrides:
+        key = item.split("=", 1)[0].strip()
+        if "=" not in item or not key:
+            raise C3POError(f"override {item!r} is not of the form key=value")
+    try:
+        cli = OmegaConf.from_dotlist(list(overrides))
+    except Exception as exc:  # grammar errors of the dotlist parser
+        raise C3POError(f"cannot parse overrides: {str(exc).splitlines()[0]}") from None
+    if isinstance(cli.get("phases"), int):  # phases=1 means phases=[1]
+        cli.phases = [cli.phases]
+    return cli
+
+
+def _lookup(cfg, dotted: str) -> Any:
+    node = cfg
+    for part in dotted.split("."):
+        node = node[part]
+    return node
+
+
+def _validate(cfg) -> None:
+    for key, allowed in CHOICES.items():
+        value = _lookup(cfg, key)
+        if value is not None and value not in allowed:
+            raise C3POError(f"recipe key {key!r}: {value!r} is not one of {', '.join(allowed)}")
+    phases = list(cfg.phases)
+    if not phases:
+        raise C3POError("recipe key 'phases': at least one phase is needed")
+    bad = [p for p in phases if p not in KNOWN_PHASES]
+    if bad:
+        raise C3POError(f"recipe key 'phases': {bad[0]} is not a phase (1, 2 or 3)")
+    if phases != sorted(set(phases)):
+        raise C3POError(f"recipe key 'phases': {phases} must be increasing without repeats")
+    positive = ("phase1.epochs", "phase1.batch_size", "phase1.frames_per_class")
+    for key in positive:
+        if _lookup(cfg, key) <= 0:
+            raise C3POError(f"recipe key {key!r}: must be positive")
+    if not 0.0 < cfg.phase1.test_fraction < 1.0:
+        raise C3POError("recipe key 'phase1.test_fraction': must lie in (0, 1)")
+    if cfg.phase1.beta < 0:
+        raise C3POError("recipe key 'phase1.beta': must be >= 0")
+
+
+def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()):
+    """Load, compose, override and validate a recipe -> a struct-mode OmegaConf ``DictConfig``.
+
+    Raises :class:`C3POError` (one line, naming the key and where it came from) on any
+    unknown key, wrongly typed value or value outside its enumeration.
+    """
+    from omegaconf import OmegaConf
+
+    path = find_recipe(name_or_path)
+    cfg = OmegaConf.structured(Recipe)
+    OmegaConf.set_struct(cfg, True)
+    for layer, source in _file_layers(path):
+        cfg = _merge(cfg, layer, source)
+    if "name" not in _read_yaml(path):
+        cfg.name = path.stem
+    cli = parse_overrides(overrides)
+    # Shortcut keys are read from the file and the command line, then expanded underneath
+    # the explicit command-line fields.
+    probe = _merge(cfg, cli, "command line")
+    for key in ("budget", "ablation", "value"):
+        allowed = CHOICES[key]
+        if probe[key] is not None and probe[key] not in allowed:
+            raise C3POError(
+                f"recipe key {key!r}: {probe[key]!r} is not one of {', '.join(allowed)}"
+            )
+    shortcut: dict[str, Any] = dict(BUDGETS[probe.budget])
+    if probe.ablation:
+        shortcut.update(_ablation_fields(probe.ablation))
+    if probe.value:
+        shortcut.update(_value_fields(probe.value))
+    cfg = _merge(
+        cfg, OmegaConf.from_dotlist([f"{k}={v}" for k, v in shortcut.items()]), "shortcuts"
+    )
+    cfg = _merge(cfg, cli, "command line")
+    cfg.base = None
+    _validate(cfg)
+    return cfg
+
+
+def to_yaml(cfg) -> str:
+    """The resolved recipe as YAML text (what is printed at start and saved in the run)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_yaml(cfg, resolve=True)
+
+
+def to_dict(cfg) -> dict[str, Any]:
+    """The resolved recipe as plain Python containers (for checkpoints and JSON)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(cfg, resolve=True)

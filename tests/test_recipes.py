@@ -1,0 +1,114 @@
+import pytest
+
+from c3po import train as train_module
+from c3po.cli import main
+from c3po.errors import C3POError
+from c3po.recipe import BUDGETS, available_recipes, load_recipe, parse_overrides, to_dict
+
+SHIPPED = ("nao", "pepper", "baxter", "c3po")
+
+
+def test_shipped_recipes_listed_and_load():
+    listed = available_recipes()
+    for name in SHIPPED:
+        assert listed[name]  # one-line description
+        recipe = load_recipe(name)
+        assert recipe.name == name and recipe.robot == name
+        assert list(recipe.phases) == [1, 2, 3]
+        assert recipe.phase1.epochs == 10 and recipe.phase1.batch_size == 128
+        assert recipe.phase1.lr == 1e-4 and recipe.phase1.weight_decay == 1e-6
+
+
+def test_override_parsing():
+    cli = parse_overrides(["phases=[1]", "seed=3", "data=/tmp/x.npz", "resume=true"])
+    assert list(cli.phases) == [1] and cli.seed == 3 and cli.data == "/tmp/x.npz"
+    assert cli.resume is True
+    recipe = load_recipe("nao", ["phases=[1,2]", "seed=3"])
+    assert list(recipe.phases) == [1, 2] and recipe.seed == 3
+    assert list(load_recipe("nao", ["phases=1"]).phases) == [1]
+
+
+def test_typo_key_fails_with_its_name():
+    with pytest.raises(C3POError, match="'phase1.epoch'") as err:
+        load_recipe("nao", ["phase1.epoch=3"])
+    assert "command line" in str(err.value)
+    with pytest.raises(C3POError, match="'sed'"):
+        load_recipe("nao", ["sed=3"])
+
+
+def test_bad_values_name_key_and_choices():
+    with pytest.raises(C3POError, match="'seed'"):
+        load_recipe("nao", ["seed=abc"])
+    with pytest.raises(C3POError, match="smoke, quick, paper"):
+        load_recipe("nao", ["budget=tiny"])
+    with pytest.raises(C3POError, match="'phase1.latent'.*mean, sample"):
+        load_recipe("nao", ["phase1.latent=meen"])
+    with pytest.raises(C3POError, match="'phases'"):
+        load_recipe("nao", ["phases=[4]"])
+    with pytest.raises(C3POError, match="key=value"):
+        load_recipe("nao", ["phases"])
+
+
+def test_unknown_key_in_file_names_file_and_key(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("robot: nao\nphase1:\n  epochs: 2\n  batchsize: 64\n")
+    with pytest.raises(C3POError) as err:
+        load_recipe(path)
+    msg = str(err.value)
+    assert "phase1.batchsize" in msg and str(path.name) in msg
+
+
+def test_malformed_yaml_names_line(tmp_path):
+    path = tmp_path / "broken.yaml"
+    path.write_text("robot: nao\nphases: [1, 2\nseed: 1\n")
+    with pytest.raises(C3POError, match=r"broken.yaml:\d+"):
+        load_recipe(path)
+
+
+def test_shortcuts_and_precedence():
+    smoke = load_recipe("nao", ["budget=smoke"])
+    for key, value in BUDGETS["smoke"].items():
+        group, field = key.split(".")
+        assert smoke[group][field] == value
+    explicit = load_recipe("nao", ["budget=smoke", "phase1.epochs=3"])
+    assert explicit.phase1.epochs == 3  # explicit group field beats the budget
+    mc = load_recipe("nao", ["value=mc3", "ablation=raw_acyclic"])
+    assert mc.phase2.estimator == "mc" and mc.phase2.n_steps == 3
+    assert mc.phase2.reward_skeleton == "raw" and mc.phase2.critic == "acyclic"
+    assert load_recipe("nao", ["value=td0"]).phase2.estimator == "td0"
+    assert load_recipe("nao").phase2.estimator == "gae"
+
+
+def test_base_composition(tmp_path):
+    path = tmp_path / "nao_small.yaml"
+    path.write_text("base: nao\ndescription: small\nphases: [1]\nphase1:\n  epochs: 2\n")
+    recipe = load_recipe(path)
+    assert recipe.name == "nao_small" and recipe.robot == "nao"
+    assert recipe.phase1.epochs == 2 and recipe.phase1.batch_size == 128
+    assert to_dict(recipe)["base"] is None
+
+
+def test_cli_bad_recipe_exit_status_2(tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text("robot: nao\nepochs: 3\n")
+    assert main(["train", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("c3po: error:") and "'epochs'" in err[0]
+    assert main(["train", "no_such_recipe"]) == 2
+    assert "no_such_recipe" in capsys.readouterr().err
+
+
+def test_cli_lists_recipes(capsys):
+    assert main(["recipes", "--json"]) == 0
+    out = capsys.readouterr().out
+    for name in SHIPPED:
+        assert name in out
+
+
+def test_unavailable_phase_fails_before_any_work(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(train_module, "PHASE_RUNNERS", {1: "c3po.phase1:run"})
+    run_dir = tmp_path / "run"
+    assert main(["train", "nao", "phases=[1,2]", f"run_dir={run_dir}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "phase 2" in err[0] and "not available yet" in err[0]
+    assert not run_dir.exists()
