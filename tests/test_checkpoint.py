@@ -86,7 +86,7 @@ def test_failed_save_keeps_previous_file(tmp_path):
     path = tmp_path / "phase1.pt"
     _save(path, extra={"summary": {"robot_err_deg": 2.0}})
     before = path.read_bytes()
-    with pytest.raises(pickle.PicklingError):
+    with pytest.raises((pickle.PicklingError, AttributeError)):
         _save(path, state={"bad": lambda: None})  # not picklable: the write fails midway
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["phase1.pt"]
