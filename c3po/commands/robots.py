@@ -1,0 +1,192 @@
+"""``c3po robots``: list, inspect, render and animate robots; generate reference keyframes.
+
+``NAME|PATH`` is a packaged robot name or a user's robot folder (or its ``robot.yaml``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("robots", help="list, show, render and animate robots")
+    sub = p.add_subparsers(dest="robots_command", metavar="ACTION")
+
+    ls = sub.add_parser("list", help="the packaged robots: name, title, number of joints")
+    ls.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    ls.set_defaults(func=run_list)
+
+    show = sub.add_parser("show", help="joint names, limits, groups and zero-pose keypoints")
+    show.add_argument("robot", metavar="NAME|PATH")
+    show.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    show.set_defaults(func=run_show)
+
+    render = sub.add_parser("render", help="render a pose to a PNG (MuJoCo offscreen)")
+    render.add_argument("robot", metavar="NAME|PATH")
+    render.add_argument("--out", required=True, help="output .png")
+    render.add_argument(
+        "--q", action="append", default=None, metavar="V1,V2,...|JOINT=V",
+        help="the pose: either all n values comma-separated in command order, or JOINT=VALUE "
+        "(repeatable; other joints at the rest pose); radians unless --deg",
+    )  # fmt: skip
+    render.add_argument("--deg", action="store_true", help="--q values are in degrees")
+    render.add_argument("--width", type=int, default=640)
+    render.add_argument("--height", type=int, default=480)
+    render.set_defaults(func=run_render)
+
+    motion = sub.add_parser("motion", help="render a class's reference motion to a GIF")
+    motion.add_argument("robot", metavar="NAME|PATH")
+    motion.add_argument("--class", dest="cls", required=True, help="motion class, e.g. hand_waving")
+    motion.add_argument("--out", required=True, help="output .gif")
+    motion.add_argument("--width", type=int, default=320)
+    motion.add_argument("--height", type=int, default=240)
+    motion.set_defaults(func=run_motion)
+
+    keys = sub.add_parser(
+        "keyframes", help="generate reference keyframes by fitting canonical human motions"
+    )
+    keys.add_argument("robot", metavar="NAME|PATH")
+    keys.add_argument("--out", required=True, help="output motions.yaml")
+    keys.add_argument("--units", choices=("deg", "rad"), default="deg")
+    keys.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    keys.set_defaults(func=run_keyframes)
+    p.set_defaults(func=lambda args: _help(p))
+
+
+def _help(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+def run_list(args: argparse.Namespace) -> int:
+    from c3po.cli import emit_json
+    from c3po.robots import list_robots, load_robot
+
+    rows = []
+    for name in list_robots():
+        robot = load_robot(name)
+        rows.append({"name": name, "title": robot.title, "joints": robot.n})
+        print(f"{name:<12} {robot.n:>3} joints  {robot.title}")
+    if args.json:
+        emit_json({"robots": rows})
+    return 0
+
+
+def run_show(args: argparse.Namespace) -> int:
+    import torch
+
+    from c3po.cli import emit_json
+    from c3po.robots import load_robot, step_response
+    from c3po.skeleton import KEYPOINT_NAMES
+
+    robot = load_robot(args.robot)
+    kp = robot.keypoints(torch.zeros(robot.n, dtype=torch.float64))
+    print(f"{robot.name}: {robot.title}  ({robot.root})")
+    print(f"{'#':>2}  {'joint':<18} {'group':<6} {'lo (deg)':>9} {'hi (deg)':>9} {'v (rad/s)':>9}")
+    group_of = {i: g for g, idx in robot.groups.items() for i in idx}
+    for i, name in enumerate(robot.joint_names):
+        lo, hi = (math.degrees(float(x)) for x in robot.limits[i])
+        vel = float(robot.velocity_limits[i])
+        print(f"{i:>2}  {name:<18} {group_of[i]:<6} {lo:>9.1f} {hi:>9.1f} {vel:>9.2f}")
+    print("keypoints at q = 0 (torso frame, m):")
+    for k, name in enumerate(KEYPOINT_NAMES):
+        x, y, z = kp[k].tolist()
+        print(f"  {name}  {robot.spec.keypoints[name]:<16} {x:+.4f} {y:+.4f} {z:+.4f}")
+    if args.json:
+        emit_json({
+            "name": robot.name, "title": robot.title, "root": str(robot.root),
+            "joint_names": robot.joint_names, "limits": robot.limits.tolist(),
+            "groups": robot.groups, "velocity_limits": robot.velocity_limits.tolist(),
+            "rest": robot.rest.tolist(),
+            "keypoints": {n: kp[k].tolist() for k, n in enumerate(KEYPOINT_NAMES)},
+            "keypoint_names": list(KEYPOINT_NAMES),
+            "step_response_0p5rad": step_response(robot, 0.5),
+        })  # fmt: skip
+    return 0
+
+
+def parse_pose(robot, values: list[str] | None, degrees: bool):
+    """The pose of ``--q``: all n values comma-separated, or JOINT=VALUE items over the rest."""
+    import torch
+
+    from c3po.errors import C3POError
+
+    q = robot.rest.clone()
+    if not values:
+        return q
+    factor = math.pi / 180.0 if degrees else 1.0
+
+    def number(text: str, what: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise C3POError(f"--q: {what}: not a number: {text!r}") from None
+        if not math.isfinite(value):
+            raise C3POError(f"--q: {what}: not finite: {text!r}")
+        return value * factor
+
+    if len(values) == 1 and "=" not in values[0]:
+        items = [v for v in values[0].split(",") if v.strip()]
+        if len(items) != robot.n:
+            raise C3POError(
+                f"--q: expected {robot.n} comma-separated values for {robot.name} "
+                f"({', '.join(robot.joint_names)}), got {len(items)}"
+            )
+        return torch.tensor([number(v, f"value {i}") for i, v in enumerate(items)])
+    for item in values:
+        if "=" not in item:
+            raise C3POError(f"--q: expected JOINT=VALUE, got {item!r}")
+        name, text = (s.strip() for s in item.split("=", 1))
+        if name not in robot.joint_names:
+            raise C3POError(
+                f"--q: unknown joint {name!r} for {robot.name} (joints: {', '.join(robot.joint_names)})"
+            )
+        q[robot.joint_names.index(name)] = number(text, name)
+    return q
+
+
+def run_render(args: argparse.Namespace) -> int:
+    from c3po.robots import load_robot
+    from c3po.robots.render import render, save_png
+
+    robot = load_robot(args.robot)
+    q = robot.clamp(parse_pose(robot, args.q, args.deg))
+    image = render(robot, q.double().numpy(), width=args.width, height=args.height)
+    path = save_png(args.out, image)
+    print(f"wrote {path} ({args.width}x{args.height})")
+    return 0
+
+
+def run_motion(args: argparse.Namespace) -> int:
+    from c3po.errors import C3POError
+    from c3po.robots import load_robot
+    from c3po.robots.render import render_motion, save_gif
+    from c3po.skeleton import CLASSES
+
+    robot = load_robot(args.robot)
+    if args.cls not in CLASSES:
+        raise C3POError(f"--class: unknown class {args.cls!r} (expected {', '.join(CLASSES)})")
+    recordings = robot.reference_recordings()
+    if args.cls not in recordings:
+        raise C3POError(f"--class: robot {robot.name!r} has no {args.cls!r} motion")
+    trajectory = recordings[args.cls]
+    frames = render_motion(robot, trajectory, width=args.width, height=args.height)
+    path = save_gif(args.out, frames, fps=20.0)
+    print(f"wrote {path} ({len(frames)} frames, {len(frames) / 20.0:.2f} s at 20 Hz)")
+    return 0
+
+
+def run_keyframes(args: argparse.Namespace) -> int:
+    from c3po.cli import emit_json
+    from c3po.robots import load_robot
+    from c3po.robots.motions import auto_keyframes, write_motions
+
+    robot = load_robot(args.robot)
+    motions = auto_keyframes(robot)
+    path = write_motions(args.out, robot, motions, units=args.units)
+    counts = {c: len(f) for c, f in motions.classes.items()}
+    print(f"wrote {path}: " + ", ".join(f"{c} {k}" for c, k in counts.items()))
+    if args.json:
+        emit_json({"out": str(path), "keyframes": counts})
+    return 0

@@ -1,0 +1,222 @@
+"""Reference motions (SPEC 4.4): keyframes, recording through the servo, augmentation, and
+automatic keyframes for a robot that has none.
+
+A keyframe sets the commanded target (joints it omits take the rest value), reached by linear
+interpolation over ``move`` seconds from the previous target, then held for ``hold`` seconds;
+each sequence starts from the rest pose. Playing the targets through the servo model at 20 Hz
+gives the recording, which lags the targets like the authors' V-REP recordings did.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+import yaml
+
+from c3po.errors import C3POError
+from c3po.robots.sim import CONTROL_DT
+from c3po.robots.spec import Keyframe, MotionsSpec
+from c3po.skeleton import ARM_KEYPOINTS, CLASSES
+
+if TYPE_CHECKING:
+    from c3po.robots.robot import Robot
+
+NOISE_KINDS: tuple[str, ...] = ("gaussian", "uniform")
+
+
+def keyframe_targets(robot: Robot, keyframes: tuple[Keyframe, ...] | list[Keyframe]) -> np.ndarray:
+    """Commanded targets ``[T, n]`` at 20 Hz (first row: the rest pose), clamped to limits."""
+    rest = robot.rest.double().numpy()
+    lo, hi = robot.limits.double().numpy().T
+    rows = [rest]
+    previous = rest
+    for frame in keyframes:
+        target = rest.copy()
+        for name, value in frame.q.items():
+            target[robot.joint_names.index(name)] = value
+        target = np.clip(target, lo, hi)
+        steps = max(1, int(round(frame.move / CONTROL_DT)))
+        for s in range(1, steps + 1):
+            rows.append(previous + (target - previous) * (s / steps))
+        rows.extend([target] * int(round(frame.hold / CONTROL_DT)))
+        previous = target
+    return np.stack(rows)
+
+
+def record_keyframes(
+    robot: Robot, motions: MotionsSpec, mode: str = "servo"
+) -> dict[str, np.ndarray]:
+    """Play every class's keyframes through the simulator at 20 Hz; ``{class: [T, n]}`` rad.
+
+    All classes run together as one batch; each recording starts at rest at the rest pose.
+    """
+    names = [c for c in CLASSES if c in motions.classes]
+    if not names:
+        return {}
+    targets = [keyframe_targets(robot, motions.classes[c]) for c in names]
+    length = max(len(t) for t in targets)
+    padded = np.stack([np.concatenate([t, np.repeat(t[-1:], length - len(t), 0)]) for t in targets])
+    sim = robot.simulator(batch=len(names), mode=mode, seed=0)
+    q = sim.reset(q=robot.rest)
+    out = np.empty((len(names), length, robot.n), dtype=np.float32)
+    out[:, 0] = q.numpy()
+    for k in range(1, length):
+        out[:, k] = sim.step(torch.from_numpy(padded[:, k]).float()).numpy()
+    return {c: out[i, : len(targets[i])].copy() for i, c in enumerate(names)}
+
+
+def augment(
+    robot: Robot,
+    recordings: dict[str, np.ndarray],
+    frames_per_class: int = 20000,
+    noise: str = "gaussian",
+    scale: float = 0.05,
+    seed: int = 0,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Cycle each recording to ``frames_per_class`` frames and add joint noise.
+
+    ``noise="gaussian"``: sigma ``scale`` rad (the authors' code); ``"uniform"``: +-``scale``
+    (the paper). Hand joints get no noise; results are clamped to the limits. Returns
+    ``(q [M, n] float32, class ids [M] int64)``, classes in ``CLASSES`` order.
+    """
+    if noise not in NOISE_KINDS:
+        raise C3POError(f"noise: expected one of {', '.join(NOISE_KINDS)}, got {noise!r}")
+    if frames_per_class < 1:
+        raise C3POError(f"frames_per_class: must be >= 1, got {frames_per_class}")
+    gen = torch.Generator().manual_seed(seed)
+    noisy = torch.ones(robot.n, dtype=torch.bool)
+    noisy[robot.joints_in("hand")] = False
+    qs, ids = [], []
+    for cid, cls in enumerate(CLASSES):
+        if cls not in recordings:
+            continue
+        rec = torch.as_tensor(recordings[cls], dtype=torch.float32)
+        q = rec[torch.arange(frames_per_class) % len(rec)]
+        if noise == "gaussian":
+            eps = torch.randn(q.shape, generator=gen) * scale
+        else:
+            eps = (2.0 * torch.rand(q.shape, generator=gen) - 1.0) * scale
+        qs.append(robot.clamp(q + eps * noisy))
+        ids.append(torch.full((frames_per_class,), cid, dtype=torch.int64))
+    if not qs:
+        raise C3POError(f"robot {robot.name!r}: no reference motions to augment")
+    return torch.cat(qs), torch.cat(ids)
+
+
+def _canonical_arm_keypoints(cls: str) -> np.ndarray:
+    try:
+        from c3po.synth import canonical_motion
+    except ImportError as exc:
+        raise C3POError(
+            "automatic reference keyframes need c3po.synth.canonical_motion, which is not "
+            f"available ({exc}); give the robot a motions.yaml"
+        ) from None
+    seq = np.asarray(canonical_motion(cls, fps=1.0 / CONTROL_DT), dtype=np.float64)
+    return seq[:, list(ARM_KEYPOINTS)]
+
+
+def auto_keyframes(
+    robot: Robot,
+    human: dict[str, np.ndarray] | None = None,
+    via_points: int = 8,
+    fps: float = 1.0 / CONTROL_DT,
+    iters: int = 150,
+    starts: int = 8,
+    seed: int = 0,
+) -> MotionsSpec:
+    """Reference keyframes obtained by fitting the robot to a human template of each class.
+
+    ``human`` maps class names to arm-keypoint sequences ``[T, 6, 3]`` (or full 25-joint
+    skeletons ``[T, 25, 3]``) in the aligned torso frame at ``fps``; by default the canonical
+    sequences of ``c3po.synth.canonical_motion``. Each sequence is subsampled to ``via_points``
+    frames, which are fitted with :func:`~c3po.robots.fitting.fit_directions` in order, each
+    warm-started from the previous solution so that the keyframes move continuously. The
+    keyframe timing follows the human sequence.
+    """
+    from c3po.robots.fitting import fit_directions
+
+    if human is None:
+        human = {cls: _canonical_arm_keypoints(cls) for cls in CLASSES}
+    seqs: dict[str, np.ndarray] = {}
+    for cls, seq in human.items():
+        if cls not in CLASSES:
+            raise C3POError(f"unknown class {cls!r} (expected {', '.join(CLASSES)})")
+        seq = np.asarray(seq, dtype=np.float64)
+        if seq.ndim != 3 or seq.shape[1] not in (6, 25) or seq.shape[2] != 3:
+            raise C3POError(f"{cls}: expected a [T, 6, 3] or [T, 25, 3] sequence, got {seq.shape}")
+        seqs[cls] = seq[:, list(ARM_KEYPOINTS)] if seq.shape[1] == 25 else seq
+    names = [c for c in CLASSES if c in seqs]
+    picks = {
+        c: np.unique(np.linspace(0, len(seqs[c]) - 1, max(2, via_points)).round().astype(int))
+        for c in names
+    }
+    count = max(len(p) for p in picks.values())
+    # Via-point k of every class is fitted in one batch, warm-started from via-point k-1.
+    solutions = {c: [] for c in names}
+    previous = robot.rest.expand(len(names), robot.n).clone()
+    for k in range(count):
+        idx = [picks[c][min(k, len(picks[c]) - 1)] for c in names]
+        target = torch.as_tensor(np.stack([seqs[c][i] for c, i in zip(names, idx, strict=True)]))
+        fit = fit_directions(
+            robot, target.float(), starts=starts, iters=iters, init=previous, seed=seed + k,
+            keep_init_tol=0.01 if k else 0.0,
+        )  # fmt: skip
+        previous = fit.q
+        for i, c in enumerate(names):
+            if k < len(picks[c]):
+                solutions[c].append(fit.q[i])
+    classes = {}
+    for c in names:
+        times = picks[c] / fps
+        frames = []
+        for k, q in enumerate(solutions[c]):
+            move = 0.6 if k == 0 else float(times[k] - times[k - 1])
+            hold = 0.3 if k == len(solutions[c]) - 1 else 0.0
+            qd = {name: float(v) for name, v in zip(robot.joint_names, q.tolist(), strict=True)}
+            frames.append(Keyframe(q=qd, move=move, hold=hold))
+        classes[c] = tuple(frames)
+    rest = {name: float(v) for name, v in zip(robot.joint_names, robot.rest.tolist(), strict=True)}
+    return MotionsSpec(path=None, rest=rest, classes=classes)
+
+
+def motions_to_yaml(robot: Robot, motions: MotionsSpec, units: str = "deg") -> str:
+    """The ``motions.yaml`` text of ``motions`` (angles rounded to 0.1 degree / 1e-4 rad)."""
+    factor, digits = (180.0 / math.pi, 1) if units == "deg" else (1.0, 4)
+
+    def angles(q: dict[str, float]) -> dict[str, float]:
+        return {name: round(q[name] * factor, digits) for name in robot.joint_names if name in q}
+
+    data = {
+        "units": units,
+        "rest": angles(motions.rest),
+        "classes": {
+            cls: [
+                {"q": angles(f.q), "move": round(f.move, 3), "hold": round(f.hold, 3)}
+                for f in frames
+            ]
+            for cls, frames in motions.classes.items()
+        },
+    }
+    header = f"# Reference keyframes of {robot.name}, generated by c3po robots keyframes\n"
+    return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+
+
+def write_motions(path: str | Path, robot: Robot, motions: MotionsSpec, units: str = "deg") -> Path:
+    """Write ``motions.yaml`` atomically (temp file + rename); returns the path."""
+    path = Path(path)
+    text = motions_to_yaml(robot, motions, units)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

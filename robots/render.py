@@ -1,0 +1,156 @@
+"""Offscreen rendering of a robot pose (PNG) or a reference motion (GIF) with ``mujoco.Renderer``.
+
+On CPU-only machines set ``MUJOCO_GL=egl`` (the default chosen here when unset). A light and a
+floor are added through ``MjSpec`` for rendering when the MJCF has none; the simulation model is
+untouched. The default camera looks at the robot from the front-left, slightly from above.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from c3po.errors import C3POError
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from c3po.robots.robot import Robot
+
+
+def _render_model(robot: Robot) -> mujoco.MjModel:
+    import mujoco
+
+    if getattr(robot, "_render_model_cache", None) is None:
+        spec = robot.mj_spec()
+        if not spec.lights:
+            light = spec.worldbody.add_light()
+            light.pos = [1.0, 1.0, 3.0]
+            light.dir = [-0.3, -0.3, -1.0]
+        has_floor = any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
+        if not has_floor:
+            model = spec.compile()
+            data = mujoco.MjData(model)
+            mujoco.mj_forward(model, data)
+            lowest = float(np.min(data.geom_xpos[:, 2] - model.geom_rbound)) if model.ngeom else 0.0
+            floor = spec.worldbody.add_geom()
+            floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+            floor.size = [2.0, 2.0, 0.05]
+            floor.pos = [0.0, 0.0, min(lowest, 0.0)]
+            floor.rgba = [0.55, 0.6, 0.65, 1.0]
+            floor.contype = 0
+            floor.conaffinity = 0
+        robot._render_model_cache = spec.compile()
+    return robot._render_model_cache
+
+
+class RobotRenderer:
+    """Reusable renderer for one robot (keeps the GL context between frames)."""
+
+    def __init__(self, robot: Robot, width: int = 640, height: int = 480) -> None:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import mujoco
+
+        self.robot = robot
+        self.model = _render_model(robot)
+        self.data = mujoco.MjData(self.model)
+        try:
+            self.renderer = mujoco.Renderer(self.model, height=height, width=width)
+        except Exception as exc:
+            raise C3POError(
+                f"cannot open an offscreen renderer (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
+                f"{' '.join(str(exc).split())}"
+            ) from None
+        mujoco.mj_forward(self.model, self.data)
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.lookat[:] = self.data.xpos[robot.torso_body]
+        extent = float(robot.mj_model().stat.extent)  # the robot alone, without the floor
+        self.camera.distance = 2.2 * max(extent, 0.2)
+        # From the robot's front-left (torso +x, +y), looking back at it.
+        xmat = self.data.xmat[robot.torso_body].reshape(3, 3)
+        yaw = float(np.degrees(np.arctan2(xmat[1, 0], xmat[0, 0])))
+        self.camera.azimuth = 215.0 + yaw
+        self.camera.elevation = -15.0
+
+    def __call__(self, q: np.ndarray | None = None, camera: str | int | None = None) -> np.ndarray:
+        import mujoco
+
+        self.data.qpos[:] = self.model.qpos0
+        if q is not None:
+            self.data.qpos[self.robot.qpos_index] = np.asarray(q, dtype=np.float64)
+        mujoco.mj_forward(self.model, self.data)
+        self.renderer.update_scene(self.data, camera=self.camera if camera is None else camera)
+        return self.renderer.render().copy()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def render(
+    robot: Robot,
+    q: np.ndarray | None = None,
+    width: int = 640,
+    height: int = 480,
+    camera: str | int | None = None,
+) -> np.ndarray:
+    """An RGB image ``[height, width, 3]`` uint8 of ``robot`` at ``q`` (default: the zero pose).
+
+    ``camera`` names a camera of the MJCF; default a free camera from the front-left.
+    """
+    renderer = RobotRenderer(robot, width, height)
+    try:
+        return renderer(q, camera)
+    finally:
+        renderer.close()
+
+
+def _atomic_write(path: Path, write) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def save_png(path: str | Path, image: np.ndarray) -> Path:
+    """Write ``image`` as a PNG, atomically."""
+    import imageio.v2 as imageio
+
+    return _atomic_write(Path(path), lambda tmp: imageio.imwrite(tmp, image, format="png"))
+
+
+def save_gif(path: str | Path, frames: list[np.ndarray], fps: float = 20.0) -> Path:
+    """Write ``frames`` as a looping GIF at ``fps``, atomically."""
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+
+    def write(tmp: str) -> None:
+        images[0].save(
+            tmp, format="GIF", save_all=True, append_images=images[1:],
+            duration=int(round(1000.0 / fps)), loop=0,
+        )  # fmt: skip
+
+    return _atomic_write(Path(path), write)
+
+
+def render_motion(
+    robot: Robot, trajectory: np.ndarray, width: int = 320, height: int = 240, every: int = 1
+) -> list[np.ndarray]:
+    """Frames of a joint trajectory ``[T, n]`` (every ``every``-th frame)."""
+    renderer = RobotRenderer(robot, width, height)
+    try:
+        return [renderer(q) for q in np.asarray(trajectory)[::every]]
+    finally:
+        renderer.close()

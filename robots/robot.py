@@ -1,0 +1,281 @@
+"""The :class:`Robot` class and the loader ``load_robot(name_or_path)`` (SPEC 4.1).
+
+A robot is a folder with ``robot.yaml``, an MJCF model and optionally ``motions.yaml``. The loader
+validates the YAML (:mod:`c3po.robots.spec`), then checks it against the compiled MJCF: every
+command joint must be a limited hinge, the torso and keypoint bodies or sites must exist. It then
+adds one position actuator per command joint (named like the joint) through ``mujoco.MjSpec``,
+with a stiffness scaled to the joint's own inertia so that every joint tracks its set-point with
+the same bandwidth (:mod:`c3po.robots.sim` shapes the set-point).
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+import torch
+
+from c3po.errors import C3POError, InputFileError
+from c3po.robots.kinematics import TorchFK
+from c3po.robots.spec import MotionsSpec, RobotSpec, parse_motions_yaml, parse_robot_yaml
+from c3po.skeleton import KEYPOINT_NAMES
+
+if TYPE_CHECKING:
+    from dm_control.mujoco import Physics
+
+    from c3po.robots.sim import RobotSim
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def list_robots() -> list[str]:
+    """Names of the robots shipped with the package (folders holding a ``robot.yaml``)."""
+    return sorted(p.parent.name for p in PACKAGE_DIR.glob("*/robot.yaml"))
+
+
+def resolve_robot_yaml(name_or_path: str | Path) -> Path:
+    """The ``robot.yaml`` of a packaged robot name, a folder, or the file itself."""
+    path = Path(name_or_path).expanduser()
+    if path.is_dir():
+        if not (path / "robot.yaml").is_file():
+            raise C3POError(f"{path}: no robot.yaml in this folder")
+        return path / "robot.yaml"
+    if path.is_file():
+        return path
+    packaged = PACKAGE_DIR / str(name_or_path) / "robot.yaml"
+    if "/" not in str(name_or_path) and packaged.is_file():
+        return packaged
+    available = ", ".join(list_robots()) or "none"
+    raise C3POError(
+        f"unknown robot {str(name_or_path)!r} (available: {available}; or give a robot folder)"
+    )
+
+
+class Robot:
+    """A loaded, validated robot: names, limits, torch kinematics and MuJoCo models.
+
+    Build it with :func:`load_robot`. All tensors are float32 on the CPU.
+    """
+
+    def __init__(self, spec: RobotSpec) -> None:
+        self.spec = spec
+        self.name = spec.name
+        self.title = spec.title
+        self.root = spec.root
+        self.joint_names = [j.name for j in spec.joints]
+        self._check_and_build()
+
+    # ----------------------------------------------------------------------------------- load
+    def _error(self, message: str) -> InputFileError:
+        return InputFileError(self.spec.path, message)
+
+    def _check_and_build(self) -> None:
+        spec = self.spec
+        model_name = spec.model.name
+        try:
+            mjspec = mujoco.MjSpec.from_file(str(spec.model))
+            raw = mjspec.compile()
+        except Exception as exc:  # MuJoCo raises ValueError with a multi-line message
+            first = " ".join(str(exc).split())
+            raise InputFileError(spec.model, f"invalid MJCF: {first}") from None
+        self._raw_model = raw
+
+        qpos_index, limits = [], []
+        for i, joint in enumerate(spec.joints):
+            jid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_JOINT, joint.name)
+            where = f"joints[{i}].name"
+            if jid < 0:
+                raise self._error(f"{where}: unknown joint {joint.name!r} (not in {model_name})")
+            if raw.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise self._error(f"{where}: joint {joint.name!r} is not a hinge in {model_name}")
+            if not raw.jnt_limited[jid]:
+                raise self._error(f"{where}: joint {joint.name!r} has no range in {model_name}")
+            lo, hi = (float(x) for x in raw.jnt_range[jid])
+            if lo >= hi:
+                raise self._error(f"{where}: inverted limits [{lo}, {hi}] in {model_name}")
+            if joint.limits is not None:
+                nlo, nhi = joint.limits
+                if nlo < lo - 1e-9 or nhi > hi + 1e-9:
+                    raise self._error(
+                        f"joints[{i}].limits: [{nlo}, {nhi}] outside the MJCF range "
+                        f"[{lo:.6g}, {hi:.6g}] of {joint.name!r}"
+                    )
+                lo, hi = nlo, nhi
+            qpos_index.append(int(raw.jnt_qposadr[jid]))
+            limits.append((lo, hi))
+        self.qpos_index: list[int] = qpos_index
+        self.dof_index: list[int] = [
+            int(raw.jnt_dofadr[mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_JOINT, n)])
+            for n in self.joint_names
+        ]
+        self.limits = torch.tensor(limits, dtype=torch.float32)
+
+        torso = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_BODY, spec.torso)
+        if torso < 0:
+            raise self._error(f"torso: unknown body {spec.torso!r} (not in {model_name})")
+        points = []
+        for key in KEYPOINT_NAMES:
+            target = spec.keypoints[key]
+            sid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_SITE, target)
+            if sid >= 0:
+                body = int(raw.site_bodyid[sid])
+                # a site's frame: body frame + site_pos (orientation is irrelevant for a point)
+                points.append((body, raw.site_pos[sid].copy()))
+                continue
+            bid = mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_BODY, target)
+            if bid < 0:
+                raise self._error(
+                    f"keypoints.{key}: unknown site or body {target!r} (not in {model_name})"
+                )
+            points.append((bid, np.zeros(3)))
+        self.torso_body = torso
+        self._fk = TorchFK(raw, qpos_index, torso, points)
+
+        self.groups: dict[str, list[int]] = {}
+        for i, joint in enumerate(spec.joints):
+            self.groups.setdefault(joint.group, []).append(i)
+        self.velocity_limits = torch.tensor(
+            [j.velocity or spec.servo.velocity_limit for j in spec.joints], dtype=torch.float32
+        )
+        self.motions: MotionsSpec | None = (
+            parse_motions_yaml(spec.motions, self.joint_names) if spec.motions else None
+        )
+        rest = torch.zeros(len(self.joint_names))
+        if self.motions is not None:
+            for name, value in self.motions.rest.items():
+                rest[self.joint_names.index(name)] = value
+        self.rest = self.clamp(rest)
+
+    # ------------------------------------------------------------------------------ basics
+    @property
+    def n(self) -> int:
+        """Number of command joints."""
+        return len(self.joint_names)
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, n={self.n}, root={str(self.root)!r})"
+
+    def clamp(self, q: torch.Tensor) -> torch.Tensor:
+        """``q [..., n]`` clamped into the joint limits (dtype and device follow ``q``)."""
+        lim = self.limits.to(dtype=q.dtype if q.is_floating_point() else None, device=q.device)
+        return torch.minimum(torch.maximum(q, lim[:, 0]), lim[:, 1])
+
+    def keypoints(self, q: torch.Tensor) -> torch.Tensor:
+        """Torso-frame positions ``[..., 6, 3]`` (LS, LE, LW, RS, RE, RW) of ``q [..., n]``.
+
+        Pure torch: batched, differentiable, the dtype follows ``q``. Equal to MuJoCo's own
+        ``mj_kinematics`` with the other joints at ``qpos0``.
+        """
+        return self._fk(q)
+
+    def joints_in(self, *groups: str) -> list[int]:
+        """Command-vector indices of the joints in any of ``groups``, in order."""
+        return sorted(i for g in groups for i in self.groups.get(g, []))
+
+    # ----------------------------------------------------------------------------- MuJoCo
+    @functools.cached_property
+    def _joint_inertia(self) -> np.ndarray:
+        """Diagonal of the joint-space inertia (plus armature) at qpos0, per command joint."""
+        model = self._raw_model
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, full)
+        return np.maximum(np.array([full[d, d] for d in self.dof_index]), 1e-6)
+
+    def mj_spec(self) -> mujoco.MjSpec:
+        """A fresh ``MjSpec`` of the model with one position actuator per command joint.
+
+        Actuators present in the MJCF are replaced. Stiffness ``kp = I w^2`` and damping
+        ``kv = 2 I w`` (critical) use each joint's inertia ``I`` and ``w = servo.bandwidth``.
+        The physics timestep is ``servo.timestep`` with the implicit-fast integrator.
+        """
+        mjspec = mujoco.MjSpec.from_file(str(self.spec.model))
+        for act in list(mjspec.actuators):
+            mjspec.delete(act)
+        w = self.spec.servo.bandwidth
+        for name, inertia in zip(self.joint_names, self._joint_inertia, strict=True):
+            act = mjspec.add_actuator()
+            act.name = name
+            act.target = name
+            act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+            act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+            act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+            kp, kv = inertia * w * w, 2.0 * inertia * w
+            act.gainprm[0] = kp
+            act.biasprm[0:3] = [0.0, -kp, -kv]
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        mjspec.option.timestep = self.spec.servo.timestep
+        mjspec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        return mjspec
+
+    @functools.cached_property
+    def _mj_model(self) -> mujoco.MjModel:
+        return self.mj_spec().compile()
+
+    def mj_model(self) -> mujoco.MjModel:
+        """The compiled ``MjModel`` with the position actuators (shared; do not modify)."""
+        return self._mj_model
+
+    def physics(self) -> Physics:
+        """A dm_control ``Physics`` of the actuated model (gravity on, fixed base)."""
+        from dm_control.mujoco import Physics
+
+        return Physics.from_model(self.mj_spec().compile())
+
+    # -------------------------------------------------------------------- simulation, data
+    def simulator(self, batch: int = 1, mode: str = "servo", seed: int | None = None) -> RobotSim:
+        """A batched simulator of ``batch`` independent copies (see :class:`RobotSim`)."""
+        from c3po.robots.sim import RobotSim
+
+        return RobotSim(self, batch=batch, mode=mode, seed=seed)
+
+    def reference_keyframes(self) -> MotionsSpec:
+        """The robot's keyframes: ``motions.yaml`` when present, else generated automatically."""
+        from c3po.robots.motions import auto_keyframes
+
+        if self.motions is not None and self.motions.classes:
+            return self.motions
+        if not hasattr(self, "_auto_keyframes"):
+            self._auto_keyframes = auto_keyframes(self)
+        return self._auto_keyframes
+
+    def reference_recordings(self) -> dict[str, np.ndarray]:
+        """Per class, the keyframes played through the servo model at 20 Hz: ``[T, n]`` rad."""
+        from c3po.robots.motions import record_keyframes
+
+        return record_keyframes(self, self.reference_keyframes())
+
+    def reference_dataset(
+        self,
+        frames_per_class: int = 20000,
+        noise: str = "gaussian",
+        scale: float = 0.05,
+        seed: int = 0,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Phase-1 data: recordings cycled to ``frames_per_class`` frames with noise (SPEC 4.4).
+
+        Returns ``(q [M, n] float32, class ids [M] int64)`` with ids indexing
+        ``c3po.skeleton.CLASSES``; hands get no noise; everything is clamped to the limits.
+        """
+        from c3po.robots.motions import augment
+
+        return augment(self, self.reference_recordings(), frames_per_class, noise, scale, seed)
+
+
+@functools.lru_cache(maxsize=16)
+def _load_cached(path: str, mtime: float) -> Robot:
+    return Robot(parse_robot_yaml(Path(path)))
+
+
+def load_robot(name_or_path: str | Path) -> Robot:
+    """Load a robot by packaged name (``"nao"``), folder, or path of its ``robot.yaml``.
+
+    Loading validates the folder; errors are one line naming the file and the field.
+    Loads are cached per file (and invalidated when ``robot.yaml`` changes).
+    """
+    path = resolve_robot_yaml(name_or_path).resolve()
+    return _load_cached(str(path), path.stat().st_mtime)

@@ -1,0 +1,239 @@
+"""Batched servo and kinematic simulation of a robot at the 50 ms control step (SPEC 4.3).
+
+Servo mode reproduces the authors' simulator: the next joint state lags the command (about two
+thirds of a small error is closed per control step) and never moves faster than the velocity
+limit. Per control step, the actuator set-point of each joint follows a first-order approach to
+the (clamped) target, rate-limited to the joint's velocity limit, sampled at every physics
+substep; MuJoCo position actuators (gravity on) track that set-point, and all N robots advance
+at once with ``mujoco.rollout`` (native code, no Python per substep). The per-substep approach
+rate is calibrated once per robot so that the *joint* (not only the set-point) closes
+``servo.response`` of a small step in one control step.
+
+Kinematic mode is perfect tracking: ``q = clamp(target)``, no physics.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+import torch
+from mujoco import rollout
+
+if TYPE_CHECKING:
+    from c3po.robots.robot import Robot
+
+CONTROL_DT = 0.05
+MODES: tuple[str, ...] = ("servo", "kinematic")
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+class _ServoCore:
+    """The MuJoCo side of servo mode for one robot: model, state layout and one batched step."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.model = robot.mj_model()
+        self.data = mujoco.MjData(self.model)
+        self.substeps = int(round(CONTROL_DT / self.model.opt.timestep))
+        self.nstate = mujoco.mj_stateSize(self.model, _STATE)
+        mujoco.mj_resetData(self.model, self.data)
+        template = np.empty(self.nstate)
+        mujoco.mj_getState(self.model, self.data, template, _STATE)
+        self.template = template
+        # The full-physics state starts with time, then qpos, then qvel (mjtState bit order).
+        self.qpos_cols = 1 + np.asarray(robot.qpos_index)
+        self.qvel_cols = 1 + self.model.nq + np.asarray(robot.dof_index)
+        self.max_delta = robot.velocity_limits.double().numpy() * self.model.opt.timestep
+        self.lo = robot.limits[:, 0].double().numpy()
+        self.hi = robot.limits[:, 1].double().numpy()
+        self.alpha = 0.5  # per-substep approach rate, calibrated by calibrate()
+
+    def initial_state(self, q: np.ndarray) -> np.ndarray:
+        """Full-physics states ``[N, nstate]`` at rest at command positions ``q [N, n]``."""
+        state = np.repeat(self.template[None], len(q), axis=0)
+        state[:, self.qpos_cols] = q
+        return state
+
+    def setpoints(self, setpoint: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Rate-limited first-order ramp ``[N, K, n]`` from ``setpoint`` towards ``target``."""
+        out = np.empty((len(target), self.substeps, target.shape[-1]))
+        s = setpoint
+        for k in range(self.substeps):
+            s = s + np.clip(self.alpha * (target - s), -self.max_delta, self.max_delta)
+            out[:, k] = s
+        return out
+
+    def advance(self, state: np.ndarray, control: np.ndarray) -> np.ndarray:
+        """Run ``K`` substeps for every robot; returns the final states ``[N, nstate]``."""
+        out, _ = rollout.rollout(
+            self.model, self.data, state, control, nstep=self.substeps, skip_checks=False
+        )
+        return out[:, -1]
+
+    def measure(self, q0: np.ndarray, joint: int, step: float, settle: int = 4) -> float:
+        """Fraction of a ``step`` (rad) on ``joint`` closed one control step after commanding it,
+        starting from rest at ``q0`` after ``settle`` steps holding ``q0`` (gravity sag)."""
+        q0 = np.asarray(q0, dtype=np.float64)[None]
+        state, setpoint = self.initial_state(q0), q0.copy()
+        for _ in range(settle):
+            ctrl = self.setpoints(setpoint, q0)
+            setpoint = ctrl[:, -1]
+            state = self.advance(state, ctrl)
+        start = state[0, self.qpos_cols[joint]]
+        target = q0.copy()
+        target[0, joint] = q0[0, joint] + step
+        ctrl = self.setpoints(setpoint, target)
+        state = self.advance(state, ctrl)
+        return float((state[0, self.qpos_cols[joint]] - start) / (target[0, joint] - start))
+
+    def calibrate(self, q0: np.ndarray, joint: int, response: float, step: float) -> None:
+        """Bisect ``alpha`` so that the joint closes ``response`` of a small step."""
+        lo, hi = 1e-4, 1.0
+        for _ in range(30):
+            self.alpha = 0.5 * (lo + hi)
+            if self.measure(q0, joint, step) < response:
+                lo = self.alpha
+            else:
+                hi = self.alpha
+        self.alpha = 0.5 * (lo + hi)
+
+
+def _probe(robot: Robot, step: float) -> tuple[np.ndarray, int, float]:
+    """A start pose, a joint and a signed step that stays inside the limits, for measurements."""
+    arm = robot.joints_in("arm") or list(range(robot.n))
+    joint = arm[0]
+    q0 = robot.rest.double().numpy().copy()
+    lo, hi = (float(x) for x in robot.limits[joint])
+    # Start a little inside the limits so the step fits; step towards the larger side.
+    q0[joint] = min(max(q0[joint], lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo))
+    sign = 1.0 if hi - q0[joint] >= q0[joint] - lo else -1.0
+    step = sign * min(abs(step), 0.8 * max(hi - q0[joint], q0[joint] - lo))
+    return q0, joint, step
+
+
+CALIBRATION_STEP = 0.02  # rad: small enough to stay below every velocity limit
+
+
+@functools.lru_cache(maxsize=16)
+def _calibrated_alpha(robot: Robot) -> float:
+    core = _ServoCore(robot)
+    q0, joint, step = _probe(robot, CALIBRATION_STEP)
+    core.calibrate(q0, joint, robot.spec.servo.response, step)
+    return core.alpha
+
+
+def step_response(robot: Robot, step: float = 0.5, joint: int | None = None) -> float:
+    """Measured fraction of a commanded ``step`` (rad) closed within one 50 ms control step.
+
+    Starts from rest (after settling under gravity) at the robot's rest pose on ``joint``
+    (default: the first arm joint). Steps larger than ``velocity_limit * 0.05`` are capped by
+    the rate limit, e.g. NAO at 3 rad/s closes at most 0.15 rad per step.
+    """
+    core = _ServoCore(robot)
+    core.alpha = _calibrated_alpha(robot)
+    q0, probe_joint, signed = _probe(robot, step)
+    if joint is not None:
+        probe_joint = joint
+        signed = step
+    return core.measure(q0, probe_joint, signed)
+
+
+class RobotSim:
+    """N independent copies of a robot, stepped together at the 50 ms control step.
+
+    Args:
+        robot: the loaded robot.
+        batch: number of robots N.
+        mode: ``"servo"`` (MuJoCo position servos, lag and rate limit) or ``"kinematic"``.
+        seed: seed of the reset-noise generator.
+    """
+
+    dt: float = CONTROL_DT
+
+    def __init__(self, robot: Robot, batch: int = 1, mode: str = "servo", seed: int | None = None):
+        if mode not in MODES:
+            raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
+        if batch < 1:
+            raise ValueError(f"batch must be >= 1, got {batch}")
+        self.robot = robot
+        self.batch = batch
+        self.mode = mode
+        self.generator = torch.Generator()
+        self.generator.manual_seed(seed if seed is not None else torch.seed())
+        self._lo = robot.limits[:, 0]
+        self._hi = robot.limits[:, 1]
+        self._noise_cols = robot.joints_in(*robot.spec.reset_noise.groups)
+        self._q = torch.zeros(batch, robot.n)
+        if mode == "servo":
+            self._core = _ServoCore(robot)
+            self._core.alpha = _calibrated_alpha(robot)
+            self._state = self._core.initial_state(np.zeros((batch, robot.n)))
+            self._setpoint = np.zeros((batch, robot.n))
+        self.reset()
+
+    @property
+    def q(self) -> torch.Tensor:
+        """Joint positions ``[N, n]`` float32 (a copy)."""
+        return self._q.clone()
+
+    @property
+    def physics_state(self) -> np.ndarray | None:
+        """MuJoCo full-physics states ``[N, nstate]`` (servo mode; a copy)."""
+        return self._state.copy() if self.mode == "servo" else None
+
+    def reset_noise(self, count: int) -> torch.Tensor:
+        """``count`` noisy start poses: the authors' reset noise around zero, clamped."""
+        noise = self.robot.spec.reset_noise
+        q = torch.zeros(count, self.robot.n)
+        cols = self._noise_cols
+        if noise.kind != "none" and noise.scale > 0 and cols:
+            if noise.kind == "shared_uniform":
+                u = torch.rand(count, 1, generator=self.generator).expand(count, len(cols))
+            else:
+                u = torch.rand(count, len(cols), generator=self.generator)
+            q[:, cols] = (2.0 * u - 1.0) * noise.scale
+        return self.robot.clamp(q)
+
+    def reset(
+        self, mask: torch.Tensor | None = None, q: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """Reset the robots where ``mask`` is true (all when None); returns ``q [N, n]``.
+
+        The start pose is the authors' reset noise around the zero pose, or ``q`` when given
+        (``[N, n]`` or ``[n]``; clamped), at rest.
+        """
+        rows = torch.arange(self.batch) if mask is None else torch.nonzero(mask.reshape(-1))[:, 0]
+        if len(rows) == 0:
+            return self.q
+        if q is None:
+            start = self.reset_noise(len(rows))
+        else:
+            q = torch.as_tensor(q, dtype=torch.float32)
+            start = self.robot.clamp(q.expand(self.batch, self.robot.n)[rows])
+        self._q[rows] = start
+        if self.mode == "servo":
+            idx = rows.numpy()
+            start64 = start.double().numpy()
+            self._state[idx] = self._core.initial_state(start64)
+            self._setpoint[idx] = start64
+        return self.q
+
+    def step(self, targets: torch.Tensor) -> torch.Tensor:
+        """Command ``targets [N, n]`` (clamped to the limits), advance 50 ms, return ``q``."""
+        targets = torch.as_tensor(targets)
+        if targets.shape != (self.batch, self.robot.n):
+            raise ValueError(
+                f"targets: expected shape ({self.batch}, {self.robot.n}), got {tuple(targets.shape)}"
+            )
+        targets = self.robot.clamp(targets.detach().to(torch.float32).cpu())
+        if self.mode == "kinematic":
+            self._q = targets.clone()
+            return self.q
+        core = self._core
+        control = core.setpoints(self._setpoint, targets.double().numpy())
+        self._setpoint = control[:, -1].copy()
+        self._state = core.advance(self._state, control)
+        self._q = torch.from_numpy(self._state[:, core.qpos_cols].astype(np.float32))
+        return self.q
