@@ -1,0 +1,397 @@
+"""NTU RGB+D ``.skeleton`` files: reader, writer and file-name parsing (SPEC 3.1).
+
+A file is whitespace-separated text. Line 1 holds the frame count; each frame starts with a
+body-count line; each body is one line of 10 values (bodyID, clippedEdges, handLeftConfidence,
+handLeftState, handRightConfidence, handRightState, isRestricted, leanX, leanY, trackingState),
+a joint-count line (25) and 25 joint lines of 12 values (x, y, z, depthX, depthY, colorX, colorY,
+orientationW, X, Y, Z, trackingState).
+
+The reader walks the line structure in Python (a handful of operations per body) and converts all
+joint values of a file with one numpy call, so parsing runs at tens of thousands of frames per
+second. Any malformed file raises :class:`~c3po.errors.InputFileError` naming the file and the
+1-based line. The writer prints floats at repr precision, so ``read(write(x)) == x`` exactly.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+import warnings
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from c3po.errors import InputFileError
+from c3po.skeleton import NUM_JOINTS
+
+BODY_FIELDS: tuple[str, ...] = (
+    "bodyID", "clippedEdges", "handLeftConfidence", "handLeftState", "handRightConfidence",
+    "handRightState", "isRestricted", "leanX", "leanY", "trackingState",
+)  # fmt: skip
+JOINT_FIELDS: tuple[str, ...] = (
+    "x", "y", "z", "depthX", "depthY", "colorX", "colorY",
+    "orientationW", "orientationX", "orientationY", "orientationZ", "trackingState",
+)  # fmt: skip
+SUFFIX = ".skeleton"
+_NAME_RE = re.compile(r"S(\d{3})C(\d{3})P(\d{3})R(\d{3})A(\d{3})")
+
+
+@dataclass
+class Body:
+    """One tracked body in one frame.
+
+    ``body_id`` is Kinect's 64-bit tracking id (an int: float64 would lose its low digits);
+    ``info`` holds the other nine body fields (clippedEdges .. trackingState) and ``joints``
+    the 25 x 12 joint fields, both float64.
+    """
+
+    body_id: int
+    info: np.ndarray  # float64 [9]
+    joints: np.ndarray  # float64 [25, 12]
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Body):
+            return NotImplemented
+        return (
+            self.body_id == other.body_id
+            and np.array_equal(self.info, other.info)
+            and np.array_equal(self.joints, other.joints)
+        )
+
+
+@dataclass
+class SkeletonFile:
+    """A whole recording: ``frames[t]`` lists the bodies of frame ``t`` (possibly none)."""
+
+    frames: list[list[Body]]
+    name: str | None = None
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    @classmethod
+    def from_positions(
+        cls, joints: np.ndarray, body_id: int = 72057594037927936, name: str | None = None
+    ) -> SkeletonFile:
+        """One body per frame from camera-space positions ``[T, 25, 3]`` (metres).
+
+        The other joint fields are zero except trackingState = 2 (tracked) and orientation
+        W = 1; the body fields are zero except trackingState = 2. Useful to turn ``.npy``
+        recordings into ``.skeleton`` files.
+        """
+        joints = np.asarray(joints, dtype=np.float64)
+        if joints.ndim != 3 or joints.shape[1:] != (NUM_JOINTS, 3):
+            raise ValueError(f"joints must be [T, 25, 3], got {joints.shape}")
+        info = np.zeros(len(BODY_FIELDS) - 1)
+        info[-1] = 2.0
+        frames = []
+        for frame in joints:
+            fields = np.zeros((NUM_JOINTS, len(JOINT_FIELDS)))
+            fields[:, :3] = frame
+            fields[:, 7] = 1.0
+            fields[:, 11] = 2.0
+            frames.append([Body(body_id, info.copy(), fields)])
+        return cls(frames, name)
+
+    def body_counts(self) -> np.ndarray:
+        """Number of bodies per frame, int64 ``[T]``."""
+        return np.fromiter((len(f) for f in self.frames), dtype=np.int64, count=len(self.frames))
+
+
+@dataclass(frozen=True)
+class SceneName:
+    """The fields of an NTU file name ``SsssCcccPpppRrrrAaaa`` (all 1-based numbers)."""
+
+    setup: int
+    camera: int
+    performer: int
+    replication: int
+    action: int
+
+    @property
+    def stem(self) -> str:
+        """The canonical file stem, e.g. ``S001C002P003R001A022``."""
+        return (
+            f"S{self.setup:03d}C{self.camera:03d}P{self.performer:03d}"
+            f"R{self.replication:03d}A{self.action:03d}"
+        )
+
+
+def parse_name(path: str | os.PathLike) -> SceneName:
+    """Parse the ``SsssCcccPpppRrrrAaaa`` stem of ``path`` (any folder, optional suffix)."""
+    base = Path(path).name
+    if base.endswith(SUFFIX):
+        base = base[: -len(SUFFIX)]
+    match = _NAME_RE.fullmatch(base)
+    if match is None:
+        raise InputFileError(path, "file name is not of the NTU form SsssCcccPpppRrrrAaaa")
+    return SceneName(*(int(g) for g in match.groups()))
+
+
+def scene_stem(path: str | os.PathLike) -> str:
+    """Basename of ``path`` without the ``.skeleton`` suffix (used to match exclusion lists)."""
+    base = Path(str(path).strip()).name
+    return base[: -len(SUFFIX)] if base.endswith(SUFFIX) else base
+
+
+# --------------------------------------------------------------------------------------------
+# Reader
+
+
+def read_skeleton(path: str | os.PathLike) -> SkeletonFile:
+    """Read an NTU ``.skeleton`` file; malformed content raises InputFileError(file, line)."""
+    try:
+        text = Path(path).read_text(encoding="ascii")
+    except FileNotFoundError:
+        raise InputFileError(path, "no such file") from None
+    except UnicodeDecodeError as exc:
+        raise InputFileError(
+            path, f"not a text file (non-ASCII byte at offset {exc.start})"
+        ) from None
+    except OSError as exc:
+        raise InputFileError(path, f"cannot read: {exc.strerror}") from None
+    return parse_skeleton(text, path)
+
+
+def parse_skeleton(text: str, path: str | os.PathLike = "<string>") -> SkeletonFile:
+    """Parse the text of a ``.skeleton`` file; ``path`` is only used in error messages."""
+    lines = text.splitlines()
+    n_lines = len(lines)
+    # Token counts per line. Files written with single spaces (NTU's own and ours) are counted
+    # with str.count; anything else (tabs, repeated or edge spaces) falls back to str.split.
+    if (
+        "  " in text
+        or "\t" in text
+        or " \n" in text
+        or "\n " in text
+        or " \r" in text
+        or text[:1] == " "
+    ):
+        ntok = [len(line.split()) for line in lines]
+    else:
+        ntok = [line.count(" ") + 1 if line else 0 for line in lines]
+
+    def count(i: int, what: str) -> int:
+        if i >= n_lines:
+            raise InputFileError(path, f"file ends early: expected {what}", line=i + 1)
+        if ntok[i] != 1:
+            raise InputFileError(
+                path, f"expected one integer ({what}), got {ntok[i]} values", line=i + 1
+            )
+        token = lines[i].strip()
+        try:
+            value = int(token)
+        except ValueError:
+            raise InputFileError(
+                path, f"{what} is not an integer: {token[:20]!r}", line=i + 1
+            ) from None
+        if value < 0:
+            raise InputFileError(path, f"{what} is negative: {value}", line=i + 1)
+        return value
+
+    n_info, width = len(BODY_FIELDS), len(JOINT_FIELDS)
+    body_lines: list[int] = []  # line index of each body's info line, in file order
+    per_frame: list[int] = []  # number of bodies of each frame
+    try:
+        n_frames = count(0, "frame count")
+        i = 1
+        for f in range(n_frames):
+            n_bodies = count(i, f"body count of frame {f + 1}")
+            per_frame.append(n_bodies)
+            i += 1
+            for _ in range(n_bodies):
+                if i >= n_lines:
+                    raise InputFileError(
+                        path, f"file ends early: expected a body line of frame {f + 1}", line=i + 1
+                    )
+                if ntok[i] != n_info:
+                    raise InputFileError(
+                        path, f"body line has {ntok[i]} values, expected {n_info}", line=i + 1
+                    )
+                body_lines.append(i)
+                n_joints = count(i + 1, "joint count")
+                if n_joints != NUM_JOINTS:
+                    raise InputFileError(
+                        path, f"joint count is {n_joints}, expected {NUM_JOINTS}", line=i + 2
+                    )
+                if i + 2 + NUM_JOINTS > n_lines:
+                    raise InputFileError(
+                        path, "file ends early: expected a joint line", line=n_lines + 1
+                    )
+                i += 2 + NUM_JOINTS
+        for j in range(i, n_lines):
+            if ntok[j]:
+                raise InputFileError(
+                    path, f"unexpected content after the last of {n_frames} frames", line=j + 1
+                )
+    except InputFileError:
+        # A joint line with the wrong number of values is the likelier root cause of a
+        # structural error further down: report the first one seen so far.
+        _check_joint_lines(path, ntok, body_lines, width)
+        raise
+    _check_joint_lines(path, ntok, body_lines, width)
+
+    n_body = len(body_lines)
+    joint_text = "\n".join(["\n".join(lines[b + 2 : b + 2 + NUM_JOINTS]) for b in body_lines])
+    joint_rows = lambda: [b + 2 + k for b in body_lines for k in range(NUM_JOINTS)]  # noqa: E731
+    joints = _to_float(
+        path, joint_text, lines, joint_rows, per_row=width, expected=n_body * NUM_JOINTS * width
+    )
+    joints = joints.reshape(n_body, NUM_JOINTS, width)
+    ids = []
+    info_rows = []
+    for b in body_lines:
+        token, rest = lines[b].split(None, 1)
+        try:
+            ids.append(int(token))
+        except ValueError:
+            raise InputFileError(
+                path, f"bodyID is not an integer: {token[:30]!r}", line=b + 1
+            ) from None
+        info_rows.append(rest)
+    info = _to_float(
+        path,
+        "\n".join(info_rows),
+        info_rows,
+        lambda: range(n_body),
+        per_row=n_info - 1,
+        expected=n_body * (n_info - 1),
+        line_of=body_lines,
+    )
+    info = info.reshape(n_body, n_info - 1)
+
+    frames: list[list[Body]] = []
+    b = 0
+    for n_bodies in per_frame:
+        frames.append([Body(ids[b + k], info[b + k], joints[b + k]) for k in range(n_bodies)])
+        b += n_bodies
+    return SkeletonFile(frames, name=scene_stem(path) if path != "<string>" else None)
+
+
+def _check_joint_lines(
+    path: str | os.PathLike, ntok: list[int], body_lines: list[int], width: int
+) -> None:
+    """Raise for the first joint line (of the bodies in ``body_lines``) without ``width`` values."""
+    if not body_lines:
+        return
+    idx = (np.asarray(body_lines)[:, None] + 2 + np.arange(NUM_JOINTS)).reshape(-1)
+    idx = idx[idx < len(ntok)]
+    counts = np.asarray(ntok)[idx]
+    bad = np.flatnonzero(counts != width)
+    if bad.size:
+        k = int(idx[bad[0]])
+        raise InputFileError(path, f"joint line has {ntok[k]} values, expected {width}", line=k + 1)
+
+
+def _parse_floats(text: str) -> np.ndarray | None:
+    """Whitespace-separated floats of ``text``, or None if some token is not a number."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            return np.fromstring(text, dtype=np.float64, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+
+
+def _to_float(
+    path: str | os.PathLike,
+    text: str,
+    lines: list[str],
+    rows: Callable[[], Iterable[int]],
+    per_row: int,
+    expected: int,
+    line_of: list[int] | None = None,
+) -> np.ndarray:
+    """The numbers of ``text`` (the rows ``lines[r]`` for ``r in rows()``) as flat float64.
+
+    One bulk conversion; only when it fails, or yields a non-finite value, are the rows scanned
+    to name the bad line (``line_of[r]`` maps a row to its 0-based file line when ``lines`` is
+    not the file itself).
+    """
+    values = _parse_floats(text) if text else np.zeros(0)
+    if values is not None and values.size == expected and np.isfinite(values).all():
+        return values
+    for r in rows():
+        line = (line_of[r] if line_of is not None else r) + 1
+        row = _parse_floats(lines[r])
+        if row is None or row.size != per_row:
+            tokens = lines[r].split()
+            bad = next((t for t in tokens if _parse_floats(t) is None), lines[r].strip())
+            raise InputFileError(path, f"not a number: {bad[:30]!r}", line=line)
+        if not np.isfinite(row).all():
+            bad = lines[r].split()[int(np.flatnonzero(~np.isfinite(row))[0])]
+            raise InputFileError(path, f"non-finite value {bad!r}", line=line)
+    raise AssertionError("a bad value was detected but not located")
+
+
+# --------------------------------------------------------------------------------------------
+# Writer
+
+
+def format_skeleton(sk: SkeletonFile) -> str:
+    """The text of ``sk`` in NTU layout; floats at repr precision (integral ones without '.0')."""
+    out = [str(len(sk.frames))]
+    for frame in sk.frames:
+        out.append(str(len(frame)))
+        for body in frame:
+            info = np.asarray(body.info, dtype=np.float64).reshape(-1)
+            joints = np.asarray(body.joints, dtype=np.float64)
+            if info.shape != (len(BODY_FIELDS) - 1,) or joints.shape != (
+                NUM_JOINTS,
+                len(JOINT_FIELDS),
+            ):
+                raise ValueError(
+                    f"body {body.body_id}: info must be [9] and joints [25, 12], "
+                    f"got {info.shape} and {joints.shape}"
+                )
+            if not (np.isfinite(info).all() and np.isfinite(joints).all()):
+                raise ValueError(f"body {body.body_id}: cannot write non-finite values")
+            out.append(f"{int(body.body_id)} " + " ".join(_fmt(info.tolist())))
+            out.append(str(NUM_JOINTS))
+            tokens = _fmt(joints.reshape(-1).tolist())
+            w = len(JOINT_FIELDS)
+            out.extend(" ".join(tokens[r * w : (r + 1) * w]) for r in range(NUM_JOINTS))
+    out.append("")
+    return "\n".join(out)
+
+
+def write_skeleton(path: str | os.PathLike, sk: SkeletonFile) -> None:
+    """Write ``sk`` to ``path`` atomically (temp file + rename); re-reads identically."""
+    atomic_write_text(Path(path), format_skeleton(sk))
+
+
+def _fmt(values: list[float]) -> list[str]:
+    return [r[:-2] if r.endswith(".0") else r for r in map(repr, values)]
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temp file in the same folder and ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def body_positions(
+    sk: SkeletonFile, frames: np.ndarray, slot: np.ndarray | None = None
+) -> np.ndarray:
+    """Camera-space joint positions float64 ``[len(frames), 25, 3]`` of one body per frame.
+
+    ``slot[k]`` is the index of the body to take in frame ``frames[k]`` (default 0).
+    """
+    frames = np.asarray(frames, dtype=np.int64)
+    if slot is None:
+        slot = np.zeros(len(frames), dtype=np.int64)
+    if len(frames) == 0:
+        return np.zeros((0, NUM_JOINTS, 3))
+    return np.stack(
+        [sk.frames[f][s].joints[:, :3] for f, s in zip(frames.tolist(), slot.tolist(), strict=True)]
+    )

@@ -1,0 +1,144 @@
+"""3-D stick-figure plots of skeleton recordings (``c3po data show``), matplotlib Agg.
+
+The performer's left side is drawn in blue, the right in red and the spine/legs' centre line in
+grey, so a mirrored skeleton is visible at a glance. Camera-space recordings are drawn with the
+sensor's view axes (X across, Z depth, Y up); ``aligned=True`` draws the torso frame instead
+(x forward, y left, z up).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from c3po.errors import C3POError, InputFileError
+from c3po.skeleton import BONES, JOINT_NAMES
+
+_LEFT, _RIGHT, _MID = "#1f77b4", "#d62728", "#555555"
+
+
+def _side(joint: int) -> str:
+    name = JOINT_NAMES[joint]
+    return _LEFT if name.endswith("Left") else _RIGHT if name.endswith("Right") else _MID
+
+
+def load_recording(path: str | os.PathLike) -> list[list[np.ndarray]]:
+    """Per frame, the camera-space joints ``[25, 3]`` of each body of a ``.skeleton`` or ``.npy``."""
+    path = Path(path)
+    if path.suffix == ".npy":
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as exc:
+            raise InputFileError(path, f"not a .npy array: {exc}") from None
+        if arr.ndim != 3 or arr.shape[1:] != (25, 3):
+            raise InputFileError(path, f"expected a [T, 25, 3] array, got shape {arr.shape}")
+        return [[frame] for frame in np.asarray(arr, dtype=np.float64)]
+    from c3po.ntu import read_skeleton
+
+    sk = read_skeleton(path)
+    return [[body.joints[:, :3] for body in frame] for frame in sk.frames]
+
+
+def _view(joints: np.ndarray, aligned: bool) -> np.ndarray:
+    """Plot coordinates (horizontal a, depth b, up c) of ``[..., 25, 3]`` joints.
+
+    Both views look at the performer from the sensor's side: the performer's left appears on
+    the viewer's right, as in a photograph taken by the sensor.
+    """
+    if aligned:
+        from c3po.align import align
+
+        a = align(joints)
+        return np.stack((a[..., 1], -a[..., 0], a[..., 2]), axis=-1)
+    return np.stack((-joints[..., 0], joints[..., 2], joints[..., 1]), axis=-1)
+
+
+def render(
+    path: str | os.PathLike,
+    out: str | os.PathLike,
+    frame: int | None = None,
+    aligned: bool = False,
+    stride: int = 2,
+    max_frames: int = 150,
+    size: int = 4,
+) -> int:
+    """Draw the recording at ``path`` to ``out`` (.png: one frame; .gif: an animation).
+
+    ``frame`` (0-based) picks the PNG frame (default: the middle); a GIF takes every
+    ``stride``-th frame, at most ``max_frames``. Returns the number of frames drawn.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    if out.suffix.lower() not in (".png", ".gif"):
+        raise C3POError(f"--out: {out.name} must end in .png or .gif")
+    frames = load_recording(path)
+    if not any(frames):
+        raise InputFileError(path, "no frame holds a body: nothing to draw")
+    if out.suffix.lower() == ".png":
+        if frame is None:
+            with_body = [t for t, f in enumerate(frames) if f]
+            frame = with_body[len(with_body) // 2]
+        if not 0 <= frame < len(frames):
+            raise C3POError(f"--frame: {frame} is outside 0..{len(frames) - 1}")
+        picked = [frame]
+    else:
+        picked = list(range(0, len(frames), max(stride, 1)))[:max_frames]
+
+    points = np.concatenate([np.stack(frames[t]) for t in picked if frames[t]])
+    view = _view(points, aligned)
+    lo, hi = view.reshape(-1, 3).min(0), view.reshape(-1, 3).max(0)
+    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.5) * 1.05
+
+    fig = plt.figure(figsize=(size, size), dpi=100)
+    ax = fig.add_subplot(projection="3d")
+    images = []
+    for t in picked:
+        ax.cla()
+        for body in frames[t]:
+            v = _view(body, aligned)
+            for parent, child in BONES:
+                seg = v[[parent, child]]
+                ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=_side(child), lw=2)
+            ax.scatter(v[:, 0], v[:, 1], v[:, 2], s=6, color="k")
+        for axis, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+            axis(c - half, c + half)
+        if aligned:
+            ax.set_xlabel("y (torso)"), ax.set_ylabel("-x (torso)"), ax.set_zlabel("z (up)")
+        else:
+            ax.set_xlabel("-X (camera)"), ax.set_ylabel("Z (depth)"), ax.set_zlabel("Y (up)")
+        ax.set_title(f"{Path(path).name}  frame {t + 1}/{len(frames)}", fontsize=8)
+        ax.view_init(elev=15, azim=-75)
+        fig.canvas.draw()
+        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    plt.close(fig)
+    _save_images(out, images)
+    return len(images)
+
+
+def _save_images(out: Path, images: list[np.ndarray]) -> None:
+    """Write a PNG (one image) or a GIF at 15 fps atomically."""
+    import tempfile
+
+    from PIL import Image
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=out.suffix, dir=out.parent)
+    os.close(fd)
+    try:
+        pil = [Image.fromarray(im) for im in images]
+        if out.suffix.lower() == ".png":
+            pil[0].save(tmp, format="PNG")
+        else:
+            pil[0].save(
+                tmp, format="GIF", save_all=True, append_images=pil[1:], duration=67, loop=0
+            )
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
