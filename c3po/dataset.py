@@ -133,6 +133,7 @@ class _Scene:
     frames: np.ndarray
     joints: np.ndarray  # camera space, float64 [T, 25, 3]
     clean: np.ndarray | None
+    noise_cm: float
 
 
 def prepare(
@@ -214,7 +215,7 @@ def prepare(
         if not result.kept:
             reject(stem, result.reason, result.detail)
             continue
-        kept.append(_Scene(stem, cls, result.frames, result.joints, clean))
+        kept.append(_Scene(stem, cls, result.frames, result.joints, clean, result.noise_cm))
 
     split = split_scenes([s.stem for s in kept], [s.cls for s in kept], seed, test_fraction)
     test_set = set(split.test)
@@ -248,6 +249,7 @@ def prepare(
         "clean": has_clean,
         "table": {k: v for k, v in report.to_json().items() if k in ("classes", "rejected")},
         "rejections": [list(r) for r in report.rejections],
+        "noise_cm": {s.stem: round(s.noise_cm, 3) for s in kept},
     }
     arrays["scenes"] = np.array([s.stem for s in kept], dtype=f"<U{_width(kept)}")
     arrays["classes"] = np.array(CLASSES)

@@ -14,10 +14,13 @@ Noise score (centimetres). For the kept body, per frame ``t``:
   that shakes.
 
 The score is ``100 * mean_t (bone[t] + jump[t])``: the typical per-frame inconsistency of the
-skeleton in cm. A clean Kinect v2 recording of the paper's (mostly upper-body) actions scores about
-0.5-1.5 cm (sensor jitter of a few mm per joint plus slow motion); tracking failures where the
-skeleton jitters or collapses score several cm. :data:`NOISE_THRESHOLD_CM` (3 cm) sits between the
-two; raise it for fast whole-body actions.
+skeleton in cm, independent of the recording's length and of which action is performed. On the
+embedded synthetic set, normal recordings (sensor jitter, inferred joints, occasional limb swaps
+and jumps) score about 2-5 cm and "severe jitter" recordings 15-45 cm;
+:data:`NOISE_THRESHOLD_CM` (8 cm) sits between the two. It means "the bones stretch, or the whole
+body shakes, by more than 8 cm per frame on average", which no real performer does. For real NTU
+data look at the scores (``meta["noise_cm"]`` of the prepared file, ``*.rejected.txt``) and move
+the threshold with ``--noise-threshold`` if your exclusion lists disagree with it.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ REASONS: tuple[str, ...] = (
     "too_short", "noisy",
 )  # fmt: skip
 
-NOISE_THRESHOLD_CM = 3.0
+NOISE_THRESHOLD_CM = 8.0
 MIN_FRAMES = 15  # half a second at 30 fps
 TEST_FRACTION = 0.1
 # Main-actor heuristic: a body whose (median per-frame) height / width ratio is below this is not a
