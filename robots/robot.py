@@ -37,7 +37,15 @@ def list_robots() -> list[str]:
 
 
 def resolve_robot_yaml(name_or_path: str | Path) -> Path:
-    """The ``robot.yaml`` of a packaged robot name, a folder, or the file itself."""
+    """The ``robot.yaml`` of a packaged robot name, a folder, or the file itself.
+
+    A bare name (no ``/``) given as a string means the packaged robot when one exists; write
+    ``./name`` for a folder of the same name in the current directory.
+    """
+    text = str(name_or_path)
+    packaged = PACKAGE_DIR / text / "robot.yaml"
+    if isinstance(name_or_path, str) and "/" not in text and packaged.is_file():
+        return packaged  # a bare name is a packaged robot, even if a folder of that name exists
     path = Path(name_or_path).expanduser()
     if path.is_dir():
         if not (path / "robot.yaml").is_file():
@@ -45,9 +53,6 @@ def resolve_robot_yaml(name_or_path: str | Path) -> Path:
         return path / "robot.yaml"
     if path.is_file():
         return path
-    packaged = PACKAGE_DIR / str(name_or_path) / "robot.yaml"
-    if "/" not in str(name_or_path) and packaged.is_file():
-        return packaged
     available = ", ".join(list_robots()) or "none"
     raise C3POError(
         f"unknown robot {str(name_or_path)!r} (available: {available}; or give a robot folder)"
@@ -177,25 +182,49 @@ class Robot:
 
     # ----------------------------------------------------------------------------- MuJoCo
     @functools.cached_property
-    def _joint_inertia(self) -> np.ndarray:
-        """Diagonal of the joint-space inertia (plus armature) at qpos0, per command joint."""
+    def _raw_inertia(self) -> np.ndarray:
+        """Diagonal of the MJCF's joint-space inertia (with its armature) at qpos0."""
         model = self._raw_model
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
         full = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, full)
-        return np.maximum(np.array([full[d, d] for d in self.dof_index]), 1e-6)
+        return np.array([full[d, d] for d in self.dof_index])
+
+    @functools.cached_property
+    def _armature(self) -> np.ndarray:
+        """Armature (reflected rotor inertia) of each command joint in the servo model.
+
+        Geared servos have a large reflected inertia; without it a light joint (a forearm
+        rolling about its own axis) is dragged by the inertial coupling of the heavy joints and
+        overshoots the rate limit. Each joint gets at least ``servo.armature`` (default: half
+        the largest link inertia of the command joints).
+        """
+        own = np.array([self._raw_model.dof_armature[d] for d in self.dof_index])
+        floor = self.spec.servo.armature
+        if floor is None:
+            floor = 0.5 * float(np.max(self._raw_inertia - own))
+        return np.maximum(own, floor)
+
+    @functools.cached_property
+    def _joint_inertia(self) -> np.ndarray:
+        """Diagonal joint inertia of the servo model (links plus armature) at qpos0."""
+        own = np.array([self._raw_model.dof_armature[d] for d in self.dof_index])
+        return np.maximum(self._raw_inertia - own + self._armature, 1e-9)
 
     def mj_spec(self) -> mujoco.MjSpec:
         """A fresh ``MjSpec`` of the model with one position actuator per command joint.
 
         Actuators present in the MJCF are replaced. Stiffness ``kp = I w^2`` and damping
         ``kv = 2 I w`` (critical) use each joint's inertia ``I`` and ``w = servo.bandwidth``.
-        The physics timestep is ``servo.timestep`` with the implicit-fast integrator.
+        The physics timestep is ``servo.timestep`` with the implicit-fast integrator; contacts
+        are disabled unless ``servo.contacts`` is true.
         """
         mjspec = mujoco.MjSpec.from_file(str(self.spec.model))
         for act in list(mjspec.actuators):
             mjspec.delete(act)
+        for name, armature in zip(self.joint_names, self._armature, strict=True):
+            mjspec.joint(name).armature = float(armature)
         w = self.spec.servo.bandwidth
         for name, inertia in zip(self.joint_names, self._joint_inertia, strict=True):
             act = mjspec.add_actuator()
@@ -210,6 +239,8 @@ class Robot:
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
         mjspec.option.timestep = self.spec.servo.timestep
         mjspec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        if not self.spec.servo.contacts:
+            mjspec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         return mjspec
 
     @functools.cached_property
@@ -224,7 +255,9 @@ class Robot:
         """A dm_control ``Physics`` of the actuated model (gravity on, fixed base)."""
         from dm_control.mujoco import Physics
 
-        return Physics.from_model(self.mj_spec().compile())
+        mjspec = self.mj_spec()
+        mjspec.compile()
+        return Physics.from_xml_string(mjspec.to_xml())
 
     # -------------------------------------------------------------------- simulation, data
     def simulator(self, batch: int = 1, mode: str = "servo", seed: int | None = None) -> RobotSim:

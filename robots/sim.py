@@ -100,10 +100,10 @@ class _ServoCore:
         self.alpha = 0.5 * (lo + hi)
 
 
-def _probe(robot: Robot, step: float) -> tuple[np.ndarray, int, float]:
+def _probe(robot: Robot, step: float, joint: int | None = None) -> tuple[np.ndarray, int, float]:
     """A start pose, a joint and a signed step that stays inside the limits, for measurements."""
-    arm = robot.joints_in("arm") or list(range(robot.n))
-    joint = arm[0]
+    if joint is None:
+        joint = (robot.joints_in("arm") or list(range(robot.n)))[0]
     q0 = robot.rest.double().numpy().copy()
     lo, hi = (float(x) for x in robot.limits[joint])
     # Start a little inside the limits so the step fits; step towards the larger side.
@@ -127,16 +127,14 @@ def _calibrated_alpha(robot: Robot) -> float:
 def step_response(robot: Robot, step: float = 0.5, joint: int | None = None) -> float:
     """Measured fraction of a commanded ``step`` (rad) closed within one 50 ms control step.
 
-    Starts from rest (after settling under gravity) at the robot's rest pose on ``joint``
-    (default: the first arm joint). Steps larger than ``velocity_limit * 0.05`` are capped by
+    Starts from rest (after settling under gravity) at the robot's rest pose, with ``joint``
+    (default: the first arm joint) moved at least 10 % inside its range, stepping towards the
+    wider side (the step is shortened to fit the range). Steps larger than ``velocity_limit * 0.05`` are capped by
     the rate limit, e.g. NAO at 3 rad/s closes at most 0.15 rad per step.
     """
     core = _ServoCore(robot)
     core.alpha = _calibrated_alpha(robot)
-    q0, probe_joint, signed = _probe(robot, step)
-    if joint is not None:
-        probe_joint = joint
-        signed = step
+    q0, probe_joint, signed = _probe(robot, step, joint)
     return core.measure(q0, probe_joint, signed)
 
 

@@ -40,13 +40,16 @@ class ServoSpec:
     ``response`` is the fraction of a small commanded error closed within one 50 ms control
     step (the authors' simulator: about two thirds); ``bandwidth`` (rad/s) is the natural
     frequency of the MuJoCo position loop that tracks the rate-limited set-point; ``timestep``
-    is the physics substep.
+    is the physics substep; ``contacts`` enables self-collisions in the servo model;
+    ``armature`` is the minimum reflected rotor inertia of every command joint.
     """
 
     velocity_limit: float = 3.0
     response: float = 2.0 / 3.0
     bandwidth: float = 120.0
-    timestep: float = 0.0025
+    timestep: float = 0.005
+    contacts: bool = False  # self-collisions block the servo when true (slower)
+    armature: float | None = None  # kg m^2 floor per joint; None: half the largest link inertia
 
 
 @dataclass(frozen=True)
@@ -205,8 +208,23 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
     keypoints = {k: _string(path, f"keypoints.{k}", keypoints[k]) for k in KEYPOINT_NAMES}
 
     servo_raw = _mapping(path, "servo", data.get("servo") or {})
-    _no_unknown(path, "servo", servo_raw, {"velocity_limit", "response", "bandwidth", "timestep"})
-    servo_kw = {k: _number(path, f"servo.{k}", v, positive=True) for k, v in servo_raw.items()}
+    _no_unknown(
+        path,
+        "servo",
+        servo_raw,
+        {"velocity_limit", "response", "bandwidth", "timestep", "contacts", "armature"},
+    )
+    servo_kw: dict[str, Any] = {
+        k: _number(path, f"servo.{k}", v, positive=True)
+        for k, v in servo_raw.items()
+        if k != "contacts"
+    }
+    if "contacts" in servo_raw:
+        if not isinstance(servo_raw["contacts"], bool):
+            raise InputFileError(
+                path, f"servo.contacts: expected true or false, got {servo_raw['contacts']!r}"
+            )
+        servo_kw["contacts"] = servo_raw["contacts"]
     servo = ServoSpec(**servo_kw)
     if not servo.response < 1.0:
         raise InputFileError(path, f"servo.response: must be in (0, 1), got {servo.response}")
