@@ -39,7 +39,7 @@ def test_interior_empty_frame_is_a_gap():
 
 def test_second_body_rejects_the_file():
     frames = bodies(motion(30))
-    frames[5] = frames[5] + bodies(motion(1, seed=9), body_id=7)
+    frames[5] = frames[5] + bodies(motion(1, seed=9), body_id=7)[0]
     res = refine(_file(frames))
     assert res.reason == "multi_body" and "frame 6" in res.detail
     assert not res.kept and len(res.frames) == 0

@@ -1,0 +1,126 @@
+"""`c3po data synth | prepare | show` end to end on a small synthetic set."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from c3po.cli import main
+from c3po.dataset import load_prepared
+from c3po.ntu import read_skeleton
+from c3po.skeleton import CLASSES
+
+SCENES = 8  # per class: 48 files
+
+
+@pytest.fixture(scope="module")
+def synth(tmp_path_factory):
+    out = tmp_path_factory.mktemp("synth")
+    assert (
+        main(["data", "synth", "--out", str(out), "--scenes-per-class", str(SCENES), "--seed", "0"])
+        == 0
+    )
+    return out
+
+
+def _last_json(capsys) -> dict:
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_synth_then_prepare_json(synth, tmp_path, capsys):
+    capsys.readouterr()
+    out = tmp_path / "DATA.npz"
+    assert main(["data", "prepare", "--raw", str(synth), "--out", str(out), "--json"]) == 0
+    report = _last_json(capsys)
+    assert set(report["classes"]) == set(CLASSES)
+    for row in report["classes"].values():
+        assert set(row) >= {"total", "kept", "train", "test", "train_frames", "test_frames"}
+        assert row["total"] == SCENES and row["kept"] == row["train"] + row["test"]
+    total = sum(r["total"] for r in report["classes"].values())
+    rejected = sum(report["rejected"].values())
+    assert 0.25 <= rejected / total <= 0.50
+    assert rejected == total - sum(r["kept"] for r in report["classes"].values())
+    # every kept frame comes from a frame of its file holding exactly one body
+    data = load_prepared(out)
+    for split in (data.train, data.test):
+        for scene in np.unique(split.scene):
+            sk = read_skeleton(synth / f"{data.scenes[scene]}.skeleton")
+            counts = sk.body_counts()[split.frame[split.scene == scene]]
+            assert (counts == 1).all()
+    meta_reasons = {reason for _, reason, _ in data.meta["rejections"]}
+    assert meta_reasons <= set(report["rejected"])
+
+
+def test_same_seed_byte_identical_across_folders(synth, tmp_path):
+    other = tmp_path / "again"
+    assert (
+        main(
+            ["data", "synth", "--out", str(other), "--scenes-per-class", str(SCENES), "--seed", "0"]
+        )
+        == 0
+    )
+    assert main(["data", "prepare", "--raw", str(synth), "--out", str(tmp_path / "a.npz")]) == 0
+    assert main(["data", "prepare", "--raw", str(other), "--out", str(tmp_path / "b.npz")]) == 0
+    assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
+
+
+def test_malformed_file_is_skipped_unless_strict(synth, tmp_path, capsys):
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    for path in sorted(synth.glob("*.skeleton"))[:12]:
+        (raw / path.name).write_bytes(path.read_bytes())
+    victim = sorted(raw.glob("*.skeleton"))[0]
+    victim.write_text("".join(victim.read_text().splitlines(keepends=True)[:40]))  # truncated
+    capsys.readouterr()
+    assert (
+        main(["data", "prepare", "--raw", str(raw), "--out", str(tmp_path / "d.npz"), "--json"])
+        == 0
+    )
+    captured = capsys.readouterr()
+    assert json.loads(captured.out.strip().splitlines()[-1])["rejected"]["malformed"] == 1
+    assert "malformed" in captured.err
+    status = main(
+        ["data", "prepare", "--raw", str(raw), "--out", str(tmp_path / "e.npz"), "--strict"]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and victim.name in err[0] and "ends early" in err[0]
+
+
+def test_prepare_bad_arguments(tmp_path, capsys):
+    assert (
+        main(["data", "prepare", "--raw", str(tmp_path / "none"), "--out", str(tmp_path / "d.npz")])
+        == 2
+    )
+    assert "--raw" in capsys.readouterr().err
+    assert main(["data", "prepare", "--raw", str(tmp_path), "--out", str(tmp_path / "d.npz")]) == 2
+    assert "no .skeleton files" in capsys.readouterr().err
+    (tmp_path / "S001C001P001R001A022.skeleton").write_text("0\n")
+    args = ["data", "prepare", "--raw", str(tmp_path), "--out", str(tmp_path / "d.npz")]
+    assert main(args + ["--exclude", str(tmp_path / "missing.txt")]) == 2
+    assert "missing.txt" in capsys.readouterr().err
+
+
+def test_show_png_and_gif(synth, tmp_path):
+    scene = sorted(synth.glob("*.skeleton"))[0]
+    assert main(["data", "show", str(scene), "--out", str(tmp_path / "clip.png")]) == 0
+    with Image.open(tmp_path / "clip.png") as im:
+        assert im.size[0] >= 200
+        pixels = np.asarray(im.convert("RGB"))
+        assert (np.abs(pixels - [31, 119, 180]).sum(-1) < 40).any()  # the left side is drawn
+    args = [
+        "data",
+        "show",
+        str(scene),
+        "--out",
+        str(tmp_path / "clip.gif"),
+        "--stride",
+        "20",
+        "--aligned",
+    ]
+    assert main(args) == 0
+    with Image.open(tmp_path / "clip.gif") as im:
+        assert im.n_frames == len(range(0, len(read_skeleton(scene)), 20))
+    assert main(["data", "show", str(scene), "--out", str(tmp_path / "clip.jpg")]) == 2
