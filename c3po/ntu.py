@@ -157,22 +157,24 @@ def read_skeleton(path: str | os.PathLike) -> SkeletonFile:
 
 
 def parse_skeleton(text: str, path: str | os.PathLike = "<string>") -> SkeletonFile:
-    """Parse the text of a ``.skeleton`` file; ``path`` is only used in error messages."""
+    """Parse the text of a ``.skeleton`` file; ``path`` is only used in error messages.
+
+    Token counts per line are first taken as ``line.count(" ") + 1``, exact for single-space
+    separated files (NTU's own and ours) and several times faster than splitting every line.
+    Any inconsistency, or a tab anywhere, re-parses with exact ``str.split`` counts, so the error
+    reported for a malformed file is always the exact one.
+    """
     lines = text.splitlines()
+    if "\t" not in text:
+        try:
+            return _parse_lines(lines, [line.count(" ") + 1 if line else 0 for line in lines], path)
+        except InputFileError:
+            pass
+    return _parse_lines(lines, [len(line.split()) for line in lines], path)
+
+
+def _parse_lines(lines: list[str], ntok: list[int], path: str | os.PathLike) -> SkeletonFile:
     n_lines = len(lines)
-    # Token counts per line. Files written with single spaces (NTU's own and ours) are counted
-    # with str.count; anything else (tabs, repeated or edge spaces) falls back to str.split.
-    if (
-        "  " in text
-        or "\t" in text
-        or " \n" in text
-        or "\n " in text
-        or " \r" in text
-        or text[:1] == " "
-    ):
-        ntok = [len(line.split()) for line in lines]
-    else:
-        ntok = [line.count(" ") + 1 if line else 0 for line in lines]
 
     def count(i: int, what: str) -> int:
         if i >= n_lines:
