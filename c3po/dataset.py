@@ -528,6 +528,8 @@ def default_dataset(
         generate_dataset(tmp / "raw", scenes_per_class=scenes_per_class, seed=seed, clean=True)
         prepare(tmp / "raw", tmp / "data.npz", seed=seed)
         shutil.rmtree(tmp / "raw")
+        if final.exists() and not data.is_file():  # a damaged cache entry: replace it
+            shutil.rmtree(final, ignore_errors=True)
         try:
             os.rename(tmp, final)
         except OSError:

@@ -54,6 +54,20 @@ def test_synth_then_prepare_json(synth, tmp_path, capsys):
     assert meta_reasons <= set(report["rejected"])
 
 
+def test_main_actor_recovers_second_body_files(synth, tmp_path, capsys):
+    args = ["data", "prepare", "--raw", str(synth), "--out", str(tmp_path / "d.npz"), "--json"]
+    capsys.readouterr()
+    assert main(args) == 0
+    plain = _last_json(capsys)
+    assert main(args + ["--main-actor"]) == 0
+    recovered = _last_json(capsys)
+    assert plain["rejected"]["multi_body"] > 0 and recovered["rejected"]["multi_body"] == 0
+    kept = sum(r["kept"] for r in recovered["classes"].values())
+    assert (
+        kept == sum(r["kept"] for r in plain["classes"].values()) + plain["rejected"]["multi_body"]
+    )
+
+
 def test_same_seed_byte_identical_across_folders(synth, tmp_path):
     other = tmp_path / "again"
     assert (
@@ -124,3 +138,10 @@ def test_show_png_and_gif(synth, tmp_path):
     with Image.open(tmp_path / "clip.gif") as im:
         assert im.n_frames == len(range(0, len(read_skeleton(scene)), 20))
     assert main(["data", "show", str(scene), "--out", str(tmp_path / "clip.jpg")]) == 2
+    np.save(
+        tmp_path / "rec.npy",
+        next(f for f in read_skeleton(scene).frames if f)[0].joints[None, :, :3],
+    )
+    assert main(["data", "show", str(tmp_path / "rec.npy"), "--out", str(tmp_path / "n.png")]) == 0
+    np.save(tmp_path / "bad.npy", np.zeros((4, 24, 3)))
+    assert main(["data", "show", str(tmp_path / "bad.npy"), "--out", str(tmp_path / "b.png")]) == 2
