@@ -3,8 +3,8 @@
 # for `hold` seconds; every class starts from rest. Angles in degrees, Baxter SDK signs
 # (mirror of a left pose: negate s0, e0, w0, w2; keep s1, e1, w1).
 units: deg
-rest: {left_s0: 50, left_s1: 60, left_e0: -43, left_e1: 54, left_w0: 20, left_w1: 30, left_w2: 10,
-       right_s0: -50, right_s1: 60, right_e0: 43, right_e1: 54, right_w0: -20, right_w1: 30, right_w2: -10}
+rest: {left_s0: 50, left_s1: 58, left_e0: -43, left_e1: 54, left_w0: 20, left_w1: 30, left_w2: 10,
+       right_s0: -50, right_s1: 58, right_e0: 43, right_e1: 54, right_w0: -20, right_w1: 30, right_w2: -10}
 classes:
   cheer_up:          # both arms thrown up, three times
     - {q: {left_s0: 5, left_s1: -78, left_e0: 0, left_e1: 5, left_w0: 0, left_w1: 0, left_w2: 0,

@@ -1,9 +1,11 @@
 # Keyframe reference motions for NAO (SPEC 4.4). Each keyframe is a commanded target (joints
 # left out take the rest value), reached by linear interpolation over `move` seconds and held
-# for `hold` seconds; every class starts from rest. Angles in degrees, NAOqi signs.
+# for `hold` seconds; every class starts from rest. Angles in degrees, NAOqi signs. The hand
+# opening is a plain number in [0, 1] written in the same units as the rest, so 14.3 "degrees"
+# is an opening of 0.25.
 units: deg
 rest: {LShoulderPitch: 80, RShoulderPitch: 80, LShoulderRoll: 10, RShoulderRoll: -10,
-       LElbowYaw: -45, RElbowYaw: 45, LElbowRoll: -25, RElbowRoll: 25}
+       LElbowYaw: -45, RElbowYaw: 45, LElbowRoll: -25, RElbowRoll: 25, LHand: 14.3, RHand: 14.3}
 classes:
   cheer_up:          # both arms thrown up, three times
     - {q: {LShoulderPitch: -75, RShoulderPitch: -75, LShoulderRoll: 20, RShoulderRoll: -20, LElbowRoll: -5, RElbowRoll: 5}, move: 0.6, hold: 0.2}
@@ -19,12 +21,12 @@ classes:
     - {q: {RShoulderPitch: -10, RShoulderRoll: -70, RElbowYaw: 90, RElbowRoll: 80}, move: 0.35, hold: 0.0}
     - {q: {RShoulderPitch: -10, RShoulderRoll: -70, RElbowYaw: 90, RElbowRoll: 35}, move: 0.35, hold: 0.2}
   pointing:          # right arm straight forward, then a little to the right
-    - {q: {RShoulderPitch: -5, RShoulderRoll: -5, RElbowYaw: 0, RElbowRoll: 2}, move: 0.8, hold: 1.0}
-    - {q: {RShoulderPitch: -10, RShoulderRoll: -30, RElbowYaw: 0, RElbowRoll: 2}, move: 0.5, hold: 0.8}
+    - {q: {RShoulderPitch: -5, RShoulderRoll: -5, RElbowYaw: 0, RElbowRoll: 3}, move: 0.8, hold: 1.0}
+    - {q: {RShoulderPitch: -10, RShoulderRoll: -30, RElbowYaw: 0, RElbowRoll: 3}, move: 0.5, hold: 0.8}
   wipe_face:         # right hand in front of the face, rubbing up and down / sideways
     - {q: {RShoulderPitch: -35, RShoulderRoll: 15, RElbowYaw: 0, RElbowRoll: 40}, move: 0.8, hold: 0.1}
     - {q: {RShoulderPitch: -20, RShoulderRoll: 5, RElbowYaw: 0, RElbowRoll: 50}, move: 0.4, hold: 0.0}
-    - {q: {RShoulderPitch: -40, RShoulderRoll: 18, RElbowYaw: 0, RElbowRoll: 35}, move: 0.4, hold: 0.0}
+    - {q: {RShoulderPitch: -40, RShoulderRoll: 17, RElbowYaw: 0, RElbowRoll: 35}, move: 0.4, hold: 0.0}
     - {q: {RShoulderPitch: -20, RShoulderRoll: 5, RElbowYaw: 0, RElbowRoll: 50}, move: 0.4, hold: 0.0}
     - {q: {RShoulderPitch: -35, RShoulderRoll: 15, RElbowYaw: 0, RElbowRoll: 40}, move: 0.4, hold: 0.3}
   salute:            # right hand raised to the forehead, held
