@@ -186,7 +186,7 @@ def prepare(
         except InputFileError as exc:
             if strict:
                 raise
-            reject(stem, "bad_name", str(exc))
+            reject(stem, "bad_name", _relative(exc))
             continue
         if action not in CLASS_OF_ACTION:
             reject(stem, "other_action", f"action A{action:03d} is not one of the six classes")
@@ -210,7 +210,7 @@ def prepare(
         except InputFileError as exc:
             if strict:
                 raise
-            reject(stem, "malformed", " ".join(str(exc).split()))
+            reject(stem, "malformed", _relative(exc))
             continue
         if not result.kept:
             reject(stem, result.reason, result.detail)
@@ -265,6 +265,13 @@ def prepare(
     )
     save_npz(out, arrays)
     return report
+
+
+def _relative(exc: InputFileError) -> str:
+    """The error's one-line message with the file named by basename (outputs stay portable)."""
+    text = " ".join(str(exc).split())
+    prefix = str(exc.path)
+    return Path(prefix).name + text[len(prefix) :] if text.startswith(prefix) else text
 
 
 def _progress(items: list[Path], enabled: bool) -> Iterable[Path]:

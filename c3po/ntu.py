@@ -246,7 +246,12 @@ def _parse_lines(lines: list[str], ntok: list[int], path: str | os.PathLike) -> 
     ids = []
     info_rows = []
     for b in body_lines:
-        token, rest = lines[b].split(None, 1)
+        parts = lines[b].split(None, 1)
+        if len(parts) < 2:
+            raise InputFileError(
+                path, f"body line has {len(parts)} values, expected {n_info}", line=b + 1
+            )
+        token, rest = parts
         try:
             ids.append(int(token))
         except ValueError:
