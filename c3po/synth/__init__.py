@@ -31,12 +31,11 @@ from c3po.synth.body import (
     Performer,
     make_performer,
     pose_scene,
-    torso_frame,
 )
 
 __all__ = [
     "BAD_KINDS", "BAD_RATE", "MANIFEST", "Scene", "canonical_motion", "generate_dataset",
-    "generate_scene", "scene_kind", "scene_name", "torso_frame",
+    "format_scene", "generate_scene", "scene_kind", "scene_name",
 ]  # fmt: skip
 
 BAD_KINDS: tuple[str, ...] = ("empty_frames", "second_body", "severe_jitter")
@@ -240,7 +239,8 @@ def generate_dataset(
         "left_handed_one_arm": left_handed,
         "clean": clean,
     }
-    text = json.dumps({"summary": summary, "scenes": manifest}, indent=1, sort_keys=True)
+    recorded = {k: v for k, v in summary.items() if k != "out"}  # the same bytes in any folder
+    text = json.dumps({"summary": recorded, "scenes": manifest}, indent=1, sort_keys=True)
     atomic_write_text(out / MANIFEST, text + "\n")
     return summary
 
@@ -287,8 +287,10 @@ def canonical_motion(cls: str, fps: float = 20.0) -> np.ndarray:
     once with the typical value of every motion parameter and no idle sway, sampled at ``fps``
     (origin SpineMid, x forward, y to the performer's left, z up, metres).
     """
+    from c3po.align import align
+
     _check_class(cls)
     if not fps > 0:
         raise C3POError(f"fps must be positive, got {fps}")
     _, body, _ = pose_scene(make_performer(0), cls, Draw(None), float(fps))
-    return torso_frame(body)
+    return align(body)

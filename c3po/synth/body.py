@@ -307,7 +307,7 @@ def plan_pointing(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> Motio
     two = d.chance(0.3)
 
     def target(az_deg: float, el_deg: float) -> np.ndarray:
-        r = d.uniform(0.94, 0.995, 0.97) * lm.reach
+        r = d.uniform(0.965, 0.995, 0.98) * lm.reach
         return lm.shoulder[lat] + _cartesian(
             np.array(r), np.array(lat * np.radians(az_deg)), np.array(np.radians(el_deg))
         )
@@ -564,18 +564,3 @@ def pose_scene(
     plan = PLANS[cls](t, lm, d, dominant)
     joints, plan = body_motion(perf, cls, t, d, plan)
     return t, joints, plan
-
-
-def torso_frame(joints: np.ndarray) -> np.ndarray:
-    """Express joints ``[..., 25, 3]`` in the SPEC 3.3 torso frame (orthonormalised).
-
-    Origin SpineMid; u = unit(SpineBase - SpineMid), v = unit(ShoulderLeft - ShoulderRight);
-    x = unit(u x v) (forward), y = v (left), z = x x v (up).
-    """
-    mid = joints[..., JOINT["SpineMid"], :]
-    u = unit(joints[..., JOINT["SpineBase"], :] - mid)
-    v = unit(joints[..., JOINT["ShoulderLeft"], :] - joints[..., JOINT["ShoulderRight"], :])
-    x = unit(np.cross(u, v))
-    z = np.cross(x, v)
-    rot = np.stack([x, v, z], axis=-1)  # columns are the torso axes
-    return np.einsum("...ji,...kj->...ki", rot, joints - mid[..., None, :])

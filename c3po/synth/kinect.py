@@ -253,13 +253,14 @@ def noise_body(template: np.ndarray, n: int, rng: np.random.Generator) -> np.nda
     """``[n, 25, 3]`` joints of a spurious body (a piece of furniture or background taken for a
     person): a flattened, stretched and shaky copy of a skeleton somewhere in the room."""
     shape = template - template.mean(axis=0)
-    shape = shape * np.array(
-        [rng.uniform(1.0, 2.0), rng.uniform(0.12, 0.45), rng.uniform(0.3, 1.0)]
-    )
-    tilt = rng.uniform(-0.6, 0.6)
+    shape = shape / np.maximum(np.ptp(shape, axis=0), 1e-3)  # unit extent along X, Y and Z
+    width = rng.uniform(0.5, 1.3)
+    shape = shape * np.array([width, width * rng.uniform(0.15, 0.6), rng.uniform(0.1, 0.5)])
+    tilt = rng.uniform(-0.2, 0.2)
     c, s = np.cos(tilt), np.sin(tilt)
     shape = shape @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
-    center = np.array([rng.uniform(-1.4, 1.4), rng.uniform(-0.9, 0.1), rng.uniform(1.6, 4.5)])
+    depth = rng.uniform(1.6, 4.5)
+    center = depth * np.array([rng.uniform(-0.35, 0.35), rng.uniform(-0.3, 0.15), 1.0])  # in view
     drift = np.cumsum(rng.normal(0.0, 0.01, (n, 1, 3)), axis=0)
     return center + shape[None] + drift + rng.normal(0.0, 0.04, (n, NUM_JOINTS, 3))
 
