@@ -8,6 +8,9 @@ the oracle baseline and by the automatic reference keyframes.
 
 from __future__ import annotations
 
+import contextlib
+import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -24,11 +27,31 @@ _MARGIN = 1e-4  # keeps logit(init) finite for an init exactly on a limit
 @dataclass
 class FitResult:
     """Best joint vectors ``q [B, n]``, their reward ``[B]`` and the reward spread over starts
-    ``[B]`` (standard deviation; near 0 means every start found the same optimum)."""
+    ``[B]`` (standard deviation; near 0 means every start found the same optimum), plus every
+    start's solution ``candidates [B, S, n]`` and reward ``candidate_rewards [B, S]``."""
 
     q: torch.Tensor
     reward: torch.Tensor
     spread: torch.Tensor
+    candidates: torch.Tensor | None = None
+    candidate_rewards: torch.Tensor | None = None
+
+
+_SMALL_BATCH = 16384  # poses per iteration below which one intra-op thread is faster
+
+
+@contextlib.contextmanager
+def _threads_for(poses: int) -> Iterator[None]:
+    """Use one torch thread for small batches: the fit is many tiny ops, and on a shared
+    2-core machine intra-op threads spin against each other (10x slower measured here)."""
+    previous = torch.get_num_threads()
+    if poses < _SMALL_BATCH and previous > 1:
+        torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        if torch.get_num_threads() != previous:
+            torch.set_num_threads(previous)
 
 
 def fit_directions(
@@ -43,12 +66,27 @@ def fit_directions(
 ) -> FitResult:
     """Fit ``q [B, n]`` to target keypoints ``[B, 6, 3]`` (torso frame) by multi-start Adam.
 
+    The learning rate ``lr`` decays along a cosine to 1 % over ``iters`` steps.
     Start 0 is ``init`` (default: the rest pose); the others are uniform inside the limits.
     Head and hand joints do not move the arm keypoints and keep their ``init`` value. With
     ``keep_init_tol > 0`` the solution from start 0 is kept when its reward is within that
     tolerance of the best start (continuity along a sequence).
     """
     target = torch.as_tensor(target_kp, dtype=torch.float32).detach()
+    with _threads_for(target.shape[0] * starts if target.ndim == 3 else 0):
+        return _fit(robot, target, starts, iters, init, seed, lr, keep_init_tol)
+
+
+def _fit(
+    robot: Robot,
+    target: torch.Tensor,
+    starts: int,
+    iters: int,
+    init: torch.Tensor | None,
+    seed: int,
+    lr: float,
+    keep_init_tol: float,
+) -> FitResult:
     if target.ndim != 3 or target.shape[1:] != (6, 3):
         raise ValueError(f"target_kp: expected [B, 6, 3], got {tuple(target.shape)}")
     b, n = target.shape[0], robot.n
@@ -72,7 +110,10 @@ def fit_directions(
         q = lo + (hi - lo) * torch.sigmoid(zz)
         return torch.where(free, q, q0) if (~free).any() else q
 
-    for _ in range(iters):
+    for i in range(iters):
+        # cosine decay: the reward has a cusp at a perfect match, a constant step would orbit it
+        for group in opt.param_groups:
+            group["lr"] = lr * (0.01 + 0.99 * 0.5 * (1.0 + math.cos(math.pi * i / max(iters, 1))))
         opt.zero_grad(set_to_none=True)
         reward = phase2_reward(tgt, robot.keypoints(joints(z)))
         (-reward.sum()).backward()
@@ -86,4 +127,7 @@ def fit_directions(
             best = torch.where(keep, torch.zeros_like(best), best)
         rows = torch.arange(b)
         spread = reward.std(dim=1) if starts > 1 else torch.zeros(b)
-        return FitResult(q=q[rows, best].clone(), reward=reward[rows, best].clone(), spread=spread)
+        return FitResult(
+            q=q[rows, best].clone(), reward=reward[rows, best].clone(), spread=spread,
+            candidates=q, candidate_rewards=reward,
+        )  # fmt: skip

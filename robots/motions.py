@@ -68,6 +68,9 @@ def record_keyframes(
     out[:, 0] = q.numpy()
     for k in range(1, length):
         out[:, k] = sim.step(torch.from_numpy(padded[:, k]).float()).numpy()
+    # MuJoCo joint limits are soft: clip the few 1e-7 rad excursions so recordings obey limits
+    lo, hi = robot.limits.numpy().T
+    out = np.clip(out, lo, hi)
     return {c: out[i, : len(targets[i])].copy() for i, c in enumerate(names)}
 
 
@@ -129,15 +132,18 @@ def auto_keyframes(
     iters: int = 150,
     starts: int = 8,
     seed: int = 0,
+    continuity_tol: float = 0.02,
 ) -> MotionsSpec:
     """Reference keyframes obtained by fitting the robot to a human template of each class.
 
     ``human`` maps class names to arm-keypoint sequences ``[T, 6, 3]`` (or full 25-joint
     skeletons ``[T, 25, 3]``) in the aligned torso frame at ``fps``; by default the canonical
     sequences of ``c3po.synth.canonical_motion``. Each sequence is subsampled to ``via_points``
-    frames, which are fitted with :func:`~c3po.robots.fitting.fit_directions` in order, each
-    warm-started from the previous solution so that the keyframes move continuously. The
-    keyframe timing follows the human sequence.
+    frames, all fitted at once with :func:`~c3po.robots.fitting.fit_directions`; along each
+    sequence the keyframe is the start solution nearest to the previous keyframe among those
+    within ``continuity_tol`` of the best reward (the first keyframe is measured from the rest
+    pose), so that the keyframes move continuously, then polished by a single-start fit from
+    there. The timing follows the human sequence.
     """
     from c3po.robots.fitting import fit_directions
 
@@ -156,21 +162,31 @@ def auto_keyframes(
         c: np.unique(np.linspace(0, len(seqs[c]) - 1, max(2, via_points)).round().astype(int))
         for c in names
     }
-    count = max(len(p) for p in picks.values())
-    # Via-point k of every class is fitted in one batch, warm-started from via-point k-1.
-    solutions = {c: [] for c in names}
-    previous = robot.rest.expand(len(names), robot.n).clone()
-    for k in range(count):
-        idx = [picks[c][min(k, len(picks[c]) - 1)] for c in names]
-        target = torch.as_tensor(np.stack([seqs[c][i] for c, i in zip(names, idx, strict=True)]))
-        fit = fit_directions(
-            robot, target.float(), starts=starts, iters=iters, init=previous, seed=seed + k,
-            keep_init_tol=0.01 if k else 0.0,
-        )  # fmt: skip
-        previous = fit.q
-        for i, c in enumerate(names):
-            if k < len(picks[c]):
-                solutions[c].append(fit.q[i])
+    # Every via-point of every class is fitted in one multi-start batch; then, along each
+    # sequence, the start closest to the previous keyframe is taken among the near-best ones.
+    target = torch.as_tensor(np.concatenate([seqs[c][picks[c]] for c in names])).float()
+    fit = fit_directions(robot, target, starts=starts, iters=iters, seed=seed)
+    solutions: dict[str, list[torch.Tensor]] = {}
+    row = 0
+    for c in names:
+        chosen: list[torch.Tensor] = []
+        previous = robot.rest
+        for _ in picks[c]:
+            cand, rew = fit.candidates[row], fit.candidate_rewards[row]
+            near_best = rew >= rew.max() - continuity_tol
+            distance = (cand - previous).abs().max(dim=-1).values
+            pick = torch.where(near_best, distance, torch.inf).argmin()
+            chosen.append(cand[pick])
+            previous = cand[pick]
+            row += 1
+        solutions[c] = chosen
+    # Polish the chosen solutions from where they are (one start: stays in the same basin).
+    chosen_q = torch.stack([q for c in names for q in solutions[c]])
+    polished = fit_directions(robot, target, starts=1, iters=iters, init=chosen_q, seed=seed).q
+    row = 0
+    for c in names:
+        solutions[c] = list(polished[row : row + len(solutions[c])])
+        row += len(solutions[c])
     classes = {}
     for c in names:
         times = picks[c] / fps
