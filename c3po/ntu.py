@@ -17,9 +17,9 @@ from __future__ import annotations
 import os
 import re
 import tempfile
-import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -237,12 +237,13 @@ def _parse_lines(lines: list[str], ntok: list[int], path: str | os.PathLike) -> 
     _check_joint_lines(path, ntok, body_lines, width)
 
     n_body = len(body_lines)
-    joint_text = "\n".join(["\n".join(lines[b + 2 : b + 2 + NUM_JOINTS]) for b in body_lines])
-    joint_rows = lambda: [b + 2 + k for b in body_lines for k in range(NUM_JOINTS)]  # noqa: E731
+    joint_rows = list(chain.from_iterable(lines[b + 2 : b + 2 + NUM_JOINTS] for b in body_lines))
     joints = _to_float(
-        path, joint_text, lines, joint_rows, per_row=width, expected=n_body * NUM_JOINTS * width
-    )
-    joints = joints.reshape(n_body, NUM_JOINTS, width)
+        path,
+        joint_rows,
+        lambda: [b + 2 + k for b in body_lines for k in range(NUM_JOINTS)],
+        width,
+    ).reshape(n_body, NUM_JOINTS, width)
     ids = []
     info_rows = []
     for b in body_lines:
@@ -259,16 +260,7 @@ def _parse_lines(lines: list[str], ntok: list[int], path: str | os.PathLike) -> 
                 path, f"bodyID is not an integer: {token[:30]!r}", line=b + 1
             ) from None
         info_rows.append(rest)
-    info = _to_float(
-        path,
-        "\n".join(info_rows),
-        info_rows,
-        lambda: range(n_body),
-        per_row=n_info - 1,
-        expected=n_body * (n_info - 1),
-        line_of=body_lines,
-    )
-    info = info.reshape(n_body, n_info - 1)
+    info = _to_float(path, info_rows, lambda: body_lines, n_info - 1)
 
     frames: list[list[Body]] = []
     b = 0
@@ -293,44 +285,42 @@ def _check_joint_lines(
         raise InputFileError(path, f"joint line has {ntok[k]} values, expected {width}", line=k + 1)
 
 
-def _parse_floats(text: str) -> np.ndarray | None:
-    """Whitespace-separated floats of ``text``, or None if some token is not a number."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        try:
-            return np.fromstring(text, dtype=np.float64, sep=" ")
-        except (ValueError, DeprecationWarning):
-            return None
+def _parse_rows(rows: list[str], width: int) -> np.ndarray | None:
+    """float64 ``[len(rows), width]`` of whitespace-separated numbers, or None if not that."""
+    try:
+        values = np.loadtxt(rows, dtype=np.float64, comments=None, ndmin=2)
+    except ValueError:
+        return None
+    return values if values.shape == (len(rows), width) else None
 
 
 def _to_float(
     path: str | os.PathLike,
-    text: str,
-    lines: list[str],
-    rows: Callable[[], Iterable[int]],
-    per_row: int,
-    expected: int,
-    line_of: list[int] | None = None,
+    rows: list[str],
+    line_of: Callable[[], list[int]],
+    width: int,
 ) -> np.ndarray:
-    """The numbers of ``text`` (the rows ``lines[r]`` for ``r in rows()``) as flat float64.
+    """The numbers of ``rows`` as float64 ``[len(rows), width]``, all finite.
 
-    One bulk conversion; only when it fails, or yields a non-finite value, are the rows scanned
-    to name the bad line (``line_of[r]`` maps a row to its 0-based file line when ``lines`` is
-    not the file itself).
+    One bulk conversion (numpy's C text parser); only when it fails, or yields a non-finite
+    value, are the rows scanned one by one to name the bad line (``line_of()[k]`` is the 0-based
+    file line of row ``k``).
     """
-    values = _parse_floats(text) if text else np.zeros(0)
-    if values is not None and values.size == expected and np.isfinite(values).all():
+    if not rows:
+        return np.zeros((0, width))
+    values = _parse_rows(rows, width)
+    if values is not None and np.isfinite(values).all():
         return values
-    for r in rows():
-        line = (line_of[r] if line_of is not None else r) + 1
-        row = _parse_floats(lines[r])
-        if row is None or row.size != per_row:
-            tokens = lines[r].split()
-            bad = next((t for t in tokens if _parse_floats(t) is None), lines[r].strip())
-            raise InputFileError(path, f"not a number: {bad[:30]!r}", line=line)
-        if not np.isfinite(row).all():
-            bad = lines[r].split()[int(np.flatnonzero(~np.isfinite(row))[0])]
-            raise InputFileError(path, f"non-finite value {bad!r}", line=line)
+    lines = line_of()
+    for k, row in enumerate(rows):
+        parsed = _parse_rows([row], width)
+        if parsed is None:
+            bad = next((t for t in row.split() if _parse_rows([t], 1) is None), None)
+            message = f"not a number: {bad[:30]!r}" if bad else f"expected {width} values"
+            raise InputFileError(path, message, line=lines[k] + 1)
+        if not np.isfinite(parsed).all():
+            bad = row.split()[int(np.flatnonzero(~np.isfinite(parsed[0]))[0])]
+            raise InputFileError(path, f"non-finite value {bad!r}", line=lines[k] + 1)
     raise AssertionError("a bad value was detected but not located")
 
 
