@@ -7,9 +7,9 @@ a joint-count line (25) and 25 joint lines of 12 values (x, y, z, depthX, depthY
 orientationW, X, Y, Z, trackingState).
 
 The reader walks the line structure in Python (a handful of operations per body) and converts all
-joint values of a file with one numpy call, so parsing runs at tens of thousands of frames per
-second. Any malformed file raises :class:`~c3po.errors.InputFileError` naming the file and the
-1-based line. The writer prints floats at repr precision, so ``read(write(x)) == x`` exactly.
+joint values of a file with one numpy call (its C text parser), so parsing runs at over ten
+thousand frames per second. Any malformed file raises :class:`~c3po.errors.InputFileError`
+naming the file and the 1-based line. The writer prints floats at repr precision, so ``read(write(x)) == x`` exactly.
 """
 
 from __future__ import annotations
