@@ -88,6 +88,9 @@ def test_degenerate_frame_is_finite():
     pose = np.zeros((2, 25, 3))  # every joint at one point
     assert np.isfinite(align(pose)).all()
     assert np.isfinite(torso_rotation(pose)).all()
+    t = torch.zeros(2, 25, 3, requires_grad=True)
+    align_torch(t).sum().backward()
+    assert torch.isfinite(t.grad).all()
 
 
 def test_torch_twin_matches_and_is_differentiable():

@@ -172,3 +172,17 @@ def test_console_script_prints_no_traceback(tmp_path):
 def test_missing_file_is_input_error(tmp_path):
     with pytest.raises(InputFileError, match="no such file"):
         read_skeleton(tmp_path / "nope.skeleton")
+
+
+def test_writer_refuses_bad_bodies_and_keeps_the_old_file(tmp_path):
+    path = tmp_path / f"{STEM}.skeleton"
+    write_skeleton(path, SkeletonFile(bodies(motion(2))))
+    before = path.read_bytes()
+    broken = bodies(motion(2))
+    broken[1][0].joints[3, 1] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        write_skeleton(path, SkeletonFile(broken))
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temp file left
+    with pytest.raises(ValueError, match=r"\[T, 25, 3\]"):
+        SkeletonFile.from_positions(np.zeros((4, 24, 3)))

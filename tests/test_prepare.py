@@ -51,6 +51,7 @@ def raw(tmp_path_factory):
                 lines[4] = "24"  # line 5: after the empty first frame and the body line
                 path.write_text("\n".join(lines))
     write_scene(folder, "S001C001P001R001A001", bodies(motion(30)))  # drinking water: not ours
+    write_scene(folder, "clip_01", bodies(motion(30)))  # not an NTU name
     (folder / "exclude.txt").write_text(
         "".join(f"/elsewhere/{_stem(GOOD_PER_CLASS + 5, c)}.skeleton\n" for c in CLASSES)
     )
@@ -72,13 +73,14 @@ def test_report_counts_each_reason(raw, tmp_path):
     rejected = out["rejected"]
     assert {k: v for k, v in rejected.items() if v} == {
         "multi_body": 6, "gap": 6, "noisy": 6, "malformed": 6, "excluded": 6, "other_action": 1,
+        "bad_name": 1,
     }  # fmt: skip
-    assert len(report.rejections) == 31
+    assert len(report.rejections) == 32
     reasons = {stem: reason for stem, reason, _ in report.rejections}
     assert reasons[_stem(GOOD_PER_CLASS + 1, "salute")] == "multi_body"
     assert "Cheer up" in report.table() and "56" not in report.table().split("\n")[0]
     listed = (tmp_path / "d.rejected.txt").read_text().splitlines()
-    assert len(listed) == 31 and all("  # " in line for line in listed)
+    assert len(listed) == 32 and all("  # " in line for line in listed)
 
 
 def test_prepared_file_contents(raw, tmp_path):
@@ -110,7 +112,7 @@ def test_prepared_file_contents(raw, tmp_path):
             clean = motion(20 + 3 * p, seed=seed, jitter=0.0)
             np.testing.assert_allclose(split.clean[rows], align(clean), atol=1e-6)
     meta = data.meta
-    assert meta["seed"] == 0 and meta["version"] and meta["source"]["files"] == 67
+    assert meta["seed"] == 0 and meta["version"] and meta["source"]["files"] == 68
     assert meta["table"]["classes"]["cheer_up"]["total"] == GOOD_PER_CLASS + 5
     split_lists = (tmp_path / "d.test.txt").read_text().split()
     assert sorted(split_lists) == sorted(stems[i] for i in np.unique(data.test.scene))
