@@ -1,0 +1,136 @@
+"""``c3po robots``: list, show, render, motion, keyframes; errors exit 2 with one line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+from PIL import Image
+
+from c3po.cli import main
+from c3po.robots import list_robots, load_robot
+from c3po.robots.spec import parse_motions_yaml
+
+
+def _run(capsys: pytest.CaptureFixture, *argv: str) -> tuple[int, str, str]:
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_list(capsys: pytest.CaptureFixture) -> None:
+    status, out, _ = _run(capsys, "robots", "list", "--json")
+    assert status == 0
+    rows = json.loads(out.strip().splitlines()[-1])["robots"]
+    assert [r["name"] for r in rows] == list_robots()
+    nao = next(r for r in rows if r["name"] == "nao")
+    assert nao["joints"] == 14 and "NAO" in nao["title"]
+
+
+def test_show_json(capsys: pytest.CaptureFixture, toy_robot_dir: Path) -> None:
+    status, out, _ = _run(capsys, "robots", "show", str(toy_robot_dir), "--json")
+    assert status == 0
+    data = json.loads(out.strip().splitlines()[-1])
+    robot = load_robot(toy_robot_dir)
+    assert data["joint_names"] == robot.joint_names
+    np.testing.assert_allclose(data["limits"], robot.limits.numpy(), atol=1e-6)
+    assert data["keypoint_names"] == ["LS", "LE", "LW", "RS", "RE", "RW"]
+    assert set(data["keypoints"]) == set(data["keypoint_names"])
+    np.testing.assert_allclose(data["keypoints"]["LW"], [0.22, 0.1, 0.0], atol=1e-9)
+    assert 0.5 < data["step_response_0p5rad"] < 0.75
+    assert "RElbowYaw" in out  # the table before the JSON line
+
+
+def test_render_png_with_pose(
+    capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path
+) -> None:
+    out_a, out_b = tmp_path / "a.png", tmp_path / "b.png"
+    status, _, _ = _run(capsys, "robots", "render", str(toy_robot_dir), "--out", str(out_a),
+                        "--width", "160", "--height", "120")  # fmt: skip
+    assert status == 0
+    status, _, _ = _run(capsys, "robots", "render", str(toy_robot_dir), "--out", str(out_b),
+                        "--q", "RShoulderPitch=-80", "--q", "RElbowRoll=45", "--deg",
+                        "--width", "160", "--height", "120")  # fmt: skip
+    assert status == 0
+    a, b = imageio.imread(out_a), imageio.imread(out_b)
+    assert a.shape == (120, 160, 3) and np.abs(a.astype(int) - b.astype(int)).mean() > 0.5
+    values = ",".join(["0"] * 11)
+    assert _run(capsys, "robots", "render", str(toy_robot_dir), "--out", str(out_a),
+                "--q", values, "--width", "80", "--height", "60")[0] == 0  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--q", "1,2"], "--q: expected 11 comma-separated values for toy"),
+        (["--q", "Elbow=3"], "--q: unknown joint 'Elbow' for toy"),
+        (["--q", "RHand=abc"], "--q: RHand: not a number"),
+    ],
+)
+def test_render_bad_pose(
+    capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path, argv: list, message: str
+) -> None:
+    out = tmp_path / "x.png"
+    status, _, err = _run(capsys, "robots", "render", str(toy_robot_dir), "--out", str(out), *argv)
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_motion_gif(capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "wave.gif"
+    status, stdout, _ = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class",
+                             "hand_waving", "--out", str(out), "--width", "96", "--height", "72")  # fmt: skip
+    assert status == 0
+    frames = imageio.mimread(out)
+    recording = load_robot(toy_robot_dir).reference_recordings()["hand_waving"]
+    assert frames[0].shape[:2] == (72, 96) and len(frames) > len(recording) // 2
+    with Image.open(out) as gif:  # identical frames are merged; the playback time is kept
+        total_ms = 0
+        for index in range(gif.n_frames):
+            gif.seek(index)
+            total_ms += gif.info["duration"]
+    assert total_ms == 50 * len(recording)
+    assert "frames" in stdout
+    status, _, err = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "salute",
+                          "--out", str(out))  # fmt: skip
+    assert status == 2 and "has no 'salute' motion" in err
+    status, _, err = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "dance",
+                          "--out", str(out))  # fmt: skip
+    assert status == 2 and "unknown class 'dance'" in err
+
+
+def test_unknown_robot_exits_2(capsys: pytest.CaptureFixture) -> None:
+    status, _, err = _run(capsys, "robots", "show", "r2d2")
+    assert status == 2
+    assert err.startswith("c3po: error: unknown robot 'r2d2' (available: ") and "nao" in err
+
+
+def test_invalid_folder_exits_2(
+    capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path
+) -> None:
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    for name in ("toy.xml", "motions.yaml"):
+        (folder / name).write_text((toy_robot_dir / name).read_text())
+    text = (toy_robot_dir / "robot.yaml").read_text().replace("LS: l_shoulder, ", "")
+    (folder / "robot.yaml").write_text(text)
+    status, _, err = _run(capsys, "robots", "show", str(folder))
+    assert status == 2 and "keypoints: expected 6 entries LS, LE, LW, RS, RE, RW" in err
+
+
+def test_keyframes_command_writes_motions(
+    capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "motions.yaml"
+    status, stdout, _ = _run(
+        capsys, "robots", "keyframes", str(toy_robot_dir), "--out", str(out), "--json"
+    )
+    assert status == 0
+    summary = json.loads(stdout.strip().splitlines()[-1])
+    assert set(summary["keyframes"]) == {"cheer_up", "hand_waving", "pointing", "wipe_face",
+                                         "salute", "palms_together"}  # fmt: skip
+    motions = parse_motions_yaml(out, load_robot(toy_robot_dir).joint_names)
+    assert len(motions.classes["salute"]) == summary["keyframes"]["salute"]
