@@ -10,7 +10,9 @@ import importlib
 import time
 from collections.abc import Callable
 
-AREAS: tuple[str, ...] = ("data", "robots", "phase1", "env", "phase2", "retarget", "baselines")
+AREAS: tuple[str, ...] = (
+    "synth", "data", "robots", "phase1", "env", "phase2", "retarget", "baselines",
+)  # fmt: skip
 
 
 def available() -> dict[str, Callable[..., dict[str, float]]]:

@@ -343,7 +343,7 @@ def plan_wipe_face(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> Moti
     tau = t - pre - rise
     weight = envelope(t, pre, rise, pre + rise + active, fall)
     stroke = np.sin(2 * np.pi * freq * (tau - hold)) * _osc_window(tau - hold, strokes / freq)
-    fwd, low = d.uniform(0.07, 0.12, 0.09), d.uniform(0.10, 0.16, 0.13)
+    fwd, low = d.uniform(0.09, 0.13, 0.11), d.uniform(0.10, 0.16, 0.13)
     arms = {}
     for lat in sides:
         off = lat * (
