@@ -451,6 +451,15 @@ def test_motions_cover_classes_within_limits(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", ROBOTS)
+def test_keyframes_free_of_contacts(name: str) -> None:
+    """Reference gestures never drive a hand into the body (palms may touch each other)."""
+    motions, _, _ = _keyframe_poses(name)
+    for cls, frames in motions.classes.items():
+        for i, frame in enumerate(frames):
+            assert _contacts(name, {**motions.rest, **frame.q}) == [], f"{cls}[{i}]"
+
+
+@pytest.mark.parametrize("name", ROBOTS)
 def test_motions_are_recognisable(name: str) -> None:
     """Forward kinematics of the keyframe targets shows what each class is."""
     _, poses, arm = _keyframe_poses(name)

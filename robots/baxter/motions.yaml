@@ -27,11 +27,11 @@ classes:
     - {q: {right_s0: 17, right_s1: -4, right_e0: 89, right_e1: 18, right_w0: 0, right_w1: 0, right_w2: 0}, move: 1.0, hold: 1.0}
     - {q: {right_s0: -10, right_s1: -6, right_e0: 89, right_e1: 18, right_w0: 0, right_w1: 0, right_w2: 0}, move: 0.6, hold: 0.8}
   wipe_face:         # right gripper in front of the head screen, rubbing up and down
-    - {q: {right_s0: 13, right_s1: -16, right_e0: 121, right_e1: 109, right_w0: 0, right_w1: 0, right_w2: 0}, move: 1.0, hold: 0.1}
-    - {q: {right_s0: 9, right_s1: -5, right_e0: 115, right_e1: 120, right_w0: 0, right_w1: 0, right_w2: 0}, move: 0.5, hold: 0.0}
-    - {q: {right_s0: 13, right_s1: -16, right_e0: 121, right_e1: 109, right_w0: 0, right_w1: 0, right_w2: 0}, move: 0.5, hold: 0.0}
-    - {q: {right_s0: 9, right_s1: -5, right_e0: 115, right_e1: 120, right_w0: 0, right_w1: 0, right_w2: 0}, move: 0.5, hold: 0.0}
-    - {q: {right_s0: 13, right_s1: -16, right_e0: 121, right_e1: 109, right_w0: 0, right_w1: 0, right_w2: 0}, move: 0.5, hold: 0.3}
+    - {q: {right_s0: 5, right_s1: -11, right_e0: 113, right_e1: 103, right_w0: 32, right_w1: 69, right_w2: 0}, move: 1.0, hold: 0.1}
+    - {q: {right_s0: 2, right_s1: -3, right_e0: 108, right_e1: 108, right_w0: 24, right_w1: 76, right_w2: 0}, move: 0.5, hold: 0.0}
+    - {q: {right_s0: 5, right_s1: -11, right_e0: 113, right_e1: 103, right_w0: 32, right_w1: 69, right_w2: 0}, move: 0.5, hold: 0.0}
+    - {q: {right_s0: 2, right_s1: -3, right_e0: 108, right_e1: 108, right_w0: 24, right_w1: 76, right_w2: 0}, move: 0.5, hold: 0.0}
+    - {q: {right_s0: 5, right_s1: -11, right_e0: 113, right_e1: 103, right_w0: 32, right_w1: 69, right_w2: 0}, move: 0.5, hold: 0.3}
   salute:            # right gripper raised to the top of the head screen, held
     - {q: {right_s0: -17, right_s1: -33, right_e0: 146, right_e1: 113, right_w0: 0, right_w1: 0, right_w2: 0}, move: 1.2, hold: 1.4}
   palms_together:    # both grippers meet in front of the chest, held

@@ -23,12 +23,12 @@ classes:
   pointing:          # right arm straight forward, then a little to the right
     - {q: {RShoulderPitch: -5, RShoulderRoll: -5, RElbowYaw: 0, RElbowRoll: 3}, move: 0.8, hold: 1.0}
     - {q: {RShoulderPitch: -10, RShoulderRoll: -30, RElbowYaw: 0, RElbowRoll: 3}, move: 0.5, hold: 0.8}
-  wipe_face:         # right hand in front of the face, rubbing up and down / sideways
-    - {q: {RShoulderPitch: -35, RShoulderRoll: 15, RElbowYaw: 0, RElbowRoll: 40}, move: 0.8, hold: 0.1}
-    - {q: {RShoulderPitch: -20, RShoulderRoll: 5, RElbowYaw: 0, RElbowRoll: 50}, move: 0.4, hold: 0.0}
-    - {q: {RShoulderPitch: -40, RShoulderRoll: 17, RElbowYaw: 0, RElbowRoll: 35}, move: 0.4, hold: 0.0}
-    - {q: {RShoulderPitch: -20, RShoulderRoll: 5, RElbowYaw: 0, RElbowRoll: 50}, move: 0.4, hold: 0.0}
-    - {q: {RShoulderPitch: -35, RShoulderRoll: 15, RElbowYaw: 0, RElbowRoll: 40}, move: 0.4, hold: 0.3}
+  wipe_face:         # right palm in front of the face, rubbing up and down / sideways
+    - {q: {RShoulderPitch: -8, RShoulderRoll: 17, RElbowYaw: 52, RElbowRoll: 60}, move: 0.8, hold: 0.1}
+    - {q: {RShoulderPitch: 10, RShoulderRoll: 17, RElbowYaw: 71, RElbowRoll: 80}, move: 0.4, hold: 0.0}
+    - {q: {RShoulderPitch: -8, RShoulderRoll: 17, RElbowYaw: 52, RElbowRoll: 60}, move: 0.4, hold: 0.0}
+    - {q: {RShoulderPitch: 10, RShoulderRoll: 17, RElbowYaw: 71, RElbowRoll: 80}, move: 0.4, hold: 0.0}
+    - {q: {RShoulderPitch: -8, RShoulderRoll: 17, RElbowYaw: 52, RElbowRoll: 60}, move: 0.4, hold: 0.3}
   salute:            # right hand raised to the forehead, held
     - {q: {RShoulderPitch: -62, RShoulderRoll: -7, RElbowYaw: 0, RElbowRoll: 62}, move: 0.9, hold: 1.4}
   palms_together:    # both hands meet in front of the chest, held
