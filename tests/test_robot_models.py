@@ -183,6 +183,11 @@ def test_folder_contract(name: str) -> None:
         assert model.jnt_limited[model.joint(joint).id]
     assert set(spec["keypoints"]) == set(KEYPOINT_NAMES)
     assert model.body(spec["torso"]).id > 0
+    upright = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, upright)
+    np.testing.assert_allclose(
+        upright.xmat[model.body(spec["torso"]).id], np.eye(3).ravel(), atol=1e-9
+    )
     # Keypoint sites sit exactly on their joint anchors in any pose.
     data = mujoco.MjData(model)
     for q in random_q(name, 20, seed=1):
