@@ -1,0 +1,63 @@
+"""Robot benchmarks (SPEC 10): torch keypoint kinematics and the batched servo simulation (NAO)."""
+
+from __future__ import annotations
+
+import torch
+
+from c3po.bench import median_rate
+
+ROBOT = "nao"
+
+
+def run(quick: bool = False) -> dict[str, float]:
+    """``keypoints`` poses/s at batch 4096 (forward, and forward + backward), servo and kinematic
+    robot-steps/s at batch 1 and 64, and the measured step response."""
+    from c3po.robots import load_robot, step_response
+
+    robot = load_robot(ROBOT)
+    repeats = 3 if quick else 7
+    gen = torch.Generator().manual_seed(0)
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    q = lo + (hi - lo) * torch.rand(4096, robot.n, generator=gen)
+    figures: dict[str, float] = {}
+
+    def forward() -> int:
+        with torch.no_grad():
+            robot.keypoints(q)
+        return len(q)
+
+    qg = q.clone().requires_grad_(True)
+
+    def forward_backward() -> int:
+        robot.keypoints(qg).sum().backward()
+        return len(qg)
+
+    figures["keypoints_poses_per_s_b4096"] = median_rate(forward, repeats=repeats, warmup=2)
+    figures["keypoints_grad_poses_per_s_b4096"] = median_rate(forward_backward, repeats, warmup=2)
+    # On a shared 2-core machine torch's intra-op threads can spin against other processes;
+    # the same figures with one thread show the cost of the kinematics itself.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        figures["keypoints_poses_per_s_b4096_1thread"] = median_rate(forward, repeats, warmup=2)
+        figures["keypoints_grad_poses_per_s_b4096_1thread"] = median_rate(
+            forward_backward, repeats, warmup=2
+        )
+    finally:
+        torch.set_num_threads(threads)
+
+    steps = 10 if quick else 40
+    for mode in ("servo", "kinematic"):
+        for batch in (1, 64):
+            sim = robot.simulator(batch=batch, mode=mode, seed=0)
+            targets = robot.clamp(torch.randn(steps, batch, robot.n, generator=gen))
+
+            def rollout(sim=sim, targets=targets, batch=batch) -> int:
+                for target in targets:
+                    sim.step(target)
+                return batch * len(targets)
+
+            figures[f"{mode}_robot_steps_per_s_b{batch}"] = median_rate(rollout, repeats, warmup=1)
+    figures["servo_step_response_0p5rad"] = step_response(robot, 0.5)
+    figures["servo_step_response_0p02rad"] = step_response(robot, 0.02)
+    return figures
