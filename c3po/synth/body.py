@@ -81,11 +81,6 @@ class Draw:
     def chance(self, p: float) -> bool:
         return False if self.rng is None else bool(self.rng.random() < p)
 
-    def normal(self, scale: float, size: int | tuple[int, ...] = ()) -> np.ndarray:
-        if self.rng is None:
-            return np.zeros(size)
-        return self.rng.normal(0.0, scale, size)
-
 
 # --------------------------------------------------------------------------------------------
 # Geometry helpers (vectorised over frames)
@@ -121,7 +116,9 @@ def rotation(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray
     return r
 
 
-def two_link(root: np.ndarray, target: np.ndarray, l1: float, l2: float, pole: np.ndarray):
+def two_link(
+    root: np.ndarray, target: np.ndarray, l1: float, l2: float, pole: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Middle and end joints of a two-segment chain reaching for ``target`` (clamped to reach).
 
     The chain bends toward ``pole`` (a direction, ``[T, 3]``): the elbow or knee lies in the

@@ -87,6 +87,7 @@ class Setup:
 
 
 def make_setup(rng: np.random.Generator) -> Setup:
+    """One setup: camera height 0.6-1.6 m, distances 2.0-3.5 m, aim point 0.8-1.2 m high."""
     base = rng.uniform(2.0, 3.2)
     dist = tuple(float(np.clip(base + rng.uniform(-0.15, 0.25), 2.0, 3.5)) for _ in range(3))
     return Setup(float(rng.uniform(0.6, 1.6)), dist, float(rng.uniform(0.8, 1.2)))  # type: ignore[arg-type]
