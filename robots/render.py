@@ -70,7 +70,7 @@ class RobotRenderer:
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.lookat[:] = self.data.xpos[robot.torso_body]
         extent = float(robot.mj_model().stat.extent)  # the robot alone, without the floor
-        self.camera.distance = 2.2 * max(extent, 0.2)
+        self.camera.distance = 1.8 * max(extent, 0.2)
         # From the robot's front-left (torso +x, +y), looking back at it.
         xmat = self.data.xmat[robot.torso_body].reshape(3, 3)
         yaw = float(np.degrees(np.arctan2(xmat[1, 0], xmat[0, 0])))
