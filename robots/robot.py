@@ -111,8 +111,7 @@ class Robot:
                 lo, hi = nlo, nhi
             qpos_index.append(int(raw.jnt_qposadr[jid]))
             limits.append((lo, hi))
-        self.qpos_index: list[int] = qpos_index
-        self.dof_index: list[int] = [
+        self._raw_dof_index: list[int] = [
             int(raw.jnt_dofadr[mujoco.mj_name2id(raw, mujoco.mjtObj.mjOBJ_JOINT, n)])
             for n in self.joint_names
         ]
@@ -189,7 +188,7 @@ class Robot:
         mujoco.mj_forward(model, data)
         full = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, full)
-        return np.array([full[d, d] for d in self.dof_index])
+        return np.array([full[d, d] for d in self._raw_dof_index])
 
     @functools.cached_property
     def _armature(self) -> np.ndarray:
@@ -200,7 +199,7 @@ class Robot:
         overshoots the rate limit. Each joint gets at least ``servo.armature`` (default: half
         the largest link inertia of the command joints).
         """
-        own = np.array([self._raw_model.dof_armature[d] for d in self.dof_index])
+        own = np.array([self._raw_model.dof_armature[d] for d in self._raw_dof_index])
         floor = self.spec.servo.armature
         if floor is None:
             floor = 0.5 * float(np.max(self._raw_inertia - own))
@@ -209,13 +208,14 @@ class Robot:
     @functools.cached_property
     def _joint_inertia(self) -> np.ndarray:
         """Diagonal joint inertia of the servo model (links plus armature) at qpos0."""
-        own = np.array([self._raw_model.dof_armature[d] for d in self.dof_index])
+        own = np.array([self._raw_model.dof_armature[d] for d in self._raw_dof_index])
         return np.maximum(self._raw_inertia - own + self._armature, 1e-9)
 
     def mj_spec(self) -> mujoco.MjSpec:
         """A fresh ``MjSpec`` of the model with one position actuator per command joint.
 
-        Actuators present in the MJCF are replaced. Stiffness ``kp = I w^2`` and damping
+        Actuators present in the MJCF are replaced and joints outside the command vector are
+        removed (frozen at their ``qpos0``, as in :meth:`keypoints`). Stiffness ``kp = I w^2`` and damping
         ``kv = 2 I w`` (critical) use each joint's inertia ``I`` and ``w = servo.bandwidth``.
         The physics timestep is ``servo.timestep`` with the implicit-fast integrator; contacts
         are disabled unless ``servo.contacts`` is true.
@@ -223,6 +223,10 @@ class Robot:
         mjspec = mujoco.MjSpec.from_file(str(self.spec.model))
         for act in list(mjspec.actuators):
             mjspec.delete(act)
+        command = set(self.joint_names)
+        for joint in list(mjspec.joints):
+            if joint.name not in command:
+                mjspec.delete(joint)  # frozen at qpos0, as the torch kinematics assume
         for name, armature in zip(self.joint_names, self._armature, strict=True):
             mjspec.joint(name).armature = float(armature)
         w = self.spec.servo.bandwidth
@@ -250,6 +254,18 @@ class Robot:
     def mj_model(self) -> mujoco.MjModel:
         """The compiled ``MjModel`` with the position actuators (shared; do not modify)."""
         return self._mj_model
+
+    @functools.cached_property
+    def qpos_index(self) -> list[int]:
+        """The qpos address of each command joint in :meth:`mj_model` (and :meth:`physics`)."""
+        model = self.mj_model()
+        return [int(model.joint(name).qposadr[0]) for name in self.joint_names]
+
+    @functools.cached_property
+    def dof_index(self) -> list[int]:
+        """The dof (qvel) address of each command joint in :meth:`mj_model`."""
+        model = self.mj_model()
+        return [int(model.joint(name).dofadr[0]) for name in self.joint_names]
 
     def physics(self) -> Physics:
         """A dm_control ``Physics`` of the actuated model (gravity on, fixed base)."""

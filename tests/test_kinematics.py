@@ -102,3 +102,43 @@ def test_clamp(toy_robot_dir: Path) -> None:
     clamped = robot.clamp(q)
     torch.testing.assert_close(clamped[0], robot.limits[:, 1])
     torch.testing.assert_close(clamped[1], robot.limits[:, 0])
+
+
+def test_joints_outside_the_command_vector_are_frozen(toy_robot_dir: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "extra"
+    folder.mkdir()
+    for name in ("robot.yaml", "motions.yaml"):
+        (folder / name).write_text((toy_robot_dir / name).read_text())
+    xml = (toy_robot_dir / "toy.xml").read_text()
+    xml = xml.replace(
+        '<body name="torso" pos="0 0 0.12">',
+        '<body name="torso" pos="0 0 0.12">\n<joint name="TorsoYaw" axis="0 0 1" ref="0.3" range="-1 1"/>'
+        '<inertial pos="0 0 0" mass="0.5" diaginertia="0.01 0.01 0.01"/>',
+    ).replace(
+        '<body name="l_lower" pos="0.12 0 0">',
+        '<body name="l_lower" pos="0.12 0 0">\n<joint name="LTwist" axis="0 1 0" ref="-0.4" range="-1 1"/>',
+    )
+    (folder / "toy.xml").write_text(xml)
+    robot = load_robot(folder)
+    raw = mujoco.MjModel.from_xml_path(str(folder / "toy.xml"))
+    assert raw.nq == robot.n + 2 and robot.mj_model().nq == robot.n
+    q = _random_q(robot, 16, seed=4)
+    # equal to the raw MJCF at qpos0 of the extra joints, and to the simulation model
+    data = mujoco.MjData(raw)
+    expected = []
+    for row in q.numpy():
+        data.qpos[:] = raw.qpos0
+        for name, value in zip(robot.joint_names, row, strict=True):
+            data.qpos[raw.joint(name).qposadr[0]] = value
+        mujoco.mj_kinematics(raw, data)
+        torso = raw.body("torso").id
+        sites = [raw.site(robot.spec.keypoints[k]).id for k in KEYPOINT_NAMES]
+        expected.append((data.site_xpos[sites] - data.xpos[torso]) @ data.xmat[torso].reshape(3, 3))
+    np.testing.assert_allclose(robot.keypoints(q).numpy(), np.stack(expected), atol=1e-9)
+    np.testing.assert_allclose(
+        robot.keypoints(q).numpy(), _mujoco_keypoints(robot, q.numpy()), atol=1e-9
+    )
+    sim = robot.simulator(batch=2, seed=0)
+    for _ in range(10):
+        out = sim.step(robot.rest.expand(2, robot.n))
+    assert (out - robot.rest).abs().max() < 0.02
