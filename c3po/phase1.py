@@ -252,6 +252,8 @@ def fit(
         disable=not progress, dynamic_ncols=True,
     )  # fmt: skip
     history = []
+    threads = torch.get_num_threads()
+    torch.set_num_threads(int(getattr(cfg, "num_threads", threads)))
     try:
         for epoch in range(start_epoch, cfg.epochs):
             t0 = time.perf_counter()
@@ -278,6 +280,7 @@ def fit(
             if after_epoch is not None:
                 after_epoch(epoch, trainers)
     finally:
+        torch.set_num_threads(threads)
         bar.close()
     return history
 

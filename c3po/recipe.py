@@ -42,6 +42,7 @@ class Phase1Config:
     noise_scale: float = 0.05  # rad: sigma (gaussian) or half-width (uniform)
     test_fraction: float = 0.1  # robot frames held out for the reconstruction error
     max_skeleton_frames: int | None = None  # subset of the training skeletons (None: all)
+    num_threads: int = 1  # torch intra-op threads while training (1 is robust on shared CPUs)
 
 
 @dataclass
@@ -294,7 +295,12 @@ def _validate(cfg) -> None:
         raise C3POError(f"recipe key 'phases': {bad[0]} is not a phase (1, 2 or 3)")
     if phases != sorted(set(phases)):
         raise C3POError(f"recipe key 'phases': {phases} must be increasing without repeats")
-    positive = ("phase1.epochs", "phase1.batch_size", "phase1.frames_per_class")
+    positive = (
+        "phase1.epochs",
+        "phase1.batch_size",
+        "phase1.frames_per_class",
+        "phase1.num_threads",
+    )
     for key in positive:
         if _lookup(cfg, key) <= 0:
             raise C3POError(f"recipe key {key!r}: must be positive")

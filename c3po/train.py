@@ -187,6 +187,20 @@ def train(recipe, *, progress: bool = True, echo: bool = True) -> dict[str, Any]
         "phases": {},
     }
     start = time.perf_counter()
+    try:
+        _run_phases(ctx, runners, summary, echo)
+    finally:
+        if recipe.logger == "wandb" and logger is not None:
+            logger.experiment.finish()
+    summary["seconds"] = round(time.perf_counter() - start, 3)
+    write_text_atomic(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
+    return summary
+
+
+def _run_phases(ctx: RunContext, runners: dict, summary: dict, echo: bool) -> None:
+    import torch
+
+    recipe, run_dir = ctx.recipe, ctx.run_dir
     for phase, run in runners.items():
         t0 = time.perf_counter()
         figures = completed_phase(ctx, phase) if recipe.resume else None
@@ -205,6 +219,3 @@ def train(recipe, *, progress: bool = True, echo: bool = True) -> dict[str, Any]
             "seconds": round(time.perf_counter() - t0, 3),
         }
         write_text_atomic(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
-    summary["seconds"] = round(time.perf_counter() - start, 3)
-    write_text_atomic(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
-    return summary
