@@ -20,7 +20,13 @@ import torch
 
 from c3po.errors import C3POError, InputFileError
 from c3po.robots.kinematics import TorchFK
-from c3po.robots.spec import MotionsSpec, RobotSpec, parse_motions_yaml, parse_robot_yaml
+from c3po.robots.spec import (
+    MotionsSpec,
+    RobotSpec,
+    display_path,
+    parse_motions_yaml,
+    parse_robot_yaml,
+)
 from c3po.skeleton import KEYPOINT_NAMES
 
 if TYPE_CHECKING:
@@ -75,7 +81,7 @@ class Robot:
 
     # ----------------------------------------------------------------------------------- load
     def _error(self, message: str) -> InputFileError:
-        return InputFileError(self.spec.path, message)
+        return InputFileError(display_path(self.spec.path), message)
 
     def _check_and_build(self) -> None:
         spec = self.spec
@@ -85,7 +91,7 @@ class Robot:
             raw = mjspec.compile()
         except Exception as exc:  # MuJoCo raises ValueError with a multi-line message
             first = " ".join(str(exc).split())
-            raise InputFileError(spec.model, f"invalid MJCF: {first}") from None
+            raise InputFileError(display_path(spec.model), f"invalid MJCF: {first}") from None
         self._raw_model = raw
 
         qpos_index, limits = [], []

@@ -101,38 +101,50 @@ class MotionsSpec:
     classes: dict[str, tuple[Keyframe, ...]]
 
 
+def display_path(path: Path) -> Path:
+    """``path`` relative to the current directory when it lies below it (for messages)."""
+    try:
+        return Path(path).resolve().relative_to(Path.cwd())
+    except ValueError:
+        return Path(path)
+
+
 def read_yaml(path: Path) -> Any:
     """Parse a YAML file; syntax errors become one-line errors naming the file and line."""
     try:
         text = Path(path).read_text()
     except OSError as exc:
-        raise InputFileError(path, f"cannot read: {exc.strerror or exc}") from None
+        raise InputFileError(display_path(path), f"cannot read: {exc.strerror or exc}") from None
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
         problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise InputFileError(path, f"invalid YAML: {problem}", line=line) from None
+        raise InputFileError(display_path(path), f"invalid YAML: {problem}", line=line) from None
 
 
 def _number(path: Path, where: str, value: Any, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputFileError(path, f"{where}: expected a number, got {value!r}")
+        raise InputFileError(display_path(path), f"{where}: expected a number, got {value!r}")
     if positive and value <= 0:
-        raise InputFileError(path, f"{where}: must be > 0, got {value!r}")
+        raise InputFileError(display_path(path), f"{where}: must be > 0, got {value!r}")
     return float(value)
 
 
 def _string(path: Path, where: str, value: Any) -> str:
     if not isinstance(value, str) or not value:
-        raise InputFileError(path, f"{where}: expected a non-empty string, got {value!r}")
+        raise InputFileError(
+            display_path(path), f"{where}: expected a non-empty string, got {value!r}"
+        )
     return value
 
 
 def _mapping(path: Path, where: str, value: Any) -> dict:
     if not isinstance(value, dict):
-        raise InputFileError(path, f"{where}: expected a mapping, got {type(value).__name__}")
+        raise InputFileError(
+            display_path(path), f"{where}: expected a mapping, got {type(value).__name__}"
+        )
     return value
 
 
@@ -141,7 +153,8 @@ def _no_unknown(path: Path, where: str, data: dict, allowed: set[str]) -> None:
         if key not in allowed:
             prefix = f"{where}." if where else ""
             raise InputFileError(
-                path, f"{prefix}{key}: unknown field (allowed: {', '.join(sorted(allowed))})"
+                display_path(path),
+                f"{prefix}{key}: unknown field (allowed: {', '.join(sorted(allowed))})",
             )
 
 
@@ -152,12 +165,13 @@ def _joint(path: Path, i: int, raw: Any) -> JointSpec:
     raw = _mapping(path, where, raw)
     _no_unknown(path, where, raw, {"name", "group", "velocity", "limits"})
     if "name" not in raw:
-        raise InputFileError(path, f"{where}.name: missing")
+        raise InputFileError(display_path(path), f"{where}.name: missing")
     name = _string(path, f"{where}.name", raw["name"])
     group = raw.get("group", "arm")
     if group not in GROUPS:
         raise InputFileError(
-            path, f"{where}.group: unknown group {group!r} (expected one of {', '.join(GROUPS)})"
+            display_path(path),
+            f"{where}.group: unknown group {group!r} (expected one of {', '.join(GROUPS)})",
         )
     velocity = raw.get("velocity")
     if velocity is not None:
@@ -165,11 +179,15 @@ def _joint(path: Path, i: int, raw: Any) -> JointSpec:
     limits = raw.get("limits")
     if limits is not None:
         if not isinstance(limits, (list, tuple)) or len(limits) != 2:
-            raise InputFileError(path, f"{where}.limits: expected [lo, hi], got {limits!r}")
+            raise InputFileError(
+                display_path(path), f"{where}.limits: expected [lo, hi], got {limits!r}"
+            )
         lo = _number(path, f"{where}.limits[0]", limits[0])
         hi = _number(path, f"{where}.limits[1]", limits[1])
         if lo >= hi:
-            raise InputFileError(path, f"{where}.limits: inverted limits [{lo}, {hi}] (lo >= hi)")
+            raise InputFileError(
+                display_path(path), f"{where}.limits: inverted limits [{lo}, {hi}] (lo >= hi)"
+            )
         limits = (lo, hi)
     return JointSpec(name=name, group=group, velocity=velocity, limits=limits)
 
@@ -182,29 +200,33 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
     _no_unknown(path, "", data, allowed | {"motions", "provenance"})
     for key in ("name", "model", "torso", "joints", "keypoints"):
         if key not in data:
-            raise InputFileError(path, f"{key}: missing required field")
+            raise InputFileError(display_path(path), f"{key}: missing required field")
     name = _string(path, "name", data["name"])
     title = str(data.get("title") or name)
     model = path.parent / _string(path, "model", data["model"])
     if not model.is_file():
-        raise InputFileError(path, f"model: file not found: {model.name}")
+        raise InputFileError(display_path(path), f"model: file not found: {model.name}")
     torso = _string(path, "torso", data["torso"])
 
     joints_raw = data["joints"]
     if not isinstance(joints_raw, list) or not joints_raw:
-        raise InputFileError(path, "joints: expected a non-empty list")
+        raise InputFileError(display_path(path), "joints: expected a non-empty list")
     joints = tuple(_joint(path, i, raw) for i, raw in enumerate(joints_raw))
     seen: set[str] = set()
     for i, joint in enumerate(joints):
         if joint.name in seen:
-            raise InputFileError(path, f"joints[{i}].name: duplicate joint {joint.name!r}")
+            raise InputFileError(
+                display_path(path), f"joints[{i}].name: duplicate joint {joint.name!r}"
+            )
         seen.add(joint.name)
 
     keypoints = data["keypoints"]
     expected = ", ".join(KEYPOINT_NAMES)
     if not isinstance(keypoints, dict) or set(keypoints) != set(KEYPOINT_NAMES):
         got = sorted(keypoints) if isinstance(keypoints, dict) else keypoints
-        raise InputFileError(path, f"keypoints: expected 6 entries {expected}, got {got}")
+        raise InputFileError(
+            display_path(path), f"keypoints: expected 6 entries {expected}, got {got}"
+        )
     keypoints = {k: _string(path, f"keypoints.{k}", keypoints[k]) for k in KEYPOINT_NAMES}
 
     servo_raw = _mapping(path, "servo", data.get("servo") or {})
@@ -222,15 +244,19 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
     if "contacts" in servo_raw:
         if not isinstance(servo_raw["contacts"], bool):
             raise InputFileError(
-                path, f"servo.contacts: expected true or false, got {servo_raw['contacts']!r}"
+                display_path(path),
+                f"servo.contacts: expected true or false, got {servo_raw['contacts']!r}",
             )
         servo_kw["contacts"] = servo_raw["contacts"]
     servo = ServoSpec(**servo_kw)
     if not servo.response < 1.0:
-        raise InputFileError(path, f"servo.response: must be in (0, 1), got {servo.response}")
+        raise InputFileError(
+            display_path(path), f"servo.response: must be in (0, 1), got {servo.response}"
+        )
     if servo.timestep > 0.05 or round(0.05 / servo.timestep, 6) % 1:
         raise InputFileError(
-            path, f"servo.timestep: must divide the 0.05 s control step, got {servo.timestep}"
+            display_path(path),
+            f"servo.timestep: must divide the 0.05 s control step, got {servo.timestep}",
         )
 
     noise_raw = _mapping(path, "reset_noise", data.get("reset_noise") or {"kind": "none"})
@@ -238,15 +264,17 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
     kind = noise_raw.get("kind", "none")
     if kind not in NOISE_KINDS:
         raise InputFileError(
-            path, f"reset_noise.kind: unknown kind {kind!r} (expected {', '.join(NOISE_KINDS)})"
+            display_path(path),
+            f"reset_noise.kind: unknown kind {kind!r} (expected {', '.join(NOISE_KINDS)})",
         )
     scale = _number(path, "reset_noise.scale", noise_raw.get("scale", 0.0))
     if scale < 0:
-        raise InputFileError(path, f"reset_noise.scale: must be >= 0, got {scale}")
+        raise InputFileError(display_path(path), f"reset_noise.scale: must be >= 0, got {scale}")
     groups = noise_raw.get("groups", ["arm"])
     if not isinstance(groups, list) or any(g not in GROUPS for g in groups):
         raise InputFileError(
-            path, f"reset_noise.groups: expected a list of {', '.join(GROUPS)}, got {groups!r}"
+            display_path(path),
+            f"reset_noise.groups: expected a list of {', '.join(GROUPS)}, got {groups!r}",
         )
     reset_noise = ResetNoiseSpec(kind=kind, scale=scale, groups=tuple(groups))
 
@@ -254,7 +282,7 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
     if motions is not None:
         motions = path.parent / _string(path, "motions", motions)
         if not motions.is_file():
-            raise InputFileError(path, f"motions: file not found: {motions.name}")
+            raise InputFileError(display_path(path), f"motions: file not found: {motions.name}")
     return RobotSpec(
         path=path, name=name, title=title, model=model, torso=torso, joints=joints,
         keypoints=keypoints, servo=servo, reset_noise=reset_noise, motions=motions,
@@ -269,7 +297,7 @@ def parse_motions_yaml(path: str | Path, joint_names: list[str]) -> MotionsSpec:
     _no_unknown(path, "", data, {"units", "rest", "classes"})
     units = data.get("units", "rad")
     if units not in UNITS:
-        raise InputFileError(path, f"units: expected deg or rad, got {units!r}")
+        raise InputFileError(display_path(path), f"units: expected deg or rad, got {units!r}")
     factor = math.pi / 180.0 if units == "deg" else 1.0
     known = set(joint_names)
 
@@ -278,7 +306,9 @@ def parse_motions_yaml(path: str | Path, joint_names: list[str]) -> MotionsSpec:
         out = {}
         for joint, value in raw.items():
             if joint not in known:
-                raise InputFileError(path, f"{where}.{joint}: unknown joint {joint!r}")
+                raise InputFileError(
+                    display_path(path), f"{where}.{joint}: unknown joint {joint!r}"
+                )
             out[joint] = _number(path, f"{where}.{joint}", value) * factor
         return out
 
@@ -288,10 +318,13 @@ def parse_motions_yaml(path: str | Path, joint_names: list[str]) -> MotionsSpec:
     for cls, frames in classes_raw.items():
         if cls not in CLASSES:
             raise InputFileError(
-                path, f"classes.{cls}: unknown class {cls!r} (expected {', '.join(CLASSES)})"
+                display_path(path),
+                f"classes.{cls}: unknown class {cls!r} (expected {', '.join(CLASSES)})",
             )
         if not isinstance(frames, list) or not frames:
-            raise InputFileError(path, f"classes.{cls}: expected a non-empty list of keyframes")
+            raise InputFileError(
+                display_path(path), f"classes.{cls}: expected a non-empty list of keyframes"
+            )
         keyframes = []
         for i, frame in enumerate(frames):
             where = f"classes.{cls}[{i}]"
@@ -300,7 +333,7 @@ def parse_motions_yaml(path: str | Path, joint_names: list[str]) -> MotionsSpec:
             move = _number(path, f"{where}.move", frame.get("move", 0.5))
             hold = _number(path, f"{where}.hold", frame.get("hold", 0.0))
             if move < 0 or hold < 0:
-                raise InputFileError(path, f"{where}: move and hold must be >= 0")
+                raise InputFileError(display_path(path), f"{where}: move and hold must be >= 0")
             keyframes.append(Keyframe(q=angles(f"{where}.q", frame.get("q")), move=move, hold=hold))
         classes[cls] = tuple(keyframes)
     return MotionsSpec(path=path, rest=rest, classes=classes)
