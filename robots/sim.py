@@ -225,7 +225,10 @@ class RobotSim:
             raise ValueError(
                 f"targets: expected shape ({self.batch}, {self.robot.n}), got {tuple(targets.shape)}"
             )
-        targets = self.robot.clamp(targets.detach().to(torch.float32).cpu())
+        targets = targets.detach().to(torch.float32).cpu()
+        if not torch.isfinite(targets).all():
+            raise ValueError("targets: non-finite values (NaN or inf) in the joint command")
+        targets = self.robot.clamp(targets)
         if self.mode == "kinematic":
             self._q = targets.clone()
             return self.q

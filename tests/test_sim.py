@@ -135,6 +135,11 @@ def test_q_is_a_copy_and_batches_are_independent(toy_robot_dir: Path) -> None:
     np.testing.assert_allclose(out[0].numpy(), out[1].numpy(), atol=1e-7)
     with pytest.raises(ValueError, match="targets: expected shape"):
         sim.step(torch.zeros(3, robot.n))
+    bad = targets.clone()
+    bad[1, 2] = float("nan")
+    with pytest.raises(ValueError, match="non-finite"):
+        sim.step(bad)
+    torch.testing.assert_close(sim.q, out)  # the failed step changed nothing
 
 
 def test_physics_and_mj_model_have_actuators(toy_robot_dir: Path) -> None:
