@@ -93,7 +93,7 @@ class Oracle(Method):
         self,
         robot: Any,
         starts: int = 8,
-        iters: int = 100,
+        iters: int = 200,
         polish_iters: int = 100,
         polish_lr: float = 0.005,
         neighbour_rounds: int = 4,
