@@ -16,11 +16,22 @@ EPOCHS = 10
 def run(quick: bool = False) -> dict[str, float]:
     import torch
 
+    torch.manual_seed(0)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as phase 1 trains (recipe key phase1.num_threads)
+    try:
+        return _measure(quick)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _measure(quick: bool) -> dict[str, float]:
+    import torch
+
     from c3po.bench import median_rate
     from c3po.networks import robot_vae, skeleton_vae
     from c3po.phase1 import VAETrainer
 
-    torch.manual_seed(0)
     n = 2048 if quick else 8192
     repeats = 3 if quick else 5
     figures: dict[str, float] = {}
