@@ -282,3 +282,68 @@ def per_frame_reward(
     """Per-frame reward ``[T]`` of poses ``q [T, n]`` against skeletons ``[T, 25, 3]``."""
     with torch.no_grad():
         return metrics.frame_rewards(skeletons[:, ARM_KEYPOINTS, :], robot.keypoints(q.float()))
+
+
+# --------------------------------------------------------------------------------------------
+# Run folders and the learned policy
+
+
+@dataclass
+class RunInfo:
+    """What an evaluation takes from a ``c3po train`` run folder (or a ``phase1.pt`` file)."""
+
+    path: Path
+    robot: str | None
+    data: str | None
+    phase1: Path | None
+    phase2: Path | None
+
+
+def read_run(path: str | Path) -> RunInfo:
+    """The robot, data file and checkpoints of a run folder; a bare ``phase1.pt`` also works."""
+    path = Path(path)
+    if path.is_file():
+        return RunInfo(path, None, None, path, None)
+    if not path.is_dir():
+        raise C3POError(f"--run: {path}: no such run folder")
+    robot = data = None
+    recipe = path / "recipe.yaml"
+    if recipe.is_file():
+        import yaml
+
+        try:
+            cfg = yaml.safe_load(recipe.read_text()) or {}
+        except yaml.YAMLError as exc:
+            line = getattr(getattr(exc, "problem_mark", None), "line", None)
+            where = None if line is None else line + 1
+            raise InputFileError(recipe, "not valid YAML", where) from None
+        if isinstance(cfg, dict):
+            robot = cfg.get("robot") if isinstance(cfg.get("robot"), str) else None
+            data = cfg.get("data") if isinstance(cfg.get("data"), str) else None
+    phase1 = path / "phase1.pt"
+    phase2 = path / "phase2.pt"
+    return RunInfo(
+        path,
+        robot,
+        data,
+        phase1 if phase1.is_file() else None,
+        phase2 if phase2.is_file() else None,
+    )
+
+
+def policy_method(run: RunInfo, robot: Any) -> Method:
+    """The learned phase-2 policy of a run as a :class:`Method`.
+
+    The policy plugs in through ``c3po.phase2.policy_method(run_dir, robot) -> Method``; until
+    a run holds a phase-2 checkpoint and that loader exists, this is a one-line error.
+    """
+    if run.phase2 is None:
+        raise C3POError(f"--run: {run.path}: phase-2 policy not available in this run")
+    try:
+        from c3po.phase2 import policy_method as load
+    except ImportError:
+        raise C3POError(
+            f"--run: {run.path}: phase-2 policy not available in this run "
+            "(this build cannot load phase-2 checkpoints)"
+        ) from None
+    return load(run.path, robot)

@@ -12,8 +12,14 @@ from c3po.robots import load_robot
 
 
 @pytest.fixture(scope="module")
-def frames():
-    return protocol_stream(frames=60)
+def frames(tmp_path_factory):
+    from c3po.dataset import prepare
+    from c3po.synth import generate_dataset
+
+    root = tmp_path_factory.mktemp("oracle_data")
+    generate_dataset(root / "raw", scenes_per_class=8, seed=5, clean=True)
+    prepare(root / "raw", root / "data.npz", seed=5)
+    return protocol_stream(root / "data.npz", frames=60)
 
 
 @pytest.mark.parametrize("name", ["nao", "c3po"])

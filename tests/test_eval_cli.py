@@ -1,0 +1,163 @@
+"""``c3po eval`` and ``c3po compare`` end to end on a small synthetic dataset."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from c3po.baselines import make_method
+from c3po.cli import main
+from c3po.evaluate import evaluate, kinect_noise, per_frame_reward, protocol_stream, with_filtered
+from c3po.robots import load_robot
+
+
+@pytest.fixture(scope="module")
+def small_data(tmp_path_factory):
+    from c3po.dataset import prepare
+    from c3po.synth import generate_dataset
+
+    root = tmp_path_factory.mktemp("eval_data")
+    generate_dataset(root / "raw", scenes_per_class=8, seed=3, clean=True)
+    prepare(root / "raw", root / "data.npz", seed=3)
+    return root / "data.npz"
+
+
+@pytest.fixture(scope="module")
+def phase1_run(tmp_path_factory):
+    """A run folder with an (untrained) phase-1 checkpoint, enough for the filtered path."""
+    from c3po.checkpoint import save_checkpoint
+    from c3po.networks import robot_vae, skeleton_vae
+
+    robot = load_robot("nao")
+    run = tmp_path_factory.mktemp("run")
+    torch.manual_seed(0)
+    skel, rob = skeleton_vae(), robot_vae(robot.n)
+    state = {
+        "skeleton_vae": {"spec": skel.spec.to_dict(), "state_dict": skel.state_dict()},
+        "robot_vae": {"spec": rob.spec.to_dict(), "state_dict": rob.state_dict()},
+        "latent": "mean",
+        "robot_latent_mean": torch.zeros(rob.latent_dim),
+        "robot_latent_std": torch.ones(rob.latent_dim),
+    }
+    save_checkpoint(
+        run / "phase1.pt",
+        kind="phase1",
+        robot=robot.name,
+        joint_names=robot.joint_names,
+        recipe={"robot": "nao"},
+        state=state,
+    )
+    (run / "recipe.yaml").write_text("robot: nao\n")
+    return run
+
+
+def last_json(capsys) -> dict:
+    out = capsys.readouterr().out.strip().splitlines()
+    return json.loads(out[-1])
+
+
+def test_eval_analytic_json_matches_a_direct_computation(small_data, capsys):
+    code = main(
+        ["eval", "--method", "analytic", "--robot", "nao", "--data", str(small_data),
+         "--frames", "120", "--kinematic", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    result = last_json(capsys)
+    assert result["method"] == "analytic" and result["frames"] == 120
+    assert result["reward"]["filtered"] is None  # no phase-1 model: absent, not faked
+    robot = load_robot("nao")
+    stream = protocol_stream(small_data, 120)
+    q = make_method("analytic", robot)(stream.raw)
+    for target in ("raw", "clean"):
+        expected = per_frame_reward(robot, stream.skeleton(target), q).double()
+        assert result["reward"][target]["mean"] == pytest.approx(float(expected.mean()), abs=1e-5)
+        assert result["reward"][target]["std"] == pytest.approx(
+            float(expected.std(correction=0)), abs=1e-5
+        )
+    assert result["reward"] == result["commanded"]["reward"]  # kinematic: reached == commanded
+    assert set(result["angle_err_deg"]["clean"]) >= {"upper_left", "lower_right", "mean"}
+    assert result["limit_violations"]["count"] == 0
+    assert result["fps"] > 0 and result["latency_ms"] > 0
+
+
+def test_servo_lags_and_low_pass_smooths(small_data):
+    robot = load_robot("nao")
+    stream = protocol_stream(small_data, 150)
+    method = make_method("analytic", robot)
+    kin = evaluate(method, robot, stream, mode="kinematic", contacts=False)
+    servo = evaluate(method, robot, stream, mode="servo", contacts=True)
+    assert servo["reward"]["raw"]["mean"] < kin["reward"]["raw"]["mean"]  # lagging joints
+    assert servo["commanded"]["reward"] == kin["commanded"]["reward"]
+    assert servo["self_collision"]["frames_frac"] >= 0.0
+    smooth = evaluate(method, robot, stream, mode="kinematic", low_pass=0.9, contacts=False)
+    assert smooth["smoothness"]["acc_rms"] < kin["smoothness"]["acc_rms"]
+
+
+def test_filtered_skeleton_from_a_phase1_run(small_data, phase1_run, capsys):
+    code = main(
+        ["eval", "--method", "analytic", "--run", str(phase1_run), "--data", str(small_data),
+         "--frames", "60", "--kinematic", "--no-contacts", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    result = last_json(capsys)
+    assert result["robot"] == "nao"  # taken from the run
+    assert 0.0 <= result["reward"]["filtered"]["mean"] <= 1.0
+    stream = with_filtered(protocol_stream(small_data, 60), phase1_run)
+    assert stream.filtered.shape == stream.raw.shape
+    assert not torch.allclose(stream.filtered, stream.raw)
+
+
+def test_policy_needs_a_phase2_run(phase1_run, capsys):
+    assert main(["eval", "--run", str(phase1_run)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("c3po: error:") and "phase-2 policy not available in this run" in err
+    assert len(err.splitlines()) == 1
+    assert main(["eval", "--method", "policy", "--robot", "nao"]) == 2
+    assert "needs --run" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["eval", "--method", "ik", "--robot", "nao", "--frames", "0"], "--frames"),
+        (["eval", "--method", "ik"], "--robot"),
+        (["eval", "--method", "analytic", "--robot", "baxter"], "no closed form"),
+        (["eval", "--method", "ik", "--robot", "nao", "--data", "/nonexistent.npz"], "nonexistent"),
+        (["compare", "--robot", "nao", "--plot", "noise.jpg"], ".png"),
+        (["compare", "--robot", "nao", "--methods", "ik,magic"], "magic"),
+        (["compare", "--robot", "nao", "--noise", "0,x"], "--noise"),
+    ],
+)
+def test_bad_input_is_one_line(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
+
+
+def test_compare_table_and_noise_plot(small_data, tmp_path, capsys):
+    plot = tmp_path / "noise.png"
+    code = main(
+        ["compare", "--robot", "nao", "--data", str(small_data), "--frames", "80",
+         "--methods", "analytic,ik", "--kinematic", "--no-contacts", "--noise", "0,0.05",
+         "--noise-frames", "60", "--plot", str(plot), "--json"]
+    )  # fmt: skip
+    assert code == 0
+    out = last_json(capsys)
+    assert list(out["methods"]) == ["analytic", "ik"]
+    table = out["table"].splitlines()
+    assert table[0].startswith("| method | reward raw") and len(table) == 4
+    assert plot.is_file() and plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    curves = out["noise"]["reward_clean"]
+    for name in ("analytic", "ik"):
+        assert curves[name][1] < curves[name][0]  # extra noise costs reward against clean
+
+
+def test_kinect_noise_is_larger_at_wrists():
+    x = torch.zeros(4000, 25, 3)
+    noisy = kinect_noise(x, 0.01, seed=0)
+    assert float(noisy[:, 4].std()) == pytest.approx(0.01, rel=0.05)  # shoulder
+    assert float(noisy[:, 6].std()) == pytest.approx(0.02, rel=0.05)  # wrist
+    assert torch.equal(kinect_noise(x, 0.01, seed=0), noisy)
+    assert torch.equal(kinect_noise(x, 0.0), x)
