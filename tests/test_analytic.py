@@ -135,3 +135,19 @@ def test_helpers():
     filled = forward_fill(v, ~torch.isnan(v), torch.tensor(9.0))
     assert filled.tolist() == [1.0, 1.0, 3.0, 3.0]
     assert forward_fill(v[1:2], torch.tensor([False]), torch.tensor(9.0)).tolist() == [9.0]
+
+
+@pytest.mark.parametrize("robot_name", ["nao", "pepper"])
+def test_packaged_robot_models_agree(robot_name):
+    from c3po.robots import load_robot
+
+    robot = load_robot(robot_name)
+    solver = AnalyticSolver.for_robot(robot)
+    lo, hi = robot.limits[:, 0].double(), robot.limits[:, 1].double()
+    q = lo + (hi - lo) * torch.rand(
+        300, robot.n, generator=torch.Generator().manual_seed(4), dtype=torch.float64
+    )
+    target = robot.keypoints(q).numpy()
+    solved = solver(as_skeleton(target)).double()
+    err = angles_deg(segments(target), segments(robot.keypoints(solved).numpy()))
+    assert err.max() < 1.0, err.max(0)
