@@ -147,7 +147,7 @@ def test_compare_table_and_noise_plot(small_data, tmp_path, capsys):
     out = last_json(capsys)
     assert list(out["methods"]) == ["analytic", "ik"]
     table = out["table"].splitlines()
-    assert table[0].startswith("| method | reward raw") and len(table) == 4
+    assert table[0].startswith("| method | raw | clean | filtered") and len(table) == 4
     assert plot.is_file() and plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     curves = out["noise"]["reward_clean"]
     for name in ("analytic", "ik"):

@@ -38,7 +38,14 @@ def default_methods(robot, info) -> list[str]:
 
     names = []
     if info is not None and info.phase2 is not None:
-        names.append("policy")
+        try:
+            from c3po.phase2 import policy_method  # noqa: F401
+        except ImportError:
+            print(
+                f"note: {info.path}: phase-2 policy not available in this run; comparing baselines"
+            )
+        else:
+            names.append("policy")
     if str(robot.name).lower() in GEOMETRIES:
         names.append("analytic")
     return names + ["ik", "oracle"]
@@ -109,20 +116,22 @@ def _pm(entry) -> str:
 
 
 def markdown_table(results: dict) -> str:
-    """One row per method: rewards (reached poses), angle error, limits, contacts, speed."""
+    """One row per method: rewards of the reached and of the commanded poses, angle error,
+    limit violations, self-collisions, smoothness and speed."""
     head = (
-        "| method | reward raw | reward clean | reward filtered | commanded clean "
+        "| method | raw | clean | filtered | commanded raw | commanded clean "
         "| angle err clean (deg) | limit viol. | self-coll. | acc rms (rad/s²) "
         "| frames/s | ms/frame |"
     )
-    rule = "|" + "|".join(["---"] + ["---:"] * 10) + "|"
+    rule = "|" + "|".join(["---"] + ["---:"] * 11) + "|"
     rows = [head, rule]
     for name, r in results.items():
         ang = r["angle_err_deg"].get("clean") or r["angle_err_deg"].get("raw")
         coll = r["self_collision"]
+        cmd = r["commanded"]["reward"]
         rows.append(
             f"| {name} | {_pm(r['reward']['raw'])} | {_pm(r['reward']['clean'])} "
-            f"| {_pm(r['reward']['filtered'])} | {_pm(r['commanded']['reward']['clean'])} "
+            f"| {_pm(r['reward']['filtered'])} | {_pm(cmd['raw'])} | {_pm(cmd['clean'])} "
             f"| {ang['mean']:.1f} | {r['limit_violations']['frames_frac']:.1%} "
             f"| {'-' if coll is None else format(coll['frames_frac'], '.1%')} "
             f"| {r['smoothness']['acc_rms']:.1f} | {r['fps']:.0f} | {r['latency_ms']:.2f} |"
