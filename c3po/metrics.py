@@ -94,13 +94,20 @@ class ContactCounter:
     A contact counts when both geoms belong to robot bodies (not the world body) after
     ``mj_forward`` at the pose. MuJoCo already excludes parent-child pairs and geoms whose
     ``contype``/``conaffinity`` do not match, so the count follows the model's collision setup.
+    A model compiled with contacts disabled (the fast servo model) is copied with them enabled.
     """
 
     def __init__(self, model: Any, qpos_index: Sequence[int]) -> None:
+        import copy
+
         import mujoco
         import numpy as np
 
         self._mujoco = mujoco
+        if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT:
+            # The servo model may skip contacts for speed; counting needs them back on.
+            model = copy.copy(model)
+            model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.model = model
         self.data = mujoco.MjData(model)
         self.qpos_index = np.asarray(list(qpos_index), dtype=np.int64)

@@ -91,3 +91,9 @@ def test_contact_counter_counts_robot_robot_contacts_only():
     s = counter.summary(torch.tensor([[0.05], [0.5], [0.1], [1.0]]))
     assert s["frames_frac"] == pytest.approx(0.5)
     assert s["mean_contacts"] == pytest.approx(0.5)
+    # A model compiled without contacts (a fast servo model) is still counted, not changed.
+    fast = mujoco.MjModel.from_xml_string(
+        xml.replace("<worldbody>", '<option><flag contact="disable"/></option><worldbody>')
+    )
+    assert metrics.ContactCounter(fast, [0]).count([0.05]) == 1
+    assert fast.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
