@@ -53,7 +53,9 @@ class RunContext:
         cfg = to_dict(self.recipe)
         out = {"robot": cfg["robot"], "data": cfg["data"], "seed": cfg["seed"]}
         for p in range(1, phase + 1):
-            out[f"phase{p}"] = cfg[f"phase{p}"]
+            group = dict(cfg[f"phase{p}"])
+            group.pop("num_threads", None)  # speed only, not the result
+            out[f"phase{p}"] = group
         return out
 
     def save_phase(self, phase: int, state: dict, summary: dict) -> Path:

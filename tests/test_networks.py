@@ -71,7 +71,16 @@ def test_loss_beta_zero_is_mse_and_kl_adds():
     assert torch.isclose(loss1, mse1 + 0.5 * kl1)
 
 
-def test_tiny_training_lowers_loss():
+@pytest.fixture
+def one_thread():
+    """Small networks train fastest, and most predictably on a shared CPU, on one thread."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def test_tiny_training_lowers_loss(one_thread):
     torch.manual_seed(0)
     basis = torch.randn(3, 14)
     x = torch.randn(512, 3) @ basis * 0.3  # 3-d structure the 7-d latent can capture

@@ -135,7 +135,7 @@ def _fake_data(n_joints=4, n=512):
 
 
 class _Cfg:
-    epochs, batch_size, lr, weight_decay, beta = 3, 64, 1e-3, 0.0, 0.0
+    epochs, batch_size, lr, weight_decay, beta, num_threads = 3, 64, 1e-3, 0.0, 0.0, 1
 
 
 def test_fit_lowers_both_losses():
