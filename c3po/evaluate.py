@@ -163,9 +163,13 @@ def run_method(
     ``fps`` is frames per second over the whole sequence (one call for batched methods; a
     sequential method runs frame by frame inside its call anyway). ``latency_ms`` is the time
     of one frame: the mean over the sequence for sequential methods, else the median of
-    ``latency_frames`` single-frame calls. The figures are ``method.info()`` after the full
+    ``latency_frames`` single-frame calls. One single-frame call warms the method up first
+    (skipped with ``latency_frames=0``). The figures are ``method.info()`` after the full
     sequence (taken before the timing calls).
     """
+    if latency_frames > 0 and len(skeletons):
+        with torch.no_grad():
+            method(skeletons[:1])  # warm-up: lazy imports and first-call allocations
     method.reset()
     start = time.perf_counter()
     with torch.no_grad():
