@@ -286,5 +286,5 @@ class Oracle(Method):
             gap = torch.cat(self._gaps).double()
             out["reseed_gap_mean"] = float(gap.abs().mean())
             out["reseed_gap_max"] = float(gap.abs().max())
-            out["reseed_worse_frac"] = float((gap < -1e-3).double().mean())
+            out["reseed_improved_frac"] = float((gap < -1e-3).double().mean())
         return out
