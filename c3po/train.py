@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from c3po.errors import C3POError
+from c3po.errors import C3POError, InputFileError
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
 PHASE_RUNNERS: dict[int, str] = {1: "c3po.phase1:run"}
@@ -129,7 +129,8 @@ def _prepare_run_dir(recipe) -> Path:
     run_dir = Path(recipe.run_dir) if recipe.run_dir else default_run_dir(recipe)
     if run_dir.exists() and not run_dir.is_dir():
         raise C3POError(f"run_dir {run_dir} exists and is not a folder")
-    if (run_dir / "recipe.yaml").exists() and not (recipe.resume or recipe.overwrite):
+    holds_run = (run_dir / "summary.json").exists() or any(run_dir.glob("phase*.pt"))
+    if holds_run and not (recipe.resume or recipe.overwrite):
         raise C3POError(
             f"run_dir {run_dir} already holds a run; pass resume=true to continue it, "
             "overwrite=true to replace it, or another run_dir"
@@ -160,6 +161,8 @@ def train(recipe, *, progress: bool = True, echo: bool = True) -> dict[str, Any]
     runners = {p: phase_runner(p) for p in recipe.phases}  # fail before any work is done
     if recipe.device != "cpu" and not torch.cuda.is_available():
         raise C3POError(f"recipe key 'device': {recipe.device!r} is not available here")
+    if recipe.data and not Path(recipe.data).is_file():
+        raise InputFileError(recipe.data, "prepared dataset not found (recipe key 'data')")
     robot = load_robot(recipe.robot)
     run_dir = _prepare_run_dir(recipe)
     text = to_yaml(recipe)

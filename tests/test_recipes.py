@@ -112,3 +112,12 @@ def test_unavailable_phase_fails_before_any_work(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "phase 2" in err[0] and "not available yet" in err[0]
     assert not run_dir.exists()
+
+
+def test_missing_data_file_fails_before_any_work(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    missing = tmp_path / "none.npz"
+    assert main(["train", "nao", "phases=[1]", f"data={missing}", f"run_dir={run_dir}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(missing) in err[0] and "'data'" in err[0]
+    assert not run_dir.exists()
