@@ -161,3 +161,15 @@ def test_kinect_noise_is_larger_at_wrists():
     assert float(noisy[:, 6].std()) == pytest.approx(0.02, rel=0.05)  # wrist
     assert torch.equal(kinect_noise(x, 0.01, seed=0), noisy)
     assert torch.equal(kinect_noise(x, 0.0), x)
+
+
+def test_compare_on_a_user_robot_folder(toy_robot_dir, small_data, capsys):
+    code = main(
+        ["compare", "--robot", str(toy_robot_dir), "--data", str(small_data), "--frames", "40",
+         "--no-contacts", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    out = last_json(capsys)
+    assert list(out["methods"]) == ["ik", "oracle"]  # no closed form for a user's robot
+    ik, oracle = out["methods"]["ik"], out["methods"]["oracle"]
+    assert oracle["commanded"]["reward"]["raw"]["mean"] >= ik["commanded"]["reward"]["raw"]["mean"]

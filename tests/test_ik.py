@@ -69,3 +69,13 @@ def test_warm_start_and_reset():
     assert not torch.allclose(again[0], first[0])
     ik.reset()
     np.testing.assert_allclose(ik(sk[:1])[0].numpy(), first[0].numpy(), atol=1e-6)
+
+
+def test_a_user_robot_folder_with_a_turned_raised_torso(toy_robot_dir):
+    robot = load_robot(toy_robot_dir)
+    _, kp, sk = smooth_reachable(robot, seed=2)
+    ik = MinkIK(robot, iterations=5)
+    q = ik(sk)
+    lim = robot.limits
+    assert (q >= lim[:, 0] - 1e-6).all() and (q <= lim[:, 1] + 1e-6).all()
+    assert float(phase2_reward(kp, robot.keypoints(q))[5:].mean()) > 0.97
