@@ -250,7 +250,8 @@ def evaluate(
         raise C3POError(f"--low-pass: alpha must be in [0, 1), got {low_pass}")
     inputs = stream.skeleton(method_input)
     if inputs is None:
-        raise C3POError(f"the {method_input} skeleton is not available for this evaluation")
+        why = "needs a phase-1 model (--run DIR)" if method_input == "filtered" else "is absent"
+        raise C3POError(f"--oracle-target {method_input}: the {method_input} skeleton {why}")
     commands, speed, info = run_method(method, inputs, latency_frames)
     violations = metrics.limit_violations(commands, robot.limits)
     sent = metrics.low_pass(commands, low_pass) if low_pass is not None else commands

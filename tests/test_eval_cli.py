@@ -128,6 +128,7 @@ def test_policy_needs_a_phase2_run(phase1_run, capsys):
         (["compare", "--robot", "nao", "--plot", "noise.jpg"], ".png"),
         (["compare", "--robot", "nao", "--methods", "ik,magic"], "magic"),
         (["compare", "--robot", "nao", "--noise", "0,x"], "--noise"),
+        (["eval", "--method", "oracle", "--robot", "nao", "--oracle-target", "filtered"], "--run"),
     ],
 )
 def test_bad_input_is_one_line(argv, needle, capsys):
