@@ -25,6 +25,7 @@ import torch
 from c3po.errors import C3POError
 from c3po.networks import VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
 from c3po.skeleton import ARM_KEYPOINTS
+from c3po.threads import torch_threads
 
 LAST_CHECKPOINT = "phase1_last.pt"  # written after every epoch, removed when the phase ends
 
@@ -252,36 +253,34 @@ def fit(
         disable=not progress, dynamic_ncols=True,
     )  # fmt: skip
     history = []
-    threads = torch.get_num_threads()
-    torch.set_num_threads(int(getattr(cfg, "num_threads", threads)))
-    try:
-        for epoch in range(start_epoch, cfg.epochs):
-            t0 = time.perf_counter()
-            g = torch.Generator().manual_seed(seed * 1009 + epoch)
-            s = ts.epoch(data.skeleton_train, g, bar.update)
-            r = tr.epoch(data.robot_train, g, bar.update)
-            elapsed = time.perf_counter() - t0
-            for name, stats in (("skeleton", s), ("robot", r)):
-                if not all(math.isfinite(v) for v in stats.values()):
-                    raise C3POError(
-                        f"phase 1: the {name} VAE loss is not finite at epoch {epoch + 1} "
-                        "(lower phase1.lr or phase1.beta, or check the data)"
-                    )
-            frames = len(data.skeleton_train) + len(data.robot_train)
-            row = {
-                "train/loss_skeleton": s["loss"], "train/mse_skeleton": s["mse"],
-                "train/kl_skeleton": s["kl"], "train/loss_robot": r["loss"],
-                "train/mse_robot": r["mse"], "train/kl_robot": r["kl"],
-                "perf/fps_update": frames / max(elapsed, 1e-9),
-            }  # fmt: skip
-            log_metrics(logger, row, step=epoch + 1)
-            bar.set_postfix(skel=f"{s['loss']:.2e}", robot=f"{r['loss']:.2e}")
-            history.append(row)
-            if after_epoch is not None:
-                after_epoch(epoch, trainers)
-    finally:
-        torch.set_num_threads(threads)
-        bar.close()
+    with torch_threads(getattr(cfg, "num_threads", None)):
+        try:
+            for epoch in range(start_epoch, cfg.epochs):
+                t0 = time.perf_counter()
+                g = torch.Generator().manual_seed(seed * 1009 + epoch)
+                s = ts.epoch(data.skeleton_train, g, bar.update)
+                r = tr.epoch(data.robot_train, g, bar.update)
+                elapsed = time.perf_counter() - t0
+                for name, stats in (("skeleton", s), ("robot", r)):
+                    if not all(math.isfinite(v) for v in stats.values()):
+                        raise C3POError(
+                            f"phase 1: the {name} VAE loss is not finite at epoch {epoch + 1} "
+                            "(lower phase1.lr or phase1.beta, or check the data)"
+                        )
+                frames = len(data.skeleton_train) + len(data.robot_train)
+                row = {
+                    "train/loss_skeleton": s["loss"], "train/mse_skeleton": s["mse"],
+                    "train/kl_skeleton": s["kl"], "train/loss_robot": r["loss"],
+                    "train/mse_robot": r["mse"], "train/kl_robot": r["kl"],
+                    "perf/fps_update": frames / max(elapsed, 1e-9),
+                }  # fmt: skip
+                log_metrics(logger, row, step=epoch + 1)
+                bar.set_postfix(skel=f"{s['loss']:.2e}", robot=f"{r['loss']:.2e}")
+                history.append(row)
+                if after_epoch is not None:
+                    after_epoch(epoch, trainers)
+        finally:
+            bar.close()
     return history
 
 

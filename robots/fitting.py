@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from c3po.objectives import phase2_reward
+from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
@@ -44,14 +45,8 @@ _SMALL_BATCH = 16384  # poses per iteration below which one intra-op thread is f
 def _threads_for(poses: int) -> Iterator[None]:
     """Use one torch thread for small batches: the fit is many tiny ops, and on a shared
     2-core machine intra-op threads spin against each other (10x slower measured here)."""
-    previous = torch.get_num_threads()
-    if poses < _SMALL_BATCH and previous > 1:
-        torch.set_num_threads(1)
-    try:
+    with torch_threads(1 if poses < _SMALL_BATCH else None):
         yield
-    finally:
-        if torch.get_num_threads() != previous:
-            torch.set_num_threads(previous)
 
 
 def fit_directions(

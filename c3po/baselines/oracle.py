@@ -22,6 +22,7 @@ import torch
 from c3po.baselines.base import Method
 from c3po.objectives.reward import phase2_reward, segment_angles
 from c3po.skeleton import ARM_KEYPOINTS
+from c3po.threads import torch_threads
 
 
 def arm_joint_masks(
@@ -151,13 +152,8 @@ class Oracle(Method):
     ) -> tuple[torch.Tensor, torch.Tensor]:
         # Callers may evaluate under no_grad. The tensors are small and many, so one thread is
         # faster than several (and several are much slower on a busy machine).
-        threads = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            with torch.enable_grad():
-                return self._search(target, init, seed)
-        finally:
-            torch.set_num_threads(threads)
+        with torch_threads(1), torch.enable_grad():
+            return self._search(target, init, seed)
 
     def _search(
         self, target: torch.Tensor, init: torch.Tensor | None, seed: int

@@ -16,13 +16,11 @@ EPOCHS = 10
 def run(quick: bool = False) -> dict[str, float]:
     import torch
 
+    from c3po.threads import torch_threads
+
     torch.manual_seed(0)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # as phase 1 trains (recipe key phase1.num_threads)
-    try:
+    with torch_threads(1):  # as phase 1 trains (recipe key phase1.num_threads)
         return _measure(quick)
-    finally:
-        torch.set_num_threads(threads)
 
 
 def _measure(quick: bool) -> dict[str, float]:

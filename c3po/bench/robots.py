@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 
 from c3po.bench import median_rate
+from c3po.threads import torch_threads
 
 ROBOT = "nao"
 
@@ -36,15 +37,11 @@ def run(quick: bool = False) -> dict[str, float]:
     figures["keypoints_grad_poses_per_s_b4096"] = median_rate(forward_backward, repeats, warmup=2)
     # On a shared 2-core machine torch's intra-op threads can spin against other processes;
     # the same figures with one thread show the cost of the kinematics itself.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with torch_threads(1):
         figures["keypoints_poses_per_s_b4096_1thread"] = median_rate(forward, repeats, warmup=2)
         figures["keypoints_grad_poses_per_s_b4096_1thread"] = median_rate(
             forward_backward, repeats, warmup=2
         )
-    finally:
-        torch.set_num_threads(threads)
 
     steps = 10 if quick else 40
     for mode in ("servo", "kinematic"):
