@@ -35,6 +35,7 @@ import numpy as np
 
 from c3po import __version__
 from c3po.align import align
+from c3po.atomic import atomic_path, write_text
 from c3po.errors import C3POError, InputFileError
 from c3po.ntu import SUFFIX, parse_name, parse_skeleton, scene_stem
 from c3po.refine import (
@@ -342,10 +343,9 @@ def _stack_split(
 
 
 def _write_text(path: Path, lines: Iterable[str]) -> None:
-    from c3po.ntu import atomic_write_text
 
     text = "".join(f"{line}\n" for line in lines)
-    atomic_write_text(path, text)
+    write_text(path, text)
 
 
 def save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
@@ -354,21 +354,12 @@ def save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
     ``np.savez`` stamps each member with the current time; this writer gives every member the
     same date, so equal arrays give byte-identical files.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as zf:
-            for name, value in arrays.items():
-                info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
-                info.external_attr = 0o644 << 16
-                with zf.open(info, "w", force_zip64=True) as fh:
-                    np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED) as zf:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
+            info.external_attr = 0o644 << 16
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
 
 
 # --------------------------------------------------------------------------------------------

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import chain
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from c3po.atomic import write_text
 from c3po.errors import InputFileError
 from c3po.skeleton import NUM_JOINTS
 
@@ -357,24 +357,11 @@ def format_skeleton(sk: SkeletonFile) -> str:
 
 def write_skeleton(path: str | os.PathLike, sk: SkeletonFile) -> None:
     """Write ``sk`` to ``path`` atomically (temp file + rename); re-reads identically."""
-    atomic_write_text(Path(path), format_skeleton(sk))
+    write_text(path, format_skeleton(sk), encoding="ascii")
 
 
 def _fmt(values: list[float]) -> list[str]:
     return [r[:-2] if r.endswith(".0") else r for r in map(repr, values)]
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temp file in the same folder and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def body_positions(

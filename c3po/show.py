@@ -123,22 +123,15 @@ def render(
 
 def _save_images(out: Path, images: list[np.ndarray]) -> None:
     """Write a PNG (one image) or a GIF at 15 fps atomically."""
-    import tempfile
-
     from PIL import Image
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=out.suffix, dir=out.parent)
-    os.close(fd)
-    try:
-        pil = [Image.fromarray(im) for im in images]
+    from c3po.atomic import atomic_path
+
+    pil = [Image.fromarray(im) for im in images]
+    with atomic_path(out) as tmp:
         if out.suffix.lower() == ".png":
             pil[0].save(tmp, format="PNG")
         else:
             pil[0].save(
                 tmp, format="GIF", save_all=True, append_images=pil[1:], duration=67, loop=0
             )
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

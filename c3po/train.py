@@ -12,15 +12,14 @@ from __future__ import annotations
 
 import importlib
 import json
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from c3po.atomic import write_text
 from c3po.errors import C3POError, InputFileError
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
@@ -88,19 +87,6 @@ def phase_runner(phase: int) -> Callable[[RunContext], dict]:
 
 def default_run_dir(recipe) -> Path:
     return Path("runs") / f"{recipe.name}-s{recipe.seed}"
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def completed_phase(ctx: RunContext, phase: int) -> dict | None:
@@ -171,7 +157,7 @@ def train(recipe, *, progress: bool = True, echo: bool = True) -> dict[str, Any]
             f"# c3po train: resolved recipe (saved to {run_dir / 'recipe.yaml'})\n{text}",
             flush=True,
         )
-    write_text_atomic(run_dir / "recipe.yaml", text)
+    write_text(run_dir / "recipe.yaml", text)
 
     logger = make_logger(
         recipe.logger,
@@ -198,7 +184,7 @@ def train(recipe, *, progress: bool = True, echo: bool = True) -> dict[str, Any]
         if recipe.logger == "wandb" and logger is not None:
             logger.experiment.finish()
     summary["seconds"] = round(time.perf_counter() - start, 3)
-    write_text_atomic(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
+    write_text(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
     return summary
 
 
@@ -223,4 +209,4 @@ def _run_phases(ctx: RunContext, runners: dict, summary: dict, echo: bool) -> No
             "skipped": skipped,
             "seconds": round(time.perf_counter() - t0, 3),
         }
-        write_text_atomic(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
+        write_text(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))

@@ -10,8 +10,6 @@ gives the recording, which lags the targets like the authors' V-REP recordings d
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -19,6 +17,7 @@ import numpy as np
 import torch
 import yaml
 
+from c3po.atomic import write_text
 from c3po.errors import C3POError
 from c3po.robots.sim import CONTROL_DT
 from c3po.robots.spec import Keyframe, MotionsSpec
@@ -227,12 +226,4 @@ def write_motions(path: str | Path, robot: Robot, motions: MotionsSpec, units: s
     """Write ``motions.yaml`` atomically (temp file + rename); returns the path."""
     path = Path(path)
     text = motions_to_yaml(robot, motions, units)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text(path, text)

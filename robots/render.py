@@ -8,12 +8,12 @@ untouched. The default camera looks at the robot from the front-left, slightly f
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from c3po.atomic import atomic_path
 from c3po.errors import C3POError
 
 if TYPE_CHECKING:
@@ -110,17 +110,9 @@ def render(
 
 
 def _atomic_write(path: Path, write) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return Path(path)
 
 
 def save_png(path: str | Path, image: np.ndarray) -> Path:

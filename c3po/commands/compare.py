@@ -184,14 +184,12 @@ def noise_table(noise: dict) -> str:
 
 def write_plot(noise: dict, path: str, robot: str) -> None:
     """The noise-robustness figure, written atomically (temporary file, then rename)."""
-    import os
-    import tempfile
-    from pathlib import Path
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from c3po.atomic import atomic_path
 
     sig_cm = [s * 100 for s in noise["sigmas_m"]]
     fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=120)
@@ -203,14 +201,8 @@ def write_plot(noise: dict, path: str, robot: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".png", dir=target.parent)
-    os.close(fd)
     try:
-        fig.savefig(tmp, format="png")
-        os.replace(tmp, target)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)

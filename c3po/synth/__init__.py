@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from c3po.atomic import write_bytes, write_text
 from c3po.errors import C3POError
 from c3po.skeleton import CLASSES, FPS, NTU_ACTION
 from c3po.synth import kinect
@@ -197,7 +196,7 @@ def generate_dataset(
     ground truth of every scene (class, kind, performer, hand, view, ...). Returns a summary:
     files and frames per class, bad files per kind and per class, left-handed performances.
     """
-    from c3po.ntu import SUFFIX, atomic_write_text
+    from c3po.ntu import SUFFIX
 
     if not 1 <= scenes_per_class <= MAX_SCENES:
         raise C3POError(f"scenes_per_class must be in 1..{MAX_SCENES}, got {scenes_per_class}")
@@ -216,7 +215,7 @@ def generate_dataset(
     for cls in CLASSES:
         for index in range(scenes_per_class):
             scene = generate_scene(cls, index, seed)
-            atomic_write_text(out / f"{scene.name}{SUFFIX}", format_scene(scene.skeleton))
+            write_text(out / f"{scene.name}{SUFFIX}", format_scene(scene.skeleton))
             if clean:
                 _atomic_save_npy(out / "clean" / f"{scene.name}.npy", scene.clean)
             files[cls] += 1
@@ -241,7 +240,7 @@ def generate_dataset(
     }
     recorded = {k: v for k, v in summary.items() if k != "out"}  # the same bytes in any folder
     text = json.dumps({"summary": recorded, "scenes": manifest}, indent=1, sort_keys=True)
-    atomic_write_text(out / MANIFEST, text + "\n")
+    write_text(out / MANIFEST, text + "\n")
     return summary
 
 
@@ -270,14 +269,7 @@ def format_scene(sk: Any) -> str:
 def _atomic_save_npy(path: Path, array: np.ndarray) -> None:
     buf = io.BytesIO()
     np.save(buf, np.ascontiguousarray(array, dtype=np.float64))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(buf.getvalue())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_bytes(path, buf.getvalue())
 
 
 def canonical_motion(cls: str, fps: float = 20.0) -> np.ndarray:
