@@ -1,6 +1,7 @@
 """Offscreen rendering of a robot pose (PNG) or a reference motion (GIF) with ``mujoco.Renderer``.
 
-On CPU-only machines set ``MUJOCO_GL=egl`` (the default chosen here when unset). A light and a
+On CPU-only machines set ``MUJOCO_GL=egl`` (``c3po.robots`` chooses it when unset on a Linux
+machine without a display; MuJoCo reads it when first imported). A light and a
 floor are added through ``MjSpec`` for rendering when the MJCF has none; the simulation model is
 untouched. The default camera looks at the robot from the front-left, slightly from above.
 """
@@ -52,12 +53,14 @@ class RobotRenderer:
     """Reusable renderer for one robot (keeps the GL context between frames)."""
 
     def __init__(self, robot: Robot, width: int = 640, height: int = 480) -> None:
-        os.environ.setdefault("MUJOCO_GL", "egl")
         import mujoco
 
         self.robot = robot
         self.model = _render_model(robot)
         self.data = mujoco.MjData(self.model)
+        # The offscreen framebuffer (640x480 unless the MJCF says more) must hold the image.
+        vis = self.model.vis.global_
+        vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
         try:
             self.renderer = mujoco.Renderer(self.model, height=height, width=width)
         except Exception as exc:

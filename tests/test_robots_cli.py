@@ -79,6 +79,43 @@ def test_render_bad_pose(
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("command", "out", "argv", "message"),
+    [
+        ("render", "x.jpg", [], "--out: "),
+        ("render", "x.png", ["--width", "0"], "--width: must be at least 1 pixel, got 0"),
+        ("render", "x.png", ["--height", "-3"], "--height: must be at least 1 pixel, got -3"),
+        ("motion", "x.png", ["--class", "hand_waving"], "expected a .gif file name"),
+    ],
+)
+def test_bad_output_is_one_line_and_keeps_the_old_file(
+    capsys: pytest.CaptureFixture,
+    toy_robot_dir: Path,
+    tmp_path: Path,
+    command: str,
+    out: str,
+    argv: list,
+    message: str,
+) -> None:
+    target = tmp_path / out
+    target.write_bytes(b"previous")
+    status, _, err = _run(
+        capsys, "robots", command, str(toy_robot_dir), "--out", str(target), *argv
+    )
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1
+    assert target.read_bytes() == b"previous"
+
+
+def test_render_larger_than_the_default_framebuffer(
+    capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "wide.png"
+    status, _, err = _run(capsys, "robots", "render", str(toy_robot_dir), "--out", str(out),
+                          "--width", "800", "--height", "96")  # fmt: skip
+    assert status == 0, err
+    assert imageio.imread(out).shape == (96, 800, 3)
+
+
 def test_motion_gif(capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "wave.gif"
     status, stdout, _ = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class",

@@ -146,10 +146,22 @@ def parse_pose(robot, values: list[str] | None, degrees: bool):
     return q
 
 
+def check_output(out: str, suffix: str, width: int, height: int) -> None:
+    """One-line errors for an output name without ``suffix`` or a non-positive image size."""
+    from c3po.errors import C3POError
+
+    if not out.lower().endswith(suffix):
+        raise C3POError(f"--out: {out}: expected a {suffix} file name")
+    for flag, value in (("--width", width), ("--height", height)):
+        if value < 1:
+            raise C3POError(f"{flag}: must be at least 1 pixel, got {value}")
+
+
 def run_render(args: argparse.Namespace) -> int:
     from c3po.robots import load_robot
     from c3po.robots.render import render, save_png
 
+    check_output(args.out, ".png", args.width, args.height)
     robot = load_robot(args.robot)
     q = robot.clamp(parse_pose(robot, args.q, args.deg))
     image = render(robot, q.double().numpy(), width=args.width, height=args.height)
@@ -164,6 +176,7 @@ def run_motion(args: argparse.Namespace) -> int:
     from c3po.robots.render import render_motion, save_gif
     from c3po.skeleton import CLASSES
 
+    check_output(args.out, ".gif", args.width, args.height)
     robot = load_robot(args.robot)
     if args.cls not in CLASSES:
         raise C3POError(f"--class: unknown class {args.cls!r} (expected {', '.join(CLASSES)})")
