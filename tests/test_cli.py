@@ -21,3 +21,21 @@ def test_bench_rejects_unknown_area(capsys):
     assert main(["bench", "--only", "nosuch"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nosuch" in err[0]
+
+
+def test_overrides_may_follow_an_option(capsys):
+    """`c3po recipes nao --json seed=4`: the override after the option is not lost."""
+    import json
+
+    assert main(["recipes", "nao", "phases=[1]", "--json", "seed=4"]) == 0
+    resolved = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert resolved["seed"] == 4 and resolved["phases"] == [1]
+
+
+def test_unknown_option_is_still_rejected(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as exc:
+        main(["recipes", "nao", "--jsn", "seed=4"])
+    assert exc.value.code == 2
+    assert "--jsn" in capsys.readouterr().err
