@@ -14,6 +14,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from c3po.errors import C3POError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -31,10 +33,16 @@ def atomic_path(path: str | os.PathLike, *, fsync: bool = False) -> Iterator[Pat
     the format from the file name (imageio, matplotlib) work on it. ``fsync`` flushes the data to
     disk before the rename (checkpoints)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent
-    )
+    if path.is_dir():
+        raise C3POError(f"{path}: is a folder, expected a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent
+        )
+    except OSError as exc:
+        where = exc.filename or path.parent
+        raise C3POError(f"{path}: cannot write here ({where}: {exc.strerror})") from None
     os.close(fd)
     tmp = Path(name)
     try:

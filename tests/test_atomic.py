@@ -26,3 +26,16 @@ def test_failed_write_keeps_the_previous_file_and_leaves_no_temporary(tmp_path):
         raise RuntimeError("interrupted")
     assert target.read_text() == "good"
     assert [p.name for p in tmp_path.iterdir()] == ["model.pt"]
+
+
+def test_unusable_targets_are_user_errors(tmp_path):
+    from c3po.errors import C3POError
+
+    (tmp_path / "dir").mkdir()
+    with pytest.raises(C3POError, match="is a folder"):
+        write_text(tmp_path / "dir", "x")
+    assert (tmp_path / "dir").is_dir()
+    (tmp_path / "file").write_text("keep me")
+    with pytest.raises(C3POError, match="cannot write here"):
+        write_text(tmp_path / "file" / "out.txt", "x")
+    assert (tmp_path / "file").read_text() == "keep me"

@@ -145,3 +145,20 @@ def test_show_png_and_gif(synth, tmp_path):
     assert main(["data", "show", str(tmp_path / "rec.npy"), "--out", str(tmp_path / "n.png")]) == 0
     np.save(tmp_path / "bad.npy", np.zeros((4, 24, 3)))
     assert main(["data", "show", str(tmp_path / "bad.npy"), "--out", str(tmp_path / "b.png")]) == 2
+
+
+def test_unusable_output_paths_are_one_line_errors(synth, tmp_path, capsys):
+    folder = tmp_path / "taken.npz"
+    folder.mkdir()
+    capsys.readouterr()
+    args = ["data", "prepare", "--raw", str(synth), "--out", str(folder)]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("c3po: error: --out:") and "folder" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken.npz"]  # no split lists written
+    blocker = tmp_path / "file"
+    blocker.write_text("keep me")
+    assert main(["data", "synth", "--out", str(blocker / "sub"), "--scenes-per-class", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot create the output folder" in err[0]
+    assert blocker.read_text() == "keep me"

@@ -75,7 +75,7 @@ def run_synth(args: argparse.Namespace) -> int:
     summary = generate_dataset(
         Path(args.out), scenes_per_class=args.scenes_per_class, seed=args.seed, clean=args.clean
     )
-    n = len(list(Path(args.out).glob("*.skeleton")))
+    n = sum(summary["files"].values())  # this run's files, not older ones in the folder
     print(f"wrote {n} .skeleton files to {args.out}" + (" (with clean/)" if args.clean else ""))
     if args.json:
         emit_json({"out": str(args.out), "files": n, **(summary or {})})

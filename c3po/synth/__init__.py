@@ -203,9 +203,12 @@ def generate_dataset(
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise C3POError(f"{out}: output path exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    if clean:
-        (out / "clean").mkdir(exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        if clean:
+            (out / "clean").mkdir(exist_ok=True)
+    except OSError as exc:
+        raise C3POError(f"{out}: cannot create the output folder ({exc.strerror})") from None
     files = {c: 0 for c in CLASSES}
     frames = {c: 0 for c in CLASSES}
     bad = {k: 0 for k in BAD_KINDS}
