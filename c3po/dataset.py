@@ -163,6 +163,8 @@ def prepare(
     paths = sorted(raw.glob(f"*{SUFFIX}"))
     if not paths:
         raise C3POError(f"--raw: no {SUFFIX} files in {raw}")
+    if Path(out_path).is_dir():
+        raise C3POError(f"--out: {out_path} is a folder, expected a .npz file name")
     excluded = load_exclusions(exclude)
     clean_dir = raw / "clean"
     has_clean = clean_dir.is_dir()
@@ -424,6 +426,8 @@ def load_prepared(path: str | os.PathLike) -> PreparedData:
     path = Path(path)
     if not path.is_file():
         raise InputFileError(path, "prepared dataset not found")
+    if not zipfile.is_zipfile(path):  # np.load would take a .npy, or try a pickle
+        raise InputFileError(path, "not a prepared dataset (.npz): not a complete zip archive")
     try:
         npz = np.load(path, allow_pickle=False)
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
@@ -497,6 +501,30 @@ def cache_root(cache_dir: str | os.PathLike | None = None) -> Path:
     return Path(env) if env else Path.home() / ".cache" / "c3po"
 
 
+# Modules whose code decides the content of the default dataset (generator, reader, refinement,
+# alignment, this file); their source is hashed into the cache key.
+_PIPELINE_MODULES = ("c3po.synth", "c3po.ntu", "c3po.refine", "c3po.align", "c3po.skeleton")
+
+
+def pipeline_fingerprint() -> str:
+    """Short hash of the source of the modules that generate and prepare the default dataset.
+
+    It is part of the cache key, so a changed generator or refinement (an upgrade, or an edited
+    editable install) builds a new default dataset instead of silently reusing a stale one.
+    """
+    import importlib
+
+    files = [Path(__file__)]
+    for name in _PIPELINE_MODULES:
+        module_file = Path(importlib.import_module(name).__file__)
+        is_package = module_file.name == "__init__.py"
+        files += sorted(module_file.parent.glob("*.py")) if is_package else [module_file]
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
 def default_dataset(
     cache_dir: str | os.PathLike | None = None,
     *,
@@ -507,11 +535,12 @@ def default_dataset(
 
     The synthetic set (``c3po.synth``, with clean skeletons) is generated into a temporary folder
     inside the cache, prepared, and the folder renamed into place in one step, so an interrupted
-    or concurrent first use never leaves a partial cache. The key holds the package version and
-    the generator parameters; the raw files are not kept.
+    or concurrent first use never leaves a partial cache. The key holds the package version, a
+    hash of the pipeline's source (:func:`pipeline_fingerprint`) and the generator parameters;
+    the raw files are not kept.
     """
     root = cache_root(cache_dir)
-    key = f"synth-v{__version__}-n{scenes_per_class}-s{seed}-clean"
+    key = f"synth-v{__version__}-{pipeline_fingerprint()}-n{scenes_per_class}-s{seed}-clean"
     final = root / key
     data = final / "data.npz"
     if data.is_file():

@@ -167,6 +167,9 @@ def test_loader_names_missing_key_and_bad_files(raw, tmp_path):
         load_prepared(tmp_path / "text.npz")
     with pytest.raises(InputFileError, match="not found"):
         load_prepared(tmp_path / "none.npz")
+    np.save(tmp_path / "array.npy", np.zeros((3, 25, 3)))  # an array, not a prepared dataset
+    with pytest.raises(InputFileError, match=r"array.npy: not a prepared dataset"):
+        load_prepared(tmp_path / "array.npy")
 
 
 def test_save_npz_is_deterministic_and_loadable(tmp_path):
@@ -194,3 +197,17 @@ def test_default_dataset_is_built_once_and_atomically(tmp_path, monkeypatch):
     assert (
         default_dataset(tmp_path / "other", scenes_per_class=2).parent.parent == tmp_path / "other"
     )
+
+
+def test_default_dataset_cache_follows_the_pipeline_source(tmp_path, monkeypatch):
+    """A changed generator or refinement must not reuse a dataset built by the old code."""
+    from c3po import dataset
+
+    monkeypatch.setenv("C3PO_CACHE", str(tmp_path / "cache"))
+    fingerprint = dataset.pipeline_fingerprint()
+    assert len(fingerprint) == 12 and fingerprint == dataset.pipeline_fingerprint()
+    first = default_dataset(scenes_per_class=1)
+    assert fingerprint in first.parent.name
+    monkeypatch.setattr(dataset, "pipeline_fingerprint", lambda: "0" * 12)
+    second = default_dataset(scenes_per_class=1)
+    assert second != first and second.is_file() and first.is_file()
