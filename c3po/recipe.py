@@ -15,6 +15,7 @@ file (or "command line") it came from; enumerations are checked with the allowed
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -304,10 +305,17 @@ def _validate(cfg) -> None:
     for key in positive:
         if _lookup(cfg, key) <= 0:
             raise C3POError(f"recipe key {key!r}: must be positive")
-    if not 0.0 < cfg.phase1.test_fraction < 1.0:
+    p1 = cfg.phase1
+    if not 0.0 < p1.test_fraction < 1.0:
         raise C3POError("recipe key 'phase1.test_fraction': must lie in (0, 1)")
-    if cfg.phase1.beta < 0:
-        raise C3POError("recipe key 'phase1.beta': must be >= 0")
+    if not 0.0 < p1.lr < math.inf:
+        raise C3POError(f"recipe key 'phase1.lr': must be positive and finite, got {p1.lr}")
+    for key in ("beta", "weight_decay", "noise_scale"):
+        value = p1[key]
+        if not 0.0 <= value < math.inf:
+            raise C3POError(f"recipe key 'phase1.{key}': must be >= 0 and finite, got {value}")
+    if p1.max_skeleton_frames is not None and p1.max_skeleton_frames < 1:
+        raise C3POError("recipe key 'phase1.max_skeleton_frames': must be positive (or null)")
 
 
 def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()):

@@ -49,6 +49,25 @@ def test_bad_values_name_key_and_choices():
         load_recipe("nao", ["phases"])
 
 
+@pytest.mark.parametrize(
+    "override",
+    [
+        "phase1.lr=-1",
+        "phase1.lr=0",
+        "phase1.lr=inf",
+        "phase1.weight_decay=-1",
+        "phase1.beta=nan",
+        "phase1.noise_scale=-0.05",
+        "phase1.max_skeleton_frames=0",
+    ],
+)
+def test_out_of_range_phase1_values_fail_at_load(override):
+    """Caught with the key's name before training, not as an optimiser traceback later."""
+    key = override.split("=")[0]
+    with pytest.raises(C3POError, match=f"'{key}'"):
+        load_recipe("nao", [override])
+
+
 def test_unknown_key_in_file_names_file_and_key(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text("robot: nao\nphase1:\n  epochs: 2\n  batchsize: 64\n")
