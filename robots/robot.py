@@ -322,15 +322,26 @@ class Robot:
 
 
 @functools.lru_cache(maxsize=16)
-def _load_cached(path: str, mtime: float) -> Robot:
+def _load_cached(path: str, stamp: tuple[tuple[str, int, int], ...]) -> Robot:
     return Robot(parse_robot_yaml(Path(path)))
+
+
+def _folder_stamp(folder: Path) -> tuple[tuple[str, int, int], ...]:
+    """Name, size and modification time of every file in a robot folder (cache key)."""
+    stamp = []
+    for entry in sorted(folder.iterdir()):
+        if entry.is_file():
+            info = entry.stat()
+            stamp.append((entry.name, info.st_size, info.st_mtime_ns))
+    return tuple(stamp)
 
 
 def load_robot(name_or_path: str | Path) -> Robot:
     """Load a robot by packaged name (``"nao"``), folder, or path of its ``robot.yaml``.
 
     Loading validates the folder; errors are one line naming the file and the field.
-    Loads are cached per file (and invalidated when ``robot.yaml`` changes).
+    Loads are cached per file, and a change to any file of the folder (``robot.yaml``, the
+    MJCF, ``motions.yaml``) loads it afresh.
     """
     path = resolve_robot_yaml(name_or_path).resolve()
-    return _load_cached(str(path), path.stat().st_mtime)
+    return _load_cached(str(path), _folder_stamp(path.parent))

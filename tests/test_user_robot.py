@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 from conftest import write_toy_robot  # the folder a user would write
 
@@ -68,3 +70,19 @@ def test_user_robot_simulates(toy_robot_dir: Path) -> None:
         q = sim.step(robot.rest.expand(8, robot.n))
     assert q.shape == (8, robot.n) and torch.isfinite(q).all()
     assert (q - robot.rest).abs().max() < 0.02
+
+
+def test_editing_any_file_of_the_folder_reloads_it(tmp_path: Path) -> None:
+    folder = write_toy_robot(tmp_path / "my_robot", motions=True)
+    robot = load_robot(folder)
+    assert load_robot(folder) is robot  # unchanged folder: the cached robot
+    column = robot.joint_names.index("RShoulderPitch")
+    assert float(robot.rest[column]) == pytest.approx(math.radians(80), abs=1e-6)
+    # A new rest pose in motions.yaml (robot.yaml untouched) is seen by the next load.
+    motions = folder / "motions.yaml"
+    text = motions.read_text()
+    assert "RShoulderPitch: 80," in text
+    motions.write_text(text.replace("RShoulderPitch: 80,", "RShoulderPitch: 30,", 1))
+    edited = load_robot(folder)
+    assert edited is not robot
+    assert float(edited.rest[column]) == pytest.approx(math.radians(30), abs=1e-6)
