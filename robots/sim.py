@@ -145,7 +145,8 @@ class RobotSim:
         robot: the loaded robot.
         batch: number of robots N.
         mode: ``"servo"`` (MuJoCo position servos, lag and rate limit) or ``"kinematic"``.
-        seed: seed of the reset-noise generator.
+        seed: seed of the reset-noise generator (None: a non-deterministic one; the global torch
+            generator is never touched).
     """
 
     dt: float = CONTROL_DT
@@ -159,7 +160,10 @@ class RobotSim:
         self.batch = batch
         self.mode = mode
         self.generator = torch.Generator()
-        self.generator.manual_seed(seed if seed is not None else torch.seed())
+        if seed is None:
+            self.generator.seed()  # non-deterministic; torch.seed() would reseed the global RNG
+        else:
+            self.generator.manual_seed(seed)
         self._lo = robot.limits[:, 0]
         self._hi = robot.limits[:, 1]
         self._noise_cols = robot.joints_in(*robot.spec.reset_noise.groups)

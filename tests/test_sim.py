@@ -120,6 +120,17 @@ def test_per_joint_noise_and_seed(toy_robot_dir: Path, tmp_path: Path) -> None:
     assert (a[:, 0] == 0).all()  # head not in groups
 
 
+def test_unseeded_simulator_leaves_the_global_rng_alone(toy_robot_dir: Path) -> None:
+    robot = load_robot(toy_robot_dir)
+    torch.manual_seed(123)
+    expected = torch.rand(3)
+    torch.manual_seed(123)
+    a = robot.simulator(batch=64, mode="kinematic").q
+    assert torch.equal(torch.rand(3), expected)  # the caller's random stream is unchanged
+    b = robot.simulator(batch=64, mode="kinematic").q
+    assert not torch.equal(a, b)  # unseeded: a fresh draw each time
+
+
 def test_q_is_a_copy_and_batches_are_independent(toy_robot_dir: Path) -> None:
     robot = load_robot(toy_robot_dir)
     sim = robot.simulator(batch=4, seed=0)
