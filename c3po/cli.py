@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -36,8 +37,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def emit_json(obj: Any) -> None:
-    """Print ``obj`` as the single-line JSON object that ends a ``--json`` command's stdout."""
-    print(json.dumps(obj, sort_keys=True, default=_jsonable))
+    """Print ``obj`` as the single-line JSON object that ends a ``--json`` command's stdout.
+
+    A figure that is undefined (NaN, e.g. the smoothness of fewer than three frames) or
+    infinite is written as ``null``: bare ``NaN`` is not JSON, and strict parsers reject it.
+    """
+    print(json.dumps(_finite(obj), sort_keys=True, default=_jsonable, allow_nan=False))
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if hasattr(value, "tolist") and not hasattr(value, "__fspath__"):
+        return _finite(value.tolist())
+    return value
 
 
 def _jsonable(value: Any) -> Any:

@@ -174,3 +174,20 @@ def test_compare_on_a_user_robot_folder(toy_robot_dir, small_data, capsys):
     assert list(out["methods"]) == ["ik", "oracle"]  # no closed form for a user's robot
     ik, oracle = out["methods"]["ik"], out["methods"]["oracle"]
     assert oracle["commanded"]["reward"]["raw"]["mean"] >= ik["commanded"]["reward"]["raw"]["mean"]
+
+
+def test_json_is_strict_when_a_figure_is_undefined(small_data, capsys):
+    """Two frames have no second difference: the smoothness is null, not a bare NaN."""
+    code = main(
+        ["eval", "--method", "ik", "--robot", "nao", "--data", str(small_data), "--frames", "2",
+         "--kinematic", "--no-contacts", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+
+    def reject(constant: str) -> None:
+        raise ValueError(f"non-standard JSON constant {constant}")
+
+    result = json.loads(line, parse_constant=reject)
+    assert result["smoothness"] == {"acc_sq": None, "acc_rms": None}
+    assert result["frames"] == 2 and result["reward"]["raw"]["mean"] > 0
