@@ -259,15 +259,21 @@ def prepare(
     arrays["meta"] = np.array(json.dumps(meta, sort_keys=True))
 
     out = Path(out_path)
-    base = out.with_suffix("") if out.suffix == ".npz" else out
-    _write_text(base.with_name(base.name + ".train.txt"), split.train)
-    _write_text(base.with_name(base.name + ".test.txt"), split.test)
+    _write_text(sidecar_path(out, "train.txt"), split.train)
+    _write_text(sidecar_path(out, "test.txt"), split.test)
     _write_text(
-        base.with_name(base.name + ".rejected.txt"),
+        sidecar_path(out, "rejected.txt"),
         [f"{stem}  # {reason}: {detail}" for stem, reason, detail in report.rejections],
     )
     save_npz(out, arrays)
     return report
+
+
+def sidecar_path(out_path: str | os.PathLike, suffix: str) -> Path:
+    """A file written beside the prepared dataset: ``DATA.npz`` -> ``DATA.<suffix>``."""
+    out = Path(out_path)
+    base = out.with_suffix("") if out.suffix == ".npz" else out
+    return base.with_name(f"{base.name}.{suffix}")
 
 
 def _relative(exc: InputFileError) -> str:

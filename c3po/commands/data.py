@@ -84,7 +84,7 @@ def run_synth(args: argparse.Namespace) -> int:
 
 def run_prepare(args: argparse.Namespace) -> int:
     from c3po.cli import emit_json
-    from c3po.dataset import prepare
+    from c3po.dataset import prepare, sidecar_path
     from c3po.errors import C3POError
 
     if args.min_frames < 2:
@@ -110,20 +110,12 @@ def run_prepare(args: argparse.Namespace) -> int:
     if report.rejected["malformed"]:
         print(
             f"skipped {report.rejected['malformed']} malformed file(s); see "
-            f"{_sidecar(args.out, 'rejected.txt')} (or use --strict)",
+            f"{sidecar_path(args.out, 'rejected.txt')} (or use --strict)",
             file=sys.stderr,
         )
     if args.json:
         emit_json(report.to_json())
     return 0
-
-
-def _sidecar(out: str, suffix: str) -> str:
-    from pathlib import Path
-
-    path = Path(out)
-    base = path.with_suffix("") if path.suffix == ".npz" else path
-    return str(base.with_name(f"{base.name}.{suffix}"))
 
 
 def run_show(args: argparse.Namespace) -> int:
