@@ -68,3 +68,22 @@ def read_scalar(run_dir: str | Path, name: str) -> list[tuple[int, float]]:
         step, value = line.split(",")
         rows.append((int(step), float(value)))
     return rows
+
+
+def trim_scalars(run_dir: str | Path, names: Sequence[str], after_step: int) -> None:
+    """Drop the CSV rows of ``names`` logged at a step above ``after_step``.
+
+    TorchRL's CSV logger appends, so a phase that is trained again in the same run folder
+    (``overwrite=true``, changed settings under ``resume=true``, or a resumed epoch) would
+    otherwise leave the old run's rows among the new ones. No-op for files that do not exist.
+    """
+    from c3po.atomic import write_text
+
+    for name in names:
+        path = Path(run_dir) / EXPERIMENT_NAME / "scalars" / f"{name}.csv"
+        if not path.is_file():
+            continue
+        lines = path.read_text().splitlines()
+        kept = [line for line in lines if line and int(line.split(",", 1)[0]) <= after_step]
+        if len(kept) != len(lines):
+            write_text(path, "".join(f"{line}\n" for line in kept))

@@ -28,6 +28,18 @@ from c3po.skeleton import ARM_KEYPOINTS
 from c3po.threads import torch_threads
 
 LAST_CHECKPOINT = "phase1_last.pt"  # written after every epoch, removed when the phase ends
+# The scalars phase 1 logs: per epoch (step = epoch) and, at the end, the evaluation figures.
+EPOCH_METRICS = (
+    "train/loss_skeleton", "train/mse_skeleton", "train/kl_skeleton",
+    "train/loss_robot", "train/mse_robot", "train/kl_robot", "perf/fps_update",
+)  # fmt: skip
+EVAL_METRICS = tuple(
+    f"eval/{k}"
+    for k in (
+        "skeleton_err_cm", "robot_err_deg", "denoise_noisy_cm", "denoise_filtered_cm",
+        "denoise_noisy_arm_cm", "denoise_filtered_arm_cm",
+    )
+)  # fmt: skip
 
 
 @dataclass
@@ -294,7 +306,7 @@ def _models_state(skel: VAE, rob: VAE) -> dict[str, Any]:
 def run(ctx) -> dict[str, Any]:
     """Phase-1 runner for :func:`c3po.train.train`: train, evaluate, write ``phase1.pt``."""
     from c3po.checkpoint import load_checkpoint, save_checkpoint
-    from c3po.loggers import log_metrics
+    from c3po.loggers import log_metrics, trim_scalars
     from c3po.recipe import to_dict
 
     recipe, robot = ctx.recipe, ctx.robot
@@ -324,6 +336,8 @@ def run(ctx) -> dict[str, Any]:
             torch.set_rng_state(ckpt.state["rng"])
             start_epoch = int(ckpt.extra["epoch"]) + 1
             print(f"phase 1: resuming after epoch {start_epoch}", flush=True)
+
+    trim_scalars(ctx.run_dir, EPOCH_METRICS + EVAL_METRICS, after_step=start_epoch)
 
     def save_partial(epoch: int, trainers) -> None:
         state = _models_state(skel, rob)

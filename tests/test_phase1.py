@@ -96,6 +96,13 @@ def test_train_phase1_writes_run_folder(tiny_data, tmp_path):
         _smoke(tiny_data, run_dir, "resume=true", "phase1.beta=0.01"), progress=False, echo=False
     )
     assert changed["phases"]["1"]["skipped"] is False
+    # The retrained phase replaces the metrics of the first one instead of appending to them.
+    assert [s for s, _ in read_scalar(run_dir, "train/loss_skeleton")] == [1]
+    assert read_scalar(run_dir, "eval/skeleton_err_cm") == [
+        (1, pytest.approx(changed["phases"]["1"]["skeleton_err_cm"]))
+    ]
+    train(_smoke(tiny_data, run_dir, "overwrite=true"), progress=False, echo=False)
+    assert [s for s, _ in read_scalar(run_dir, "perf/fps_update")] == [1]
 
 
 def test_interrupted_phase1_resumes_from_last_epoch(tiny_data, tmp_path, monkeypatch):
@@ -146,6 +153,11 @@ def test_fit_lowers_both_losses():
     assert len(history) == 3
     assert history[-1]["train/loss_skeleton"] < history[0]["train/loss_skeleton"]
     assert history[-1]["train/loss_robot"] < history[0]["train/loss_robot"]
+    assert set(history[0]) == set(phase1.EPOCH_METRICS)  # what a rerun trims
+    figures = phase1.evaluate(skel, rob, data)
+    assert {f"eval/{k}" for k, v in figures.items() if isinstance(v, float)} == set(
+        phase1.EVAL_METRICS
+    )
 
 
 def test_non_finite_loss_stops_with_message():
