@@ -145,6 +145,9 @@ def test_show_png_and_gif(synth, tmp_path):
     assert main(["data", "show", str(tmp_path / "rec.npy"), "--out", str(tmp_path / "n.png")]) == 0
     np.save(tmp_path / "bad.npy", np.zeros((4, 24, 3)))
     assert main(["data", "show", str(tmp_path / "bad.npy"), "--out", str(tmp_path / "b.png")]) == 2
+    gif = ["data", "show", str(scene), "--out", str(tmp_path / "s.gif")]
+    assert main([*gif, "--stride", "0"]) == 2 and main([*gif, "--max-frames", "0"]) == 2
+    assert not (tmp_path / "s.gif").exists()
 
 
 def test_unusable_output_paths_are_one_line_errors(synth, tmp_path, capsys):

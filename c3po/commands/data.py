@@ -119,8 +119,12 @@ def run_prepare(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
+    from c3po.errors import C3POError
     from c3po.show import render
 
+    for option, value in (("--stride", args.stride), ("--max-frames", args.max_frames)):
+        if value < 1:
+            raise C3POError(f"{option} must be at least 1, got {value}")
     n = render(
         args.file,
         args.out,
