@@ -151,3 +151,31 @@ def test_packaged_robot_models_agree(robot_name):
     solved = solver(as_skeleton(target)).double()
     err = angles_deg(segments(target), segments(robot.keypoints(solved).numpy()))
     assert err.max() < 1.0, err.max(0)
+
+
+def test_a_user_folder_named_nao_with_other_arms_is_refused(tmp_path):
+    """The closed form is picked by name; a folder called nao with longer offsets must not
+    silently get NAO's angles (one-line error; compare leaves analytic out; oracle skips it)."""
+    import shutil
+    from pathlib import Path
+
+    from c3po.baselines import make_method
+    from c3po.baselines.analytic import has_closed_form
+    from c3po.baselines.oracle import Oracle
+    from c3po.commands.compare import default_methods
+    from c3po.errors import C3POError
+    from c3po.robots import load_robot
+
+    folder = tmp_path / "nao"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "robots" / "nao", folder)
+    xml = folder / "nao.xml"
+    text = xml.read_text()
+    assert text.count('pos="0.105 0.015 0"') == 1
+    xml.write_text(text.replace('pos="0.105 0.015 0"', 'pos="0.105 0.06 0.03"'))
+    robot = load_robot(folder)
+    assert robot.name == "nao" and not has_closed_form(robot)
+    assert has_closed_form(load_robot("nao"))
+    with pytest.raises(C3POError, match="does not have the nao arm geometry"):
+        make_method("analytic", robot)
+    assert default_methods(robot, None) == ["ik", "oracle"]
+    assert Oracle(robot, continuation=False)._closed_form is None

@@ -127,7 +127,9 @@ def test_policy_needs_a_phase2_run(phase1_run, capsys):
         (["eval", "--method", "ik", "--robot", "nao", "--data", "/nonexistent.npz"], "nonexistent"),
         (["compare", "--robot", "nao", "--plot", "noise.jpg"], ".png"),
         (["compare", "--robot", "nao", "--methods", "ik,magic"], "magic"),
+        (["compare", "--robot", "nao", "--methods", ","], "no method named"),
         (["compare", "--robot", "nao", "--noise", "0,x"], "--noise"),
+        (["compare", "--robot", "nao", "--noise", "0", "--noise-frames", "0"], "--noise-frames"),
         (["eval", "--method", "oracle", "--robot", "nao", "--oracle-target", "filtered"], "--run"),
     ],
 )

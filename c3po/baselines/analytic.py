@@ -226,15 +226,30 @@ class AnalyticSolver(Method):
 
     @classmethod
     def for_robot(cls, robot: object, **kwargs: object) -> AnalyticSolver:
-        """Solver for a loaded robot, using its joint order and limits; NAO and Pepper only."""
+        """Solver for a loaded robot, using its joint order and limits; NAO and Pepper only.
+
+        The closed form is chosen by the robot's name, so it is checked against the robot's
+        own kinematics first (:func:`closed_form_error_deg`): a user's folder that is called
+        ``nao`` but has other arms gets a one-line error, not silently wrong angles.
+        """
         name = str(getattr(robot, "name", "")).lower()
-        return cls(
+        solver = cls(
             robot,
             geometry=name,
             joint_names=tuple(robot.joint_names),
             limits=robot.limits,
             **kwargs,
         )
+        error = closed_form_error_deg(robot, solver)
+        if error > CLOSED_FORM_TOL_DEG:
+            root = getattr(robot, "root", None)
+            where = f" ({root})" if root is not None else ""
+            raise C3POError(
+                f"analytic solver: robot {name!r}{where} does not have the {name} arm geometry "
+                f"(the closed form misses its own poses by up to {error:.1f} deg); "
+                "use --method ik or oracle"
+            )
+        return solver
 
     def reset(self) -> None:
         self._last_yaw = {1: None, -1: None}
@@ -265,3 +280,40 @@ class AnalyticSolver(Method):
                 self._last_yaw[side] = float(yaw[-1])
             q[:, idx[0]], q[:, idx[1]], q[:, idx[2]], q[:, idx[3]] = pitch, roll, yaw, elbow
         return q.float()
+
+
+CLOSED_FORM_TOL_DEG = 1.0
+
+
+def closed_form_error_deg(robot: object, solver: AnalyticSolver, poses: int = 64) -> float:
+    """Largest arm-segment direction error (deg) of ``solver`` on ``robot``'s own random poses.
+
+    Poses are uniform inside the limits (fixed seed); each is turned into a skeleton by the
+    robot's forward kinematics and solved back. Below a degree for NAO and Pepper.
+    """
+    lo, hi = robot.limits[:, 0].double(), robot.limits[:, 1].double()
+    gen = torch.Generator().manual_seed(0)
+    q = lo + (hi - lo) * torch.rand(poses, robot.n, generator=gen, dtype=torch.float64)
+    with torch.no_grad():
+        target = robot.keypoints(q)
+        skeleton = torch.zeros(poses, 25, 3, dtype=torch.float64)
+        skeleton[:, list(ARM_KEYPOINTS)] = target
+        solver.reset()
+        reached = robot.keypoints(solver(skeleton).double())
+        solver.reset()
+    pairs = ((1, 0), (2, 1), (4, 3), (5, 4))
+    a = torch.stack([target[:, j] - target[:, b] for j, b in pairs], 1)
+    b = torch.stack([reached[:, j] - reached[:, k] for j, k in pairs], 1)
+    cos = (_unit(a) * _unit(b)).sum(-1).clamp(-1.0, 1.0)
+    return float(torch.rad2deg(torch.acos(cos)).max())
+
+
+def has_closed_form(robot: object) -> bool:
+    """True when ``robot`` is NAO or Pepper by name and the closed form fits its kinematics."""
+    if str(getattr(robot, "name", "")).lower() not in GEOMETRIES:
+        return False
+    try:
+        AnalyticSolver.for_robot(robot)
+    except C3POError:
+        return False
+    return True

@@ -117,9 +117,9 @@ class Oracle(Method):
         self.per_arm = not bool((self.left & self.right).any())  # else: whole-vector choice
         self._closed_form = None
         if closed_form:
-            from c3po.baselines.analytic import GEOMETRIES, AnalyticSolver
+            from c3po.baselines.analytic import AnalyticSolver, has_closed_form
 
-            if str(robot.name).lower() in GEOMETRIES:
+            if has_closed_form(robot):
                 self._closed_form = AnalyticSolver.for_robot(robot)
         self._continuation = None
         if continuation:

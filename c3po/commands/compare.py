@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def default_methods(robot, info) -> list[str]:
-    from c3po.baselines.analytic import GEOMETRIES
+    from c3po.baselines.analytic import has_closed_form
 
     names = []
     if info is not None and info.phase2 is not None:
@@ -46,7 +46,7 @@ def default_methods(robot, info) -> list[str]:
             )
         else:
             names.append("policy")
-    if str(robot.name).lower() in GEOMETRIES:
+    if has_closed_form(robot):
         names.append("analytic")
     return names + ["ik", "oracle"]
 
@@ -72,17 +72,23 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot is not None and not args.plot.lower().endswith(".png"):
         raise C3POError(f"--plot: {args.plot}: expected a .png file name")
-    robot, stream, info = resolve(args)
-    if args.methods:
+    # Check every option before the (slower) robot and data loading.
+    sigmas = parse_sigmas(args.noise) if (args.plot or args.noise) else None
+    if sigmas is not None and args.noise_frames < 1:
+        raise C3POError(f"--noise-frames: must be at least 1, got {args.noise_frames}")
+    names = None
+    if args.methods is not None:
         names = [m.strip() for m in args.methods.split(",") if m.strip()]
+        if not names:
+            raise C3POError(f"--methods: no method named in {args.methods!r}")
         unknown = [m for m in names if m not in METHOD_CHOICES]
         if unknown:
             raise C3POError(
                 f"--methods: unknown method {unknown[0]!r} (have {', '.join(METHOD_CHOICES)})"
             )
-    else:
+    robot, stream, info = resolve(args)
+    if names is None:
         names = default_methods(robot, info)
-    sigmas = parse_sigmas(args.noise) if (args.plot or args.noise) else None
 
     results = {}
     for name in names:
@@ -146,7 +152,7 @@ def noise_sweep(names, robot, stream, info, args, sigmas) -> dict:
     from c3po.evaluate import kinect_noise, per_frame_reward, play, run_method
     from c3po.metrics import low_pass
 
-    base = stream.head(max(1, args.noise_frames))
+    base = stream.head(args.noise_frames)
     if base.clean is None:
         raise C3POError("noise sweep: the data has no clean skeleton to score against")
     mode = "kinematic" if args.kinematic else "servo"
