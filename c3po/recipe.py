@@ -4,10 +4,14 @@ A recipe names a robot, the phases to run and the options of each phase. Loading
 in this order (later wins):
 
 1. the schema defaults below (the paper's values, SPEC 5-7);
-2. the recipe's ``base`` recipes, if it names any (``base: nao`` or ``base: [a, b]``);
-3. the recipe file itself;
-4. the shortcuts ``budget``, ``ablation`` and ``value`` (each sets several group fields);
-5. the ``key=value`` overrides of the command line (``phase1.epochs=3`` beats ``budget``).
+2. the fields set by the shortcuts ``budget``, ``ablation`` and ``value`` of the recipe files;
+3. the recipe's ``base`` recipes, if it names any (``base: nao`` or ``base: [a, b]``);
+4. the recipe file itself;
+5. the fields set by the shortcuts given on the command line;
+6. the ``key=value`` overrides of the command line (``phase1.epochs=3`` beats ``budget``).
+
+A shortcut thus never beats a field written out in the same layer, so the resolved recipe a run
+saves (shortcut keys and their expanded fields both present) reloads to the same recipe.
 
 OmegaConf struct mode makes an unknown or mistyped key fail at load, naming the key and the
 file (or "command line") it came from; enumerations are checked with the allowed values listed.
@@ -318,6 +322,27 @@ def _validate(cfg) -> None:
         raise C3POError("recipe key 'phase1.max_skeleton_frames': must be positive (or null)")
 
 
+SHORTCUTS = ("budget", "ablation", "value")
+
+
+def _shortcut_layer(cfg, keys: Sequence[str]):
+    """The group fields that the shortcut keys ``keys`` of ``cfg`` stand for, as a config."""
+    from omegaconf import OmegaConf
+
+    fields: dict[str, Any] = {}
+    for key in keys:
+        value = cfg[key]
+        if value is None:
+            continue
+        if value not in CHOICES[key]:
+            raise C3POError(
+                f"recipe key {key!r}: {value!r} is not one of {', '.join(CHOICES[key])}"
+            )
+        expand = {"budget": BUDGETS.get, "ablation": _ablation_fields, "value": _value_fields}
+        fields.update(expand[key](value))
+    return OmegaConf.from_dotlist([f"{k}={v}" for k, v in fields.items()])
+
+
 def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()):
     """Load, compose, override and validate a recipe -> a struct-mode OmegaConf ``DictConfig``.
 
@@ -327,30 +352,24 @@ def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()):
     from omegaconf import OmegaConf
 
     path = find_recipe(name_or_path)
-    cfg = OmegaConf.structured(Recipe)
-    OmegaConf.set_struct(cfg, True)
-    for layer, source in _file_layers(path):
+    schema = OmegaConf.structured(Recipe)
+    OmegaConf.set_struct(schema, True)
+    layers = _file_layers(path)
+    files = schema
+    for layer, source in layers:
+        files = _merge(files, layer, source)
+    # A shortcut sets its fields beneath the explicit fields of the layer that names it: the
+    # recipe files' shortcuts beneath the files, the command line's beneath the command line.
+    # So a resolved recipe (shortcut keys and their expanded fields both present) reloads as is.
+    cfg = _merge(schema, _shortcut_layer(files, SHORTCUTS), "shortcuts")
+    for layer, source in layers:
         cfg = _merge(cfg, layer, source)
     if "name" not in _read_yaml(path):
         cfg.name = path.stem
     cli = parse_overrides(overrides)
-    # Shortcut keys are read from the file and the command line, then expanded underneath
-    # the explicit command-line fields.
     probe = _merge(cfg, cli, "command line")
-    for key in ("budget", "ablation", "value"):
-        allowed = CHOICES[key]
-        if probe[key] is not None and probe[key] not in allowed:
-            raise C3POError(
-                f"recipe key {key!r}: {probe[key]!r} is not one of {', '.join(allowed)}"
-            )
-    shortcut: dict[str, Any] = dict(BUDGETS[probe.budget])
-    if probe.ablation:
-        shortcut.update(_ablation_fields(probe.ablation))
-    if probe.value:
-        shortcut.update(_value_fields(probe.value))
-    cfg = _merge(
-        cfg, OmegaConf.from_dotlist([f"{k}={v}" for k, v in shortcut.items()]), "shortcuts"
-    )
+    given = [key for key in SHORTCUTS if key in cli]
+    cfg = _merge(cfg, _shortcut_layer(probe, given), "shortcuts")
     cfg = _merge(cfg, cli, "command line")
     cfg.base = None
     _validate(cfg)

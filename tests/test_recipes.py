@@ -140,3 +140,20 @@ def test_missing_data_file_fails_before_any_work(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(missing) in err[0] and "'data'" in err[0]
     assert not run_dir.exists()
+
+
+def test_resolved_recipe_reloads_unchanged(tmp_path):
+    """The recipe.yaml a run saves gives the same recipe back, shortcut fields included."""
+    from c3po.recipe import to_yaml
+
+    resolved = load_recipe("nao", ["budget=smoke", "phase1.epochs=3", "value=mc3"])
+    saved = tmp_path / "recipe.yaml"
+    saved.write_text(to_yaml(resolved))
+    assert to_dict(load_recipe(saved)) == to_dict(resolved)
+    # A shortcut given on the command line still applies over the saved fields.
+    assert load_recipe(saved, ["budget=quick"]).phase1.epochs == 5
+    # In a hand-written file, a field written out beats the file's own shortcut.
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("base: nao\nbudget: smoke\nphase1:\n  epochs: 4\n")
+    own = load_recipe(mine)
+    assert own.phase1.epochs == 4 and own.phase1.frames_per_class == 500
