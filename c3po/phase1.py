@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
@@ -26,6 +27,12 @@ from c3po.errors import C3POError
 from c3po.networks import VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
 from c3po.skeleton import ARM_KEYPOINTS
 from c3po.threads import torch_threads
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
+
+    from c3po.robots import Robot
+    from c3po.train import RunContext
 
 LAST_CHECKPOINT = "phase1_last.pt"  # written after every epoch, removed when the phase ends
 # The scalars phase 1 logs: per epoch (step = epoch) and, at the end, the evaluation figures.
@@ -70,7 +77,9 @@ def _flat(x: Any) -> torch.Tensor:
     return t.reshape(t.shape[0], -1)
 
 
-def load_skeletons(data: str | None, max_train: int | None = None, seed: int = 0):
+def load_skeletons(
+    data: str | None, max_train: int | None = None, seed: int = 0
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
     """(train [N, 75], test [N_test, 75], test_clean or None) from a prepared dataset file."""
     from c3po.dataset import default_dataset, load_prepared
 
@@ -93,7 +102,7 @@ def split_frames(
     return q[perm[n_test:]], q[perm[:n_test]]
 
 
-def load_data(recipe, robot) -> Phase1Data:
+def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
     """Both networks' data for a resolved recipe and a loaded robot."""
     cfg = recipe.phase1
     seed = int(recipe.seed)
@@ -137,7 +146,12 @@ class VAETrainer:
     def num_batches(self, n: int) -> int:
         return math.ceil(n / self.batch_size)
 
-    def epoch(self, x: torch.Tensor, generator: torch.Generator, on_batch=None) -> dict[str, float]:
+    def epoch(
+        self,
+        x: torch.Tensor,
+        generator: torch.Generator,
+        on_batch: Callable[[], Any] | None = None,
+    ) -> dict[str, float]:
         """Train on every frame of ``x`` once; returns the frame-weighted mean loss, mse, kl."""
         self.model.train()
         perm = torch.randperm(x.shape[0], generator=generator)
@@ -233,9 +247,10 @@ def evaluate(skel: VAE, rob: VAE, data: Phase1Data, sample: bool = False) -> dic
 
 
 def fit(
-    skel: VAE, rob: VAE, data: Phase1Data, cfg, seed: int = 0, *, progress: bool = False,
-    logger=None, start_epoch: int = 0, trainers: tuple[VAETrainer, VAETrainer] | None = None,
-    after_epoch=None,
+    skel: VAE, rob: VAE, data: Phase1Data, cfg: Any, seed: int = 0, *, progress: bool = False,
+    logger: Any = None, start_epoch: int = 0,
+    trainers: tuple[VAETrainer, VAETrainer] | None = None,
+    after_epoch: Callable[[int, tuple[VAETrainer, VAETrainer]], None] | None = None,
 ) -> list[dict[str, float]]:  # fmt: skip
     """Train both networks for ``cfg.epochs`` epochs (from ``start_epoch``); per-epoch stats.
 
@@ -303,7 +318,7 @@ def _models_state(skel: VAE, rob: VAE) -> dict[str, Any]:
     }
 
 
-def run(ctx) -> dict[str, Any]:
+def run(ctx: RunContext) -> dict[str, Any]:
     """Phase-1 runner for :func:`c3po.train.train`: train, evaluate, write ``phase1.pt``."""
     from c3po.checkpoint import load_checkpoint, save_checkpoint
     from c3po.loggers import log_metrics, trim_scalars
@@ -339,7 +354,7 @@ def run(ctx) -> dict[str, Any]:
 
     trim_scalars(ctx.run_dir, EPOCH_METRICS + EVAL_METRICS, after_step=start_epoch)
 
-    def save_partial(epoch: int, trainers) -> None:
+    def save_partial(epoch: int, trainers: tuple[VAETrainer, VAETrainer]) -> None:
         state = _models_state(skel, rob)
         state.update(
             skeleton_opt=trainers[0].optimizer.state_dict(),
@@ -379,7 +394,7 @@ def run(ctx) -> dict[str, Any]:
     return figures
 
 
-def load_phase1(path: str | Path, robot=None) -> Phase1Models:
+def load_phase1(path: str | Path, robot: Robot | None = None) -> Phase1Models:
     """The networks of a ``phase1.pt`` (or of a run folder), checked against ``robot`` if given."""
     from c3po.checkpoint import load_checkpoint
 
@@ -401,8 +416,12 @@ def load_phase1(path: str | Path, robot=None) -> Phase1Models:
 
 
 def measure(
-    recipe, robot, betas=(0.0, 1e-3, 1e-2), normalize=(False,), progress=False
-) -> list[dict]:
+    recipe: DictConfig,
+    robot: Robot,
+    betas: Sequence[float] = (0.0, 1e-3, 1e-2),
+    normalize: Sequence[bool] = (False,),
+    progress: bool = False,
+) -> list[dict[str, Any]]:
     """Train phase 1 for each beta (and normalisation choice) and return the figures of each.
 
     The data are loaded once; each configuration starts from the same seed.

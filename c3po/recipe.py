@@ -24,9 +24,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from c3po.errors import C3POError, InputFileError
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 RECIPE_SUFFIX = ".yaml"
 
@@ -263,7 +266,7 @@ def _file_layers(path: Path, seen: tuple[Path, ...] = ()) -> list[tuple[Any, str
     return layers
 
 
-def parse_overrides(overrides: Sequence[str]):
+def parse_overrides(overrides: Sequence[str]) -> DictConfig:
     """``key=value`` strings -> an OmegaConf config (values parsed as YAML: ``[1,2]``, ``3``)."""
     from omegaconf import OmegaConf
 
@@ -343,7 +346,7 @@ def _shortcut_layer(cfg, keys: Sequence[str]):
     return OmegaConf.from_dotlist([f"{k}={v}" for k, v in fields.items()])
 
 
-def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()):
+def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()) -> DictConfig:
     """Load, compose, override and validate a recipe -> a struct-mode OmegaConf ``DictConfig``.
 
     Raises :class:`C3POError` (one line, naming the key and where it came from) on any
@@ -376,14 +379,14 @@ def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()):
     return cfg
 
 
-def to_yaml(cfg) -> str:
+def to_yaml(cfg: DictConfig) -> str:
     """The resolved recipe as YAML text (what is printed at start and saved in the run)."""
     from omegaconf import OmegaConf
 
     return OmegaConf.to_yaml(cfg, resolve=True)
 
 
-def to_dict(cfg) -> dict[str, Any]:
+def to_dict(cfg: DictConfig) -> dict[str, Any]:
     """The resolved recipe as plain Python containers (for checkpoints and JSON)."""
     from omegaconf import OmegaConf
 
