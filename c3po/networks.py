@@ -1,6 +1,6 @@
 """Phase-1 networks: the skeleton VAE (rho_s, psi_s) and the robot-motion VAE (rho_r, psi_r).
 
-Both are plain MLP variational auto-encoders with a 7-d latent (SPEC 5, paper Sec. IV-A):
+Both are plain MLP variational auto-encoders with a 7-d latent (SPEC 5, paper Sec. IV-B):
 
 - skeleton: 75 -> 512 -> 256 -> 128 -> 64 (ReLU) -> mu, logvar (7); decoder 7 -> 64 -> 128 -> 256
   -> 512 (ReLU) -> 75 linear;

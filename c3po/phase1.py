@@ -1,4 +1,4 @@
-"""Phase 1: the skeleton and robot-motion latent manifolds (paper Sec. IV-A, SPEC 5).
+"""Phase 1: the skeleton and robot-motion latent manifolds (paper Sec. IV-B, SPEC 5).
 
 Two VAEs are trained side by side, one epoch of each in turn:
 
