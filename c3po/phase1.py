@@ -84,6 +84,12 @@ def load_skeletons(
     from c3po.dataset import default_dataset, load_prepared
 
     prepared = load_prepared(Path(data) if data else default_dataset())
+    for part, split in (("training", prepared.train), ("test", prepared.test)):
+        if len(split) == 0:
+            raise C3POError(
+                f"{prepared.path}: the {part} split holds no frames "
+                "(see the .rejected.txt written beside it by c3po data prepare)"
+            )
     train = _flat(prepared.train.x)
     if max_train is not None and max_train < train.shape[0]:
         g = torch.Generator().manual_seed(seed)

@@ -200,3 +200,17 @@ def test_denoising_compares_to_clean():
     assert report["noisy_cm"] == pytest.approx(2.0 * np.sqrt(3.0), rel=1e-5)
     assert report["filtered_cm"] == pytest.approx(0.0, abs=1e-5)
     assert report["noisy_arm_cm"] == pytest.approx(report["noisy_cm"], rel=1e-5)
+
+
+def test_empty_split_is_a_one_line_error(tiny_data, tmp_path, capsys):
+    """A prepared file whose scenes were all rejected stops before training, naming the file."""
+    with np.load(tiny_data) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    for key in ("x", "clean", "scene", "class", "frame"):
+        arrays[f"train_{key}"] = arrays[f"train_{key}"][:0]
+    empty = tmp_path / "empty.npz"
+    save_npz(empty, arrays)
+    args = ["train", "nao", "phases=[1]", "budget=smoke", f"data={empty}"]
+    assert main([*args, f"run_dir={tmp_path / 'run'}", "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "empty.npz" in err[0] and "training split holds no frames" in err[0]
