@@ -312,6 +312,8 @@ def _validate(cfg) -> None:
     for key in positive:
         if _lookup(cfg, key) <= 0:
             raise C3POError(f"recipe key {key!r}: must be positive")
+    if cfg.seed < 0:
+        raise C3POError(f"recipe key 'seed': must be a non-negative integer, got {cfg.seed}")
     p1 = cfg.phase1
     if not 0.0 < p1.test_fraction < 1.0:
         raise C3POError("recipe key 'phase1.test_fraction': must lie in (0, 1)")

@@ -115,6 +115,10 @@ def test_prepare_bad_arguments(tmp_path, capsys):
     args = ["data", "prepare", "--raw", str(tmp_path), "--out", str(tmp_path / "d.npz")]
     assert main(args + ["--exclude", str(tmp_path / "missing.txt")]) == 2
     assert "missing.txt" in capsys.readouterr().err
+    assert main(args + ["--seed", "-1"]) == 2
+    assert "--seed" in capsys.readouterr().err
+    assert main(["data", "synth", "--out", str(tmp_path / "s"), "--seed", "-2"]) == 2
+    assert "--seed" in capsys.readouterr().err and not (tmp_path / "s").exists()
 
 
 def test_show_png_and_gif(synth, tmp_path):

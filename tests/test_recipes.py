@@ -59,6 +59,7 @@ def test_bad_values_name_key_and_choices():
         "phase1.beta=nan",
         "phase1.noise_scale=-0.05",
         "phase1.max_skeleton_frames=0",
+        "seed=-1",
     ],
 )
 def test_out_of_range_phase1_values_fail_at_load(override):

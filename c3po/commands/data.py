@@ -72,6 +72,8 @@ def run_synth(args: argparse.Namespace) -> int:
         raise C3POError("data synth: the synthetic generator is not part of this build") from None
     if args.scenes_per_class < 1:
         raise C3POError("--scenes-per-class must be at least 1")
+    if args.seed < 0:
+        raise C3POError(f"--seed must be a non-negative integer, got {args.seed}")
     summary = generate_dataset(
         Path(args.out), scenes_per_class=args.scenes_per_class, seed=args.seed, clean=args.clean
     )
@@ -89,6 +91,8 @@ def run_prepare(args: argparse.Namespace) -> int:
 
     if args.min_frames < 2:
         raise C3POError("--min-frames must be at least 2")
+    if args.seed < 0:
+        raise C3POError(f"--seed must be a non-negative integer, got {args.seed}")
     if not args.noise_threshold > 0:
         raise C3POError("--noise-threshold must be positive")
     report = prepare(
