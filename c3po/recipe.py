@@ -134,6 +134,8 @@ class Recipe:
     phase3: Phase3Config = field(default_factory=Phase3Config)
 
 
+_GROUPS = ("phase1", "phase2", "phase3", "wandb")  # the recipe keys that hold option groups
+
 # Allowed values of the enumerated fields (dotted key -> values).
 CHOICES: dict[str, tuple[str, ...]] = {
     "budget": ("smoke", "quick", "paper"),
@@ -255,12 +257,18 @@ def _file_layers(path: Path, seen: tuple[Path, ...] = ()) -> list[tuple[Any, str
     raw = _read_yaml(path)
     if not isinstance(raw, dict):
         raise InputFileError(path, "a recipe must be a mapping of keys to values")
+    for group in _GROUPS:
+        if group in raw and not isinstance(raw[group], dict):
+            raise InputFileError(path, f"recipe key '{group}' must be a mapping of its options")
     bases = raw.pop("base", None)
     layers: list[tuple[Any, str]] = []
     for name in [bases] if isinstance(bases, str) else bases or []:
         base_path = path.parent / f"{name}{RECIPE_SUFFIX}"
         if not base_path.is_file():
-            base_path = find_recipe(name)
+            try:
+                base_path = find_recipe(name)
+            except C3POError as exc:
+                raise InputFileError(path, f"recipe key 'base': {exc}") from None
         layers += _file_layers(base_path, (*seen, path))
     layers.append((OmegaConf.create(raw), str(path)))
     return layers

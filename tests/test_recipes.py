@@ -158,3 +158,13 @@ def test_resolved_recipe_reloads_unchanged(tmp_path):
     mine.write_text("base: nao\nbudget: smoke\nphase1:\n  epochs: 4\n")
     own = load_recipe(mine)
     assert own.phase1.epochs == 4 and own.phase1.frames_per_class == 500
+
+
+def test_bad_group_and_base_name_the_file(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("robot: nao\nphase1: 3\n")
+    with pytest.raises(C3POError, match=r"mine.yaml: recipe key 'phase1' must be a mapping"):
+        load_recipe(path)
+    path.write_text("base: nosuch\n")
+    with pytest.raises(C3POError, match=r"mine.yaml: recipe key 'base': unknown recipe 'nosuch'"):
+        load_recipe(path)
