@@ -111,6 +111,9 @@ def load_checkpoint(
         raise InputFileError(
             path, f"checkpoint format {payload['format_version']} is newer than this c3po reads"
         )
+    missing = [k for k in ("kind", "robot", "joint_names") if k not in payload]
+    if missing:
+        raise InputFileError(path, f"checkpoint lacks the field '{missing[0]}'")
     ckpt = Checkpoint(
         kind=payload["kind"],
         robot=payload["robot"],

@@ -80,6 +80,9 @@ def test_missing_and_foreign_files(tmp_path):
     torch.save({"weights": torch.zeros(2)}, other)
     with pytest.raises(InputFileError, match="not a c3po checkpoint"):
         load_checkpoint(other)
+    torch.save({"format": "c3po-checkpoint", "format_version": 1, "kind": "phase1"}, other)
+    with pytest.raises(InputFileError, match="other.pt: checkpoint lacks the field 'robot'"):
+        load_checkpoint(other)
 
 
 def test_failed_save_keeps_previous_file(tmp_path):
