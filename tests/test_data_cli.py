@@ -169,3 +169,13 @@ def test_unusable_output_paths_are_one_line_errors(synth, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot create the output folder" in err[0]
     assert blocker.read_text() == "keep me"
+
+
+def test_synth_warns_about_other_files_in_the_folder(tmp_path, capsys):
+    out = tmp_path / "raw"
+    out.mkdir()
+    (out / "S009C001P001R001A022.skeleton").write_text("0\n")
+    assert main(["data", "synth", "--out", str(out), "--scenes-per-class", "1"]) == 0
+    captured = capsys.readouterr()
+    assert "wrote 6 .skeleton files" in captured.out
+    assert "1 other .skeleton file(s)" in captured.err

@@ -79,6 +79,13 @@ def run_synth(args: argparse.Namespace) -> int:
     )
     n = sum(summary["files"].values())  # this run's files, not older ones in the folder
     print(f"wrote {n} .skeleton files to {args.out}" + (" (with clean/)" if args.clean else ""))
+    others = len(list(Path(args.out).glob("*.skeleton"))) - n
+    if others > 0:
+        print(
+            f"warning: {args.out} also holds {others} other .skeleton file(s), left as they "
+            "were; c3po data prepare reads them too",
+            file=sys.stderr,
+        )
     if args.json:
         emit_json({"out": str(args.out), "files": n, **(summary or {})})
     return 0
