@@ -19,8 +19,17 @@ from c3po.commands import COMMANDS
 from c3po.errors import C3POError
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors follow the one-line ``c3po: error:`` contract."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(
+            2, f"c3po: error: {self.prog}: {' '.join(message.split())} (see {self.prog} --help)\n"
+        )
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="c3po", description="Human-to-robot motion retargeting with reinforcement learning."
     )
     parser.add_argument("--version", action="version", version=f"c3po {__version__}")

@@ -39,3 +39,13 @@ def test_unknown_option_is_still_rejected(capsys):
         main(["recipes", "nao", "--jsn", "seed=4"])
     assert exc.value.code == 2
     assert "--jsn" in capsys.readouterr().err
+
+
+def test_usage_errors_are_one_line_with_status_2(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as exc:
+        main(["data", "prepare", "--raw", "x", "--out", "y", "--seed", "abc"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("c3po: error:") and "--seed" in err[0]
