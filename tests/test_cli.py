@@ -1,6 +1,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from c3po.cli import main
 
 
@@ -33,8 +35,6 @@ def test_overrides_may_follow_an_option(capsys):
 
 
 def test_unknown_option_is_still_rejected(capsys):
-    import pytest
-
     with pytest.raises(SystemExit) as exc:
         main(["recipes", "nao", "--jsn", "seed=4"])
     assert exc.value.code == 2
