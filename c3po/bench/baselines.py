@@ -8,15 +8,21 @@ frames); IK runs frame by frame, warm-started, as it would live. ``*_latency_ms`
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import torch
+
+if TYPE_CHECKING:
+    from c3po.robots import Robot
 
 from c3po.bench import median_rate
 
 ROBOT = "nao"
 
 
-def reachable_sequence(robot, waypoints: int = 26, per_segment: int = 20, seed: int = 0):
+def reachable_sequence(
+    robot: Robot, waypoints: int = 26, per_segment: int = 20, seed: int = 0
+) -> torch.Tensor:
     """Skeletons ``[T, 25, 3]`` whose arms are the robot's own keypoints along a smooth path.
 
     The path joins random in-limit joint vectors linearly, one per second at 20 Hz, so every

@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from c3po.evaluate import EvalStream, RunInfo
+    from c3po.robots import Robot
 
 DEFAULT_SIGMAS = (0.0, 0.01, 0.02, 0.04, 0.08)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``c3po compare`` to the subcommand parsers."""
     from c3po.commands.eval import add_protocol_arguments
 
     p = subparsers.add_parser(
@@ -33,7 +39,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def default_methods(robot, info) -> list[str]:
+def default_methods(robot: Robot, info: RunInfo | None) -> list[str]:
+    """The policy (when the run has a loadable one), analytic (NAO, Pepper), ik and oracle."""
     from c3po.baselines.analytic import has_closed_form
 
     names = []
@@ -52,6 +59,7 @@ def default_methods(robot, info) -> list[str]:
 
 
 def parse_sigmas(text: str | None) -> list[float]:
+    """Noise levels (m) of ``--noise``; the defaults when it is not given."""
     from c3po.errors import C3POError
 
     if text is None:
@@ -66,6 +74,7 @@ def parse_sigmas(text: str | None) -> list[float]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """``c3po compare``: the table, the noise sweep and plot on request, the JSON object."""
     from c3po.cli import emit_json
     from c3po.commands.eval import METHOD_CHOICES, evaluate_one, resolve
     from c3po.errors import C3POError
@@ -117,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _pm(entry) -> str:
+def _pm(entry: dict[str, float] | None) -> str:
     return "-" if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
 
 
@@ -145,7 +154,14 @@ def markdown_table(results: dict) -> str:
     return "\n".join(rows)
 
 
-def noise_sweep(names, robot, stream, info, args, sigmas) -> dict:
+def noise_sweep(
+    names: list[str],
+    robot: Robot,
+    stream: EvalStream,
+    info: RunInfo | None,
+    args: argparse.Namespace,
+    sigmas: list[float],
+) -> dict[str, Any]:
     """Reward against the clean skeleton (reached poses) per method as extra noise grows."""
     from c3po.commands.eval import make
     from c3po.errors import C3POError
@@ -179,6 +195,7 @@ def noise_sweep(names, robot, stream, info, args, sigmas) -> dict:
 
 
 def noise_table(noise: dict) -> str:
+    """Markdown table of the noise sweep: one row per method, one column per level."""
     sig = noise["sigmas_m"]
     head = "| method | " + " | ".join(f"σ={s * 100:g} cm" for s in sig) + " |"
     rule = "|" + "|".join(["---"] + ["---:"] * len(sig)) + "|"

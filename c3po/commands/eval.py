@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from c3po.baselines.base import Method
+    from c3po.evaluate import EvalStream, RunInfo
+    from c3po.robots import Robot
 
 METHOD_CHOICES = ("policy", "analytic", "ik", "oracle")
 
@@ -23,6 +29,7 @@ def add_protocol_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``c3po eval`` to the subcommand parsers."""
     p = subparsers.add_parser(
         "eval", help="evaluate a policy run or a baseline method (SPEC 8 metrics)"
     )
@@ -37,7 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def resolve(args: argparse.Namespace):
+def resolve(args: argparse.Namespace) -> tuple[Robot, EvalStream, RunInfo | None]:
     """Robot, protocol stream (with the filtered skeleton when a run has phase 1) and run info."""
     from c3po.errors import C3POError
     from c3po.evaluate import protocol_stream, read_run, with_filtered
@@ -55,7 +62,7 @@ def resolve(args: argparse.Namespace):
     return robot, stream, info
 
 
-def make(name: str, robot, info):
+def make(name: str, robot: Robot, info: RunInfo | None) -> Method:
     """The :class:`~c3po.baselines.base.Method` called ``name``."""
     from c3po.baselines import make_method
     from c3po.errors import C3POError
@@ -68,7 +75,10 @@ def make(name: str, robot, info):
     return make_method(name, robot)
 
 
-def evaluate_one(name: str, robot, stream, info, args) -> dict:
+def evaluate_one(
+    name: str, robot: Robot, stream: EvalStream, info: RunInfo | None, args: argparse.Namespace
+) -> dict[str, Any]:
+    """The SPEC 8 metrics of method ``name`` with the protocol options of ``args``."""
     from c3po.evaluate import evaluate
 
     method = make(name, robot, info)
@@ -85,6 +95,7 @@ def evaluate_one(name: str, robot, stream, info, args) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    """``c3po eval``: print the report (and the JSON object with ``--json``)."""
     from c3po.cli import emit_json
     from c3po.errors import C3POError
 
@@ -99,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _stats(entry) -> str:
+def _stats(entry: dict[str, float] | None) -> str:
     return "absent" if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
 
 

@@ -7,9 +7,16 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import torch
+
+    from c3po.robots import Robot
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``c3po robots`` and its actions to the subcommand parsers."""
     p = subparsers.add_parser("robots", help="list, show, render and animate robots")
     sub = p.add_subparsers(dest="robots_command", metavar="ACTION")
 
@@ -60,6 +67,7 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 
 def run_list(args: argparse.Namespace) -> int:
+    """``c3po robots list``."""
     from c3po.cli import emit_json
     from c3po.robots import list_robots, load_robot
 
@@ -74,6 +82,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
+    """``c3po robots show``: joints, limits, zero-pose keypoints (JSON adds the step response)."""
     import torch
 
     from c3po.cli import emit_json
@@ -106,7 +115,7 @@ def run_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def parse_pose(robot, values: list[str] | None, degrees: bool):
+def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.Tensor:
     """The pose of ``--q``: all n values comma-separated, or JOINT=VALUE items over the rest."""
     import torch
 
@@ -158,6 +167,7 @@ def check_output(out: str, suffix: str, width: int, height: int) -> None:
 
 
 def run_render(args: argparse.Namespace) -> int:
+    """``c3po robots render``: one pose to a PNG."""
     from c3po.robots import load_robot
     from c3po.robots.render import render, save_png
 
@@ -171,6 +181,7 @@ def run_render(args: argparse.Namespace) -> int:
 
 
 def run_motion(args: argparse.Namespace) -> int:
+    """``c3po robots motion``: a class's recorded reference motion to a GIF at 20 Hz."""
     from c3po.errors import C3POError
     from c3po.robots import load_robot
     from c3po.robots.render import render_motion, save_gif
@@ -191,6 +202,7 @@ def run_motion(args: argparse.Namespace) -> int:
 
 
 def run_keyframes(args: argparse.Namespace) -> int:
+    """``c3po robots keyframes``: fitted keyframes written as an editable motions.yaml."""
     from c3po.cli import emit_json
     from c3po.robots import load_robot
     from c3po.robots.motions import auto_keyframes, write_motions
