@@ -10,6 +10,7 @@ gives the recording, which lags the targets like the authors' V-REP recordings d
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -132,12 +133,13 @@ def auto_keyframes(
     starts: int = 8,
     seed: int = 0,
     continuity_tol: float = 0.02,
+    classes: Sequence[str] = CLASSES,
 ) -> MotionsSpec:
     """Reference keyframes obtained by fitting the robot to a human template of each class.
 
     ``human`` maps class names to arm-keypoint sequences ``[T, 6, 3]`` (or full 25-joint
     skeletons ``[T, 25, 3]``) in the aligned torso frame at ``fps``; by default the canonical
-    sequences of ``c3po.synth.canonical_motion``. Each sequence is subsampled to ``via_points``
+    sequences of ``c3po.synth.canonical_motion`` for ``classes``. Each sequence is subsampled to ``via_points``
     frames, all fitted at once with :func:`~c3po.robots.fitting.fit_directions`; along each
     sequence the keyframe is the start solution nearest to the previous keyframe among those
     within ``continuity_tol`` of the best reward (the first keyframe is measured from the rest
@@ -147,7 +149,7 @@ def auto_keyframes(
     from c3po.robots.fitting import fit_directions
 
     if human is None:
-        human = {cls: _canonical_arm_keypoints(cls) for cls in CLASSES}
+        human = {cls: _canonical_arm_keypoints(cls) for cls in classes}
     seqs: dict[str, np.ndarray] = {}
     for cls, seq in human.items():
         if cls not in CLASSES:

@@ -27,7 +27,7 @@ from c3po.robots.spec import (
     parse_motions_yaml,
     parse_robot_yaml,
 )
-from c3po.skeleton import KEYPOINT_NAMES
+from c3po.skeleton import CLASSES, KEYPOINT_NAMES
 
 if TYPE_CHECKING:
     from dm_control.mujoco import Physics
@@ -289,14 +289,24 @@ class Robot:
         return RobotSim(self, batch=batch, mode=mode, seed=seed)
 
     def reference_keyframes(self) -> MotionsSpec:
-        """The robot's keyframes: ``motions.yaml`` when present, else generated automatically."""
+        """The robot's keyframes for the six classes: those of ``motions.yaml``, and for every
+        class it lacks (all of them without the file) keyframes generated automatically."""
         from c3po.robots.motions import auto_keyframes
+        from c3po.robots.spec import MotionsSpec
 
-        if self.motions is not None and self.motions.classes:
-            return self.motions
-        if not hasattr(self, "_auto_keyframes"):
-            self._auto_keyframes = auto_keyframes(self)
-        return self._auto_keyframes
+        if not hasattr(self, "_keyframes"):
+            given = self.motions.classes if self.motions is not None else {}
+            missing = [c for c in CLASSES if c not in given]
+            spec = self.motions
+            if missing:
+                auto = auto_keyframes(self, classes=missing)
+                if spec is None:
+                    spec = auto
+                else:
+                    merged = {c: given.get(c) or auto.classes[c] for c in CLASSES}
+                    spec = MotionsSpec(path=spec.path, rest=spec.rest, classes=merged)
+            self._keyframes = spec
+        return self._keyframes
 
     def reference_recordings(self) -> dict[str, np.ndarray]:
         """Per class, the keyframes played through the servo model at 20 Hz: ``[T, n]`` rad."""

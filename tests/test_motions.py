@@ -41,7 +41,11 @@ def test_keyframe_targets_interpolate_and_hold(toy_robot_dir: Path) -> None:
 def test_recording_lags_the_targets_then_settles(toy_robot_dir: Path) -> None:
     robot = load_robot(toy_robot_dir)
     recordings = robot.reference_recordings()
-    assert set(recordings) == {"hand_waving", "cheer_up"}
+    # the two classes of motions.yaml are played as written; the four it lacks are generated
+    assert set(recordings) == set(CLASSES)
+    keyframes = robot.reference_keyframes()
+    for cls in ("hand_waving", "cheer_up"):
+        assert keyframes.classes[cls] == robot.motions.classes[cls]
     rec = recordings["cheer_up"]
     targets = keyframe_targets(robot, robot.motions.classes["cheer_up"])
     assert rec.shape == targets.shape and rec.dtype == np.float32
@@ -58,9 +62,9 @@ def test_augment_gaussian_and_uniform(toy_robot_dir: Path) -> None:
     robot = load_robot(toy_robot_dir)
     recordings = robot.reference_recordings()
     q, ids = robot.reference_dataset(frames_per_class=3000, noise="gaussian", seed=1)
-    assert q.shape == (6000, robot.n) and q.dtype == torch.float32 and ids.dtype == torch.int64
-    assert ids.tolist()[:1] == [CLASSES.index("cheer_up")]
-    assert set(ids.tolist()) == {CLASSES.index("cheer_up"), CLASSES.index("hand_waving")}
+    assert q.shape == (6 * 3000, robot.n) and q.dtype == torch.float32
+    assert ids.dtype == torch.int64 and ids.tolist()[:1] == [CLASSES.index("cheer_up")]
+    assert ids.bincount().tolist() == [3000] * 6
     base = torch.as_tensor(recordings["cheer_up"])
     cycled = base[torch.arange(3000) % len(base)]
     noise = q[:3000] - cycled

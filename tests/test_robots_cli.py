@@ -131,9 +131,11 @@ def test_motion_gif(capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path
             total_ms += gif.info["duration"]
     assert total_ms == 50 * len(recording)
     assert "frames" in stdout
-    status, _, err = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "salute",
-                          "--out", str(out))  # fmt: skip
-    assert status == 2 and "has no 'salute' motion" in err
+    # a class the folder's motions.yaml lacks is generated automatically
+    out.unlink()
+    status, _, _ = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "salute",
+                        "--out", str(out))  # fmt: skip
+    assert status == 0 and out.stat().st_size > 0
     status, _, err = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "dance",
                           "--out", str(out))  # fmt: skip
     assert status == 2 and "unknown class 'dance'" in err

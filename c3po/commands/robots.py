@@ -191,10 +191,7 @@ def run_motion(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     if args.cls not in CLASSES:
         raise C3POError(f"--class: unknown class {args.cls!r} (expected {', '.join(CLASSES)})")
-    recordings = robot.reference_recordings()
-    if args.cls not in recordings:
-        raise C3POError(f"--class: robot {robot.name!r} has no {args.cls!r} motion")
-    trajectory = recordings[args.cls]
+    trajectory = robot.reference_recordings()[args.cls]
     frames = render_motion(robot, trajectory, width=args.width, height=args.height)
     path = save_gif(args.out, frames, fps=20.0)
     print(f"wrote {path} ({len(frames)} frames, {len(frames) / 20.0:.2f} s at 20 Hz)")
