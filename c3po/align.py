@@ -39,7 +39,7 @@ def _is_torch(x: Any) -> bool:
     return type(x).__module__.startswith("torch")
 
 
-def _unit(a: Any) -> Any:
+def unit(a: Any) -> Any:
     """``a / |a|`` along the last axis, with the norm floored at _EPS (never NaN)."""
     if _is_torch(a):
         n = a.norm(dim=-1, keepdim=True).clamp_min(_EPS)
@@ -71,8 +71,8 @@ def torso_rotation(joints: Any) -> Any:
     determinant +1, so ``R^T`` maps camera-space vectors into the torso frame.
     """
     u = joints[..., SPINE_BASE, :] - joints[..., SPINE_MID, :]
-    y = _unit(joints[..., SHOULDER_LEFT, :] - joints[..., SHOULDER_RIGHT, :])
-    x = _unit(_cross(u, y))
+    y = unit(joints[..., SHOULDER_LEFT, :] - joints[..., SHOULDER_RIGHT, :])
+    x = unit(_cross(u, y))
     z = _cross(x, y)
     return _stack_columns(x, y, z)
 

@@ -11,17 +11,18 @@ from __future__ import annotations
 import torch
 
 SEGMENTS: tuple[str, ...] = ("upper_left", "lower_left", "upper_right", "lower_right")
+# (base, tip) keypoint indices of each segment, in the order of SEGMENTS.
+SEGMENT_KEYPOINTS: tuple[tuple[int, int], ...] = ((0, 1), (1, 2), (3, 4), (4, 5))
+_BASES = [b for b, _ in SEGMENT_KEYPOINTS]
+_TIPS = [t for _, t in SEGMENT_KEYPOINTS]
 _EPS = 1e-20  # inside the square root: an angle floor of 1e-10 rad * |a||b|
 
 
 def arm_vectors(keypoints: torch.Tensor) -> torch.Tensor:
-    """Segment vectors ``[..., 4, 3]`` from keypoints ``[..., 6, 3]`` (order of SEGMENTS)."""
-    kp = keypoints
-    return torch.stack(
-        (kp[..., 1, :] - kp[..., 0, :], kp[..., 2, :] - kp[..., 1, :],
-         kp[..., 4, :] - kp[..., 3, :], kp[..., 5, :] - kp[..., 4, :]),
-        dim=-2,
-    )  # fmt: skip
+    """Segment vectors ``[..., 4, 3]`` from keypoints ``[..., 6, 3]`` (order of SEGMENTS).
+
+    Works on numpy arrays as well as tensors."""
+    return keypoints[..., _TIPS, :] - keypoints[..., _BASES, :]
 
 
 def segment_angles(skeleton_kp: torch.Tensor, robot_kp: torch.Tensor) -> torch.Tensor:

@@ -30,8 +30,10 @@ from dataclasses import dataclass
 
 import torch
 
+from c3po.align import unit
 from c3po.baselines.base import Method
 from c3po.errors import C3POError
+from c3po.metrics import angle_errors_deg
 from c3po.skeleton import ARM_KEYPOINTS
 
 NAO_JOINTS: tuple[str, ...] = (
@@ -96,10 +98,6 @@ def _rot_z(a: torch.Tensor) -> torch.Tensor:
     return torch.stack((c, -s, z, s, c, z, z, z, o), -1).reshape(*a.shape, 3, 3)
 
 
-def _unit(v: torch.Tensor) -> torch.Tensor:
-    return v / v.norm(dim=-1, keepdim=True).clamp_min(1e-9)
-
-
 def _wrap(a: torch.Tensor) -> torch.Tensor:
     return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
 
@@ -141,8 +139,8 @@ def solve_arm(
     rho = math.hypot(ox, oy)
     norm_o = math.sqrt(ox * ox + oy * oy + oz * oz)
     phi = math.atan2(oy, ox)
-    u = _unit(upper)
-    w = _unit(lower)
+    u = unit(upper)
+    w = unit(lower)
     offset = torch.tensor((ox, oy, oz), dtype=u.dtype) / norm_o
     x_axis = torch.tensor((1.0, 0.0, 0.0), dtype=u.dtype)
     beta = torch.full(u.shape[:-1], geometry.elbow_pitch, dtype=u.dtype)
@@ -301,11 +299,7 @@ def closed_form_error_deg(robot: object, solver: AnalyticSolver, poses: int = 64
         solver.reset()
         reached = robot.keypoints(solver(skeleton).double())
         solver.reset()
-    pairs = ((1, 0), (2, 1), (4, 3), (5, 4))
-    a = torch.stack([target[:, j] - target[:, b] for j, b in pairs], 1)
-    b = torch.stack([reached[:, j] - reached[:, k] for j, k in pairs], 1)
-    cos = (_unit(a) * _unit(b)).sum(-1).clamp(-1.0, 1.0)
-    return float(torch.rad2deg(torch.acos(cos)).max())
+    return float(angle_errors_deg(target, reached).max())
 
 
 def has_closed_form(robot: object) -> bool:

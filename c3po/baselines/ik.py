@@ -19,10 +19,8 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.errors import C3POError
+from c3po.objectives.reward import SEGMENT_KEYPOINTS, arm_vectors
 from c3po.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES
-
-# (keypoint to place, its segment's base keypoint) for the four position tasks.
-_ARM_POINTS = ((1, 0), (2, 1), (4, 3), (5, 4))
 
 
 def arm_scaled_targets(
@@ -95,15 +93,14 @@ class MinkIK(Method):
             self.rest_qpos[self.qpos_index] = np.asarray(rest, dtype=np.float64)
         self.posture.set_target(self.rest_qpos)
         kp0 = robot.keypoints(torch.as_tensor(self.rest_qpos[self.qpos_index])).numpy()
-        seg = np.stack([kp0[j] - kp0[b] for j, b in _ARM_POINTS])
-        self.lengths = np.linalg.norm(seg, axis=-1)
+        self.lengths = np.linalg.norm(arm_vectors(kp0), axis=-1)
         if (self.lengths < 1e-6).any():
             raise C3POError(f"ik: robot {robot.name!r} has a zero-length arm segment")
         # Position errors are measured in arm lengths, so the weights mean the same on any robot.
         position_cost = 1.0 / float(self.lengths.mean())
         self.tasks = [
             mink.FrameTask(name, kind, position_cost=position_cost, orientation_cost=0.0)
-            for name, kind in (self.frames[j] for j, _ in _ARM_POINTS)
+            for name, kind in (self.frames[tip] for _, tip in SEGMENT_KEYPOINTS)
         ]
         self._errors: list[np.ndarray] = []
         self.reset()
@@ -146,8 +143,8 @@ class MinkIK(Method):
         for _ in range(self.iterations):
             shoulders = self._shoulders_torso(origin, rot)
             target = arm_scaled_targets(skeleton_kp, shoulders, self.lengths)
-            for task, (j, _) in zip(self.tasks, _ARM_POINTS, strict=True):
-                task.set_target(se3.from_translation(origin + rot @ target[j]))
+            for task, (_, tip) in zip(self.tasks, SEGMENT_KEYPOINTS, strict=True):
+                task.set_target(se3.from_translation(origin + rot @ target[tip]))
             velocity = mink.solve_ik(
                 self.configuration,
                 [*self.tasks, self.posture],

@@ -126,10 +126,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _pm(entry: dict[str, float] | None) -> str:
-    return "-" if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
-
-
 def markdown_table(results: dict) -> str:
     """One row per method: rewards of the reached and of the commanded poses, angle error,
     limit violations, self-collisions, smoothness and speed."""
@@ -138,6 +134,11 @@ def markdown_table(results: dict) -> str:
         "| angle err clean (deg) | limit viol. | self-coll. | acc rms (rad/s²) "
         "| frames/s | ms/frame |"
     )
+    from c3po.commands.eval import format_stat
+
+    def _pm(entry: dict[str, float] | None) -> str:
+        return format_stat(entry, absent="-")
+
     rule = "|" + "|".join(["---"] + ["---:"] * 11) + "|"
     rows = [head, rule]
     for name, r in results.items():

@@ -110,8 +110,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _stats(entry: dict[str, float] | None) -> str:
-    return "absent" if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
+def format_stat(entry: dict[str, float] | None, absent: str = "absent") -> str:
+    """``mean ± std`` of a reward entry, or ``absent`` where that skeleton is missing."""
+    return absent if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
 
 
 def report(result: dict) -> str:
@@ -122,7 +123,7 @@ def report(result: dict) -> str:
         f"{result['mode']}, low-pass {lp}",
     ]
     for label, block in (("reached", result), ("commanded", result["commanded"])):
-        parts = [f"{t} {_stats(block['reward'][t])}" for t in ("filtered", "raw", "clean")]
+        parts = [f"{t} {format_stat(block['reward'][t])}" for t in ("filtered", "raw", "clean")]
         lines.append(f"  reward ({label}):  " + "   ".join(parts))
     for target in ("clean", "raw"):
         ang = result["angle_err_deg"].get(target)
