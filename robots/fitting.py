@@ -90,7 +90,7 @@ def _fit(
         init = robot.rest.expand(b, n)
     init = robot.clamp(torch.as_tensor(init, dtype=torch.float32).expand(b, n))
     gen = torch.Generator().manual_seed(seed)
-    q0 = lo + (hi - lo) * torch.rand(b, starts, n, generator=gen)
+    q0 = robot.random_q(b, starts, generator=gen)
     q0[:, 0] = init
     free = torch.zeros(n, dtype=torch.bool)
     free[robot.joints_in("arm", "wrist")] = True

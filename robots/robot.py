@@ -173,6 +173,17 @@ class Robot:
         lim = self.limits.to(dtype=q.dtype if q.is_floating_point() else None, device=q.device)
         return torch.minimum(torch.maximum(q, lim[:, 0]), lim[:, 1])
 
+    def random_q(
+        self,
+        *shape: int,
+        generator: torch.Generator | None = None,
+        dtype: torch.dtype = torch.float32,
+    ) -> torch.Tensor:
+        """Joint vectors ``[*shape, n]`` drawn uniformly inside the limits."""
+        lim = self.limits.to(dtype)
+        u = torch.rand(*shape, self.n, generator=generator, dtype=dtype)
+        return lim[:, 0] + (lim[:, 1] - lim[:, 0]) * u
+
     def keypoints(self, q: torch.Tensor) -> torch.Tensor:
         """Torso-frame positions ``[..., 6, 3]`` (LS, LE, LW, RS, RE, RW) of ``q [..., n]``.
 

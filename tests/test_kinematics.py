@@ -142,3 +142,25 @@ def test_joints_outside_the_command_vector_are_frozen(toy_robot_dir: Path, tmp_p
     for _ in range(10):
         out = sim.step(robot.rest.expand(2, robot.n))
     assert (out - robot.rest).abs().max() < 0.02
+
+
+def test_random_q_is_uniform_inside_the_limits_and_seeded(toy_robot_dir: Path) -> None:
+    robot = load_robot(toy_robot_dir)
+    q = robot.random_q(4000, 2, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+    assert q.shape == (4000, 2, robot.n) and q.dtype == torch.float64
+    lo, hi = robot.limits[:, 0].double(), robot.limits[:, 1].double()
+    assert ((q >= lo) & (q <= hi)).all()
+    # uniform: mean at the middle of the range, std (hi - lo) / sqrt(12)
+    torch.testing.assert_close(
+        q.mean((0, 1)), (lo + hi) / 2, atol=0.03 * float((hi - lo).max()), rtol=0
+    )
+    torch.testing.assert_close(q.std((0, 1)), (hi - lo) / 12**0.5, rtol=0.05, atol=0)
+    again = robot.random_q(4000, 2, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+    assert torch.equal(q, again)
+    # the same draws as the project's tests take by hand
+    torch.testing.assert_close(
+        robot.random_q(5, generator=torch.Generator().manual_seed(0), dtype=torch.float64),
+        _random_q(robot, 5, seed=0),
+        rtol=0,
+        atol=0,
+    )

@@ -289,9 +289,8 @@ def closed_form_error_deg(robot: object, solver: AnalyticSolver, poses: int = 64
     Poses are uniform inside the limits (fixed seed); each is turned into a skeleton by the
     robot's forward kinematics and solved back. Below a degree for NAO and Pepper.
     """
-    lo, hi = robot.limits[:, 0].double(), robot.limits[:, 1].double()
     gen = torch.Generator().manual_seed(0)
-    q = lo + (hi - lo) * torch.rand(poses, robot.n, generator=gen, dtype=torch.float64)
+    q = robot.random_q(poses, generator=gen, dtype=torch.float64)
     with torch.no_grad():
         target = robot.keypoints(q)
         skeleton = torch.zeros(poses, 25, 3, dtype=torch.float64)

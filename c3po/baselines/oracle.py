@@ -35,13 +35,12 @@ def arm_joint_masks(
     lets the oracle choose the best start for each arm separately.
     """
     gen = torch.Generator().manual_seed(seed)
-    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     with torch.enable_grad():
-        return _masks(robot, lo, hi, samples, gen)
+        return _masks(robot, samples, gen)
 
 
-def _masks(robot: Any, lo: torch.Tensor, hi: torch.Tensor, samples: int, gen: torch.Generator):
-    q = (lo + (hi - lo) * torch.rand(samples, robot.n, generator=gen)).requires_grad_(True)
+def _masks(robot: Any, samples: int, gen: torch.Generator):
+    q = robot.random_q(samples, generator=gen).requires_grad_(True)
     kp = robot.keypoints(q)
     masks = []
     for side in (slice(0, 3), slice(3, 6)):
@@ -161,12 +160,11 @@ class Oracle(Method):
         from c3po.robots.fitting import fit_directions
 
         b, n, count = target.shape[0], self.robot.n, self.starts
-        lo, hi = self.robot.limits[:, 0], self.robot.limits[:, 1]
         first = self.robot.rest.expand(b, n) if init is None else self.robot.clamp(init.float())
         gen = torch.Generator().manual_seed(seed)
         starts = first.expand(count, b, n).clone()
         free = self.left | self.right
-        noise = lo + (hi - lo) * torch.rand(count - 1, b, n, generator=gen)
+        noise = self.robot.random_q(count - 1, b, generator=gen)
         starts[1:, :, free] = noise[:, :, free]
         # One start per row: every start is then a candidate of its own, for each arm.
         res = fit_directions(

@@ -31,8 +31,7 @@ def reachable_sequence(
     from c3po.skeleton import ARM_KEYPOINTS
 
     gen = torch.Generator().manual_seed(seed)
-    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    w = lo + (hi - lo) * torch.rand(waypoints, robot.n, generator=gen)
+    w = robot.random_q(waypoints, generator=gen)
     steps = torch.linspace(0, 1, per_segment)[:, None]
     q = torch.cat([w[i] + (w[i + 1] - w[i]) * steps for i in range(waypoints - 1)])
     skeletons = torch.zeros(len(q), 25, 3)

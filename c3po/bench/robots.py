@@ -18,8 +18,7 @@ def run(quick: bool = False) -> dict[str, float]:
     robot = load_robot(ROBOT)
     repeats = 3 if quick else 7
     gen = torch.Generator().manual_seed(0)
-    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    q = lo + (hi - lo) * torch.rand(4096, robot.n, generator=gen)
+    q = robot.random_q(4096, generator=gen)
     figures: dict[str, float] = {}
 
     def forward() -> int:
