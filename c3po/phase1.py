@@ -1,4 +1,4 @@
-"""Phase 1: the skeleton and robot-motion latent manifolds (paper Sec. IV-B, SPEC 5).
+"""Phase 1: the skeleton and robot-motion latent manifolds (paper Sec. IV-B).
 
 Two VAEs are trained side by side, one epoch of each in turn:
 
@@ -31,10 +31,11 @@ from c3po.threads import torch_threads
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
+    from c3po.dataset import PreparedData
+    from c3po.recipe import Phase1Config
     from c3po.robots import Robot
     from c3po.train import RunContext
 
-LAST_CHECKPOINT = "phase1_last.pt"  # written after every epoch, removed when the phase ends
 # The scalars phase 1 logs: per epoch (step = epoch) and, at the end, the evaluation figures.
 EPOCH_METRICS = (
     "train/loss_skeleton", "train/mse_skeleton", "train/kl_skeleton",
@@ -77,10 +78,9 @@ def _flat(x: Any) -> torch.Tensor:
     return t.reshape(t.shape[0], -1)
 
 
-def load_skeletons(
-    data: str | None, max_train: int | None = None, seed: int = 0
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
-    """(train [N, 75], test [N_test, 75], test_clean or None) from a prepared dataset file."""
+def open_prepared(data: str | Path | None) -> PreparedData:
+    """The prepared dataset ``data`` (None: the embedded synthetic set, generated on first use),
+    checked to hold frames in both splits, as every phase needs."""
     from c3po.dataset import default_dataset, load_prepared
 
     prepared = load_prepared(Path(data) if data else default_dataset())
@@ -90,6 +90,14 @@ def load_skeletons(
                 f"{prepared.path}: the {part} split holds no frames "
                 "(see the .rejected.txt written beside it by c3po data prepare)"
             )
+    return prepared
+
+
+def load_skeletons(
+    data: str | None, max_train: int | None = None, seed: int = 0
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+    """(train [N, 75], test [N_test, 75], test_clean or None) from a prepared dataset file."""
+    prepared = open_prepared(data)
     train = _flat(prepared.train.x)
     if max_train is not None and max_train < train.shape[0]:
         g = torch.Generator().manual_seed(seed)
@@ -253,14 +261,14 @@ def evaluate(skel: VAE, rob: VAE, data: Phase1Data, sample: bool = False) -> dic
 
 
 def fit(
-    skel: VAE, rob: VAE, data: Phase1Data, cfg: Any, seed: int = 0, *, progress: bool = False,
+    skel: VAE, rob: VAE, data: Phase1Data, cfg: Phase1Config, seed: int = 0, *, progress: bool = False,
     logger: Any = None, start_epoch: int = 0,
     trainers: tuple[VAETrainer, VAETrainer] | None = None,
     after_epoch: Callable[[int, tuple[VAETrainer, VAETrainer]], None] | None = None,
 ) -> list[dict[str, float]]:  # fmt: skip
     """Train both networks for ``cfg.epochs`` epochs (from ``start_epoch``); per-epoch stats.
 
-    ``cfg`` is a recipe's ``phase1`` group (or any object with the same fields). Shuffling is
+    ``cfg`` is a recipe's ``phase1`` group (typed, or the DictConfig node). Shuffling is
     seeded per epoch, so a resumed run visits the data in the same order. Stops with a
     :class:`C3POError` if a loss stops being finite.
     """
@@ -286,7 +294,7 @@ def fit(
         disable=not progress, dynamic_ncols=True,
     )  # fmt: skip
     history = []
-    with torch_threads(getattr(cfg, "num_threads", None)):
+    with torch_threads(cfg.num_threads):
         try:
             for epoch in range(start_epoch, cfg.epochs):
                 t0 = time.perf_counter()
@@ -325,14 +333,15 @@ def _models_state(skel: VAE, rob: VAE) -> dict[str, Any]:
 
 
 def run(ctx: RunContext) -> dict[str, Any]:
-    """Phase-1 runner for :func:`c3po.train.train`: train, evaluate, write ``phase1.pt``."""
-    from c3po.checkpoint import load_checkpoint, save_checkpoint
-    from c3po.loggers import log_metrics, trim_scalars
-    from c3po.recipe import to_dict
+    """Phase-1 runner for :func:`c3po.train.train`: train, evaluate, write ``phase1.pt``.
 
-    recipe, robot = ctx.recipe, ctx.robot
-    cfg = recipe.phase1
-    data = load_data(recipe, robot)
+    A partial checkpoint after every epoch lets ``resume=true`` continue an interrupted run.
+    """
+    from c3po.loggers import log_metrics, trim_scalars
+
+    robot = ctx.robot
+    cfg: Phase1Config = ctx.config(1)
+    data = load_data(ctx.recipe, robot)
     skel, rob = make_models(robot.n, cfg.normalize, data)
     trainers = tuple(
         VAETrainer(
@@ -340,23 +349,17 @@ def run(ctx: RunContext) -> dict[str, Any]:
         )
         for m in (skel, rob)
     )
-    last = ctx.run_dir / LAST_CHECKPOINT
     start_epoch = 0
-    if recipe.resume and last.is_file():
-        try:
-            ckpt = load_checkpoint(
-                last, kind="phase1_partial", robot=robot.name, joint_names=robot.joint_names
-            )
-        except C3POError:
-            ckpt = None
-        if ckpt is not None and ckpt.extra.get("fingerprint") == ctx.fingerprint(1):
-            skel.load_state_dict(ckpt.state["skeleton_vae"]["state_dict"])
-            rob.load_state_dict(ckpt.state["robot_vae"]["state_dict"])
-            for t, key in zip(trainers, ("skeleton_opt", "robot_opt"), strict=True):
-                t.optimizer.load_state_dict(ckpt.state[key])
-            torch.set_rng_state(ckpt.state["rng"])
-            start_epoch = int(ckpt.extra["epoch"]) + 1
-            print(f"phase 1: resuming after epoch {start_epoch}", flush=True)
+    partial = ctx.load_partial(1)
+    if partial is not None:
+        state, progress = partial
+        skel.load_state_dict(state["skeleton_vae"]["state_dict"])
+        rob.load_state_dict(state["robot_vae"]["state_dict"])
+        for t, key in zip(trainers, ("skeleton_opt", "robot_opt"), strict=True):
+            t.optimizer.load_state_dict(state[key])
+        torch.set_rng_state(state["rng"])
+        start_epoch = int(progress["epoch"]) + 1
+        print(f"phase 1: resuming after epoch {start_epoch}", flush=True)
 
     trim_scalars(ctx.run_dir, EPOCH_METRICS + EVAL_METRICS, after_step=start_epoch)
 
@@ -367,15 +370,11 @@ def run(ctx: RunContext) -> dict[str, Any]:
             robot_opt=trainers[1].optimizer.state_dict(),
             rng=torch.get_rng_state(),
         )
-        save_checkpoint(
-            last, kind="phase1_partial", robot=robot.name, joint_names=robot.joint_names,
-            recipe=to_dict(recipe), state=state,
-            extra={"fingerprint": ctx.fingerprint(1), "epoch": epoch},
-        )  # fmt: skip
+        ctx.save_partial(1, state, {"epoch": epoch})
 
     t0 = time.perf_counter()
     history = fit(
-        skel, rob, data, cfg, int(recipe.seed), progress=ctx.progress, logger=ctx.logger,
+        skel, rob, data, cfg, ctx.seed, progress=ctx.progress, logger=ctx.logger,
         start_epoch=start_epoch, trainers=trainers, after_epoch=save_partial,
     )  # fmt: skip
     train_seconds = time.perf_counter() - t0
@@ -396,7 +395,6 @@ def run(ctx: RunContext) -> dict[str, Any]:
     state = _models_state(skel, rob)
     state.update(latent=str(cfg.latent), robot_latent_mean=mean, robot_latent_std=std)
     ctx.save_phase(1, state, figures)
-    last.unlink(missing_ok=True)
     return figures
 
 

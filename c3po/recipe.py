@@ -1,9 +1,9 @@
-"""Recipes: YAML experiment descriptions validated against dataclass schemas (SPEC 1, 9).
+"""Recipes: YAML experiment descriptions validated against dataclass schemas.
 
 A recipe names a robot, the phases to run and the options of each phase. Loading one merges,
 in this order (later wins):
 
-1. the schema defaults below (the paper's values, SPEC 5-7);
+1. the schema defaults below (the paper's values, Sec. IV-V; docs/phase1.md lists them);
 2. the fields set by the shortcuts ``budget``, ``ablation`` and ``value`` of the recipe files;
 3. the recipe's ``base`` recipes, if it names any (``base: nao`` or ``base: [a, b]``);
 4. the recipe file itself;
@@ -14,13 +14,18 @@ A shortcut thus never beats a field written out in the same layer, so the resolv
 saves (shortcut keys and their expanded fields both present) reloads to the same recipe.
 
 OmegaConf struct mode makes an unknown or mistyped key fail at load, naming the key and the
-file (or "command line") it came from; enumerations are checked with the allowed values listed.
+file (or "command line") it came from and the nearest known key; enumerations are checked with
+the allowed values listed. Phase 2's options are grouped by concern, as BenchMARL separates its
+axes: ``phase2.env`` (what is simulated and rewarded), ``phase2.model`` (the networks),
+``phase2.ppo`` (the update and value estimator) and ``phase2.eval`` (evaluation only).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -34,9 +39,15 @@ if TYPE_CHECKING:
 RECIPE_SUFFIX = ".yaml"
 
 
+# Field metadata marking a setting that changes speed or reporting, not what a phase learns:
+# such keys are left out of the phase's fingerprint (see c3po.train.RunContext), so changing
+# them never voids a resume.
+NOT_RESULT = {"result": False}
+
+
 @dataclass
 class Phase1Config:
-    """Phase 1, the two latent manifolds (SPEC 5)."""
+    """Phase 1, the two latent manifolds (paper Sec. IV-B; docs/phase1.md)."""
 
     epochs: int = 10
     batch_size: int = 128
@@ -50,22 +61,41 @@ class Phase1Config:
     noise_scale: float = 0.05  # rad: sigma (gaussian) or half-width (uniform)
     test_fraction: float = 0.1  # robot frames held out for the reconstruction error
     max_skeleton_frames: int | None = None  # subset of the training skeletons (None: all)
-    num_threads: int = 1  # torch intra-op threads while training (1 is robust on shared CPUs)
+    # torch intra-op threads while training (1 is robust on shared CPUs)
+    num_threads: int = field(default=1, metadata=NOT_RESULT)
 
 
 @dataclass
-class Phase2Config:
-    """Phase 2, PPO on the latent mapping (SPEC 6.5 defaults)."""
+class EnvConfig:
+    """Phase 2's environment: skeleton streams, simulation and reward (paper Sec. IV-C)."""
 
+    num_envs: int = 8  # skeleton streams and simulated robots stepped together
+    sim: str = "servo"  # servo (rate-limited position servo) | kinematic (targets reached)
     reward_skeleton: str = "filtered"  # raw | filtered (the paper's filtering path)
-    critic: str = "cyclic"  # acyclic | cyclic
-    estimator: str = "gae"  # td0 | gae | tdlambda | mc
-    n_steps: int = 1  # horizon of the n-step MC estimator
+    reward_lag: int = 0  # 0: score against frame t (default); 1: frame t+1 (authors' code)
+    normalize_obs: bool = True  # running normalisation of actor and critic inputs
+    reward_scaling: bool = False  # divide by the std of a running discounted return
+
+
+@dataclass
+class ModelConfig:
+    """Phase 2's actor and critic networks (paper Sec. V)."""
+
+    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 3)
+    hidden_size: int = 512
+    num_layers: int = 3
+    init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
+
+
+@dataclass
+class PPOConfig:
+    """Phase 2's PPO update and value estimator (paper Sec. V and the authors' script)."""
+
+    estimator: str = "gae"  # a name of c3po.objectives.ESTIMATOR_NAMES
+    n_steps: int = 1  # horizon of the n-step Monte-Carlo estimator (paper Eq. 12)
     gamma: float = 0.98
     lmbda: float = 0.95
-    frames: int = 1_000_000
-    frames_per_batch: int = 2048
-    num_envs: int = 8
+    frames_per_batch: int = 2048  # rollout length, summed over the environments
     epochs: int = 5
     minibatch_size: int = 64
     clip_epsilon: float = 0.2
@@ -75,20 +105,33 @@ class Phase2Config:
     critic_coeff: float = 1.0
     entropy_coeff: float = 5e-3
     max_grad_norm: float = 0.5
-    hidden_size: int = 512
-    num_layers: int = 3
-    init_log_std: float = 0.0
     normalize_advantage: bool = True
-    reward_scaling: bool = False
-    reward_lag: int = 0  # 0: score against frame t (default); 1: frame t+1 (authors' code)
-    servo: str = "servo"  # servo (rate-limited position servo) | kinematic
-    eval_frames: int = 5000
-    eval_lowpass: float | None = None  # e.g. 0.9 for the authors' 0.9/0.1 command filter
+
+
+@dataclass
+class EvalConfig:
+    """Phase 2's periodic evaluation (the held-out protocol of paper Table II)."""
+
+    frames: int = 5000  # first frames of the class-interleaved test split
+    every: int = 100_000  # training frames between evaluations (the last batch always)
+    lowpass: float | None = None  # e.g. 0.9 for the authors' 0.9/0.1 command filter
+
+
+@dataclass
+class Phase2Config:
+    """Phase 2, the latent mapping learned in simulation (paper Sec. IV-C)."""
+
+    frames: int = 1_000_000  # training frames (environment steps over all streams)
+    num_threads: int = field(default=1, metadata=NOT_RESULT)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig, metadata=NOT_RESULT)
 
 
 @dataclass
 class Phase3Config:
-    """Phase 3, fine-tuning by direct teaching (SPEC 7)."""
+    """Phase 3, fine-tuning by direct teaching (paper Sec. IV-D)."""
 
     frames_per_class: int = 512  # ground-truth triples per class
     teacher_noise: float = 1e-3  # variance of the human teaching error in Eq. 9
@@ -119,8 +162,8 @@ class Recipe:
     robot: str = "nao"  # robot name or path to a robot folder
     phases: list[int] = field(default_factory=lambda: [1, 2, 3])
     budget: str = "paper"  # smoke | quick | paper
-    ablation: str | None = None  # shortcut for phase2.reward_skeleton + phase2.critic
-    value: str | None = None  # shortcut for phase2.estimator + phase2.n_steps
+    ablation: str | None = None  # shortcut for phase2.env.reward_skeleton + phase2.model.critic
+    value: str | None = None  # shortcut for phase2.ppo.estimator + phase2.ppo.n_steps
     seed: int = 0
     data: str | None = None  # prepared dataset (.npz); None: the embedded synthetic set
     run_dir: str | None = None  # default: runs/<name>-s<seed>
@@ -135,8 +178,10 @@ class Recipe:
 
 
 _GROUPS = ("phase1", "phase2", "phase3", "wandb")  # the recipe keys that hold option groups
+PHASE_CONFIGS: dict[int, type] = {1: Phase1Config, 2: Phase2Config, 3: Phase3Config}
 
-# Allowed values of the enumerated fields (dotted key -> values).
+# Allowed values of the enumerated fields (dotted key -> values). The simulation modes and the
+# value estimators come from the modules that implement them (imported on first use).
 CHOICES: dict[str, tuple[str, ...]] = {
     "budget": ("smoke", "quick", "paper"),
     "ablation": ("raw_acyclic", "raw_cyclic", "filtered_acyclic", "filtered_cyclic"),
@@ -145,23 +190,33 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "device": ("cpu", "cuda"),
     "phase1.latent": ("mean", "sample"),
     "phase1.noise": ("gaussian", "uniform"),
-    "phase2.reward_skeleton": ("raw", "filtered"),
-    "phase2.critic": ("acyclic", "cyclic"),
-    "phase2.estimator": ("td0", "gae", "tdlambda", "mc"),
-    "phase2.servo": ("servo", "kinematic"),
+    "phase2.env.reward_skeleton": ("raw", "filtered"),
+    "phase2.model.critic": ("acyclic", "cyclic"),
     "phase3.reward": ("latent", "joint"),
 }
+
+
+def choices() -> dict[str, tuple[str, ...]]:
+    """:data:`CHOICES` plus the enumerations owned by other modules."""
+    from c3po.robots.sim import MODES as SIM_MODES
+
+    ESTIMATOR_NAMES = ("td0", "gae", "tdlambda", "mc")
+
+    return {**CHOICES, "phase2.env.sim": SIM_MODES, "phase2.ppo.estimator": ESTIMATOR_NAMES}
+
+
 KNOWN_PHASES = (1, 2, 3)
 
-# budget=...: the fields each budget sets ("paper" keeps the recipe's values, the SPEC's).
+# budget=...: the fields each budget sets ("paper" keeps the recipe's values, the paper's).
 BUDGETS: dict[str, dict[str, Any]] = {
     "smoke": {
         "phase1.epochs": 1,
         "phase1.frames_per_class": 500,
         "phase1.max_skeleton_frames": 2000,
         "phase2.frames": 4096,
-        "phase2.frames_per_batch": 1024,
-        "phase2.eval_frames": 500,
+        "phase2.ppo.frames_per_batch": 1024,
+        "phase2.eval.frames": 500,
+        "phase2.eval.every": 2048,
         "phase3.frames": 1024,
         "phase3.frames_per_class": 64,
     },
@@ -177,13 +232,13 @@ BUDGETS: dict[str, dict[str, Any]] = {
 
 def _ablation_fields(name: str) -> dict[str, Any]:
     skeleton, critic = name.split("_")
-    return {"phase2.reward_skeleton": skeleton, "phase2.critic": critic}
+    return {"phase2.env.reward_skeleton": skeleton, "phase2.model.critic": critic}
 
 
 def _value_fields(name: str) -> dict[str, Any]:
     if name.startswith("mc"):
-        return {"phase2.estimator": "mc", "phase2.n_steps": int(name[2:])}
-    return {"phase2.estimator": name}
+        return {"phase2.ppo.estimator": "mc", "phase2.ppo.n_steps": int(name[2:])}
+    return {"phase2.ppo.estimator": name}
 
 
 def recipes_dir() -> Path:
@@ -231,6 +286,26 @@ def _read_yaml(path: Path) -> Any:
         raise InputFileError(path, exc.strerror or "cannot read") from None
 
 
+def schema_keys(schema: type | None = None, prefix: str = "") -> Iterator[str]:
+    """Every dotted key of the recipe schema (groups and their fields), e.g. ``phase2.ppo.gamma``."""
+    for f in dataclasses.fields(schema or Recipe):
+        key = f"{prefix}{f.name}"
+        yield key
+        group = f.default_factory if f.default_factory is not dataclasses.MISSING else None
+        if group is not None and dataclasses.is_dataclass(group):
+            yield from schema_keys(group, f"{key}.")
+
+
+def nearest_key(key: str) -> str | None:
+    """The schema key closest to a mistyped ``key`` (``phase1.epoch`` -> ``phase1.epochs``)."""
+    keys = list(schema_keys())
+    found = difflib.get_close_matches(key, keys, n=1, cutoff=0.6)
+    if not found:  # a field put in the wrong group: match its last part
+        last = key.rsplit(".", 1)[-1]
+        found = [k for k in keys if k.rsplit(".", 1)[-1] == last][:1]
+    return found[0] if found else None
+
+
 def _merge(base, other, source: str):
     """OmegaConf merge that turns schema violations into one-line errors naming ``source``."""
     from omegaconf import OmegaConf
@@ -239,8 +314,10 @@ def _merge(base, other, source: str):
     try:
         return OmegaConf.merge(base, other)
     except ConfigKeyError as exc:
-        key = exc.full_key or exc.key
-        raise C3POError(f"{source}: unknown recipe key {key!r}") from None
+        key = str(exc.full_key or exc.key)
+        hint = nearest_key(key)
+        tip = f" (did you mean {hint!r}?)" if hint else ""
+        raise C3POError(f"{source}: unknown recipe key {key!r}{tip}") from None
     except OmegaConfBaseException as exc:
         key = exc.full_key or exc.key
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
@@ -298,41 +375,90 @@ def _lookup(cfg, dotted: str) -> Any:
     return node
 
 
+def _fail(key: str, message: str) -> C3POError:
+    return C3POError(f"recipe key {key!r}: {message}")
+
+
+def _check_positive(cfg, keys: Sequence[str]) -> None:
+    for key in keys:
+        value = _lookup(cfg, key)
+        if not 0 < value < math.inf:
+            raise _fail(key, f"must be positive and finite, got {value}")
+
+
+def _check_range(cfg, key: str, lo: float, hi: float, *, open_lo: bool = False) -> None:
+    value = _lookup(cfg, key)
+    below = value <= lo if open_lo else value < lo
+    if below or value > hi or math.isnan(value):
+        bracket = "(" if open_lo else "["
+        raise _fail(key, f"must lie in {bracket}{lo:g}, {hi:g}], got {value}")
+
+
 def _validate(cfg) -> None:
-    for key, allowed in CHOICES.items():
+    for key, allowed in choices().items():
         value = _lookup(cfg, key)
         if value is not None and value not in allowed:
-            raise C3POError(f"recipe key {key!r}: {value!r} is not one of {', '.join(allowed)}")
+            raise _fail(key, f"{value!r} is not one of {', '.join(allowed)}")
     phases = list(cfg.phases)
     if not phases:
-        raise C3POError("recipe key 'phases': at least one phase is needed")
+        raise _fail("phases", "at least one phase is needed")
     bad = [p for p in phases if p not in KNOWN_PHASES]
     if bad:
-        raise C3POError(f"recipe key 'phases': {bad[0]} is not a phase (1, 2 or 3)")
+        raise _fail("phases", f"{bad[0]} is not a phase (1, 2 or 3)")
     if phases != sorted(set(phases)):
-        raise C3POError(f"recipe key 'phases': {phases} must be increasing without repeats")
-    positive = (
-        "phase1.epochs",
-        "phase1.batch_size",
-        "phase1.frames_per_class",
-        "phase1.num_threads",
-    )
-    for key in positive:
-        if _lookup(cfg, key) <= 0:
-            raise C3POError(f"recipe key {key!r}: must be positive")
+        raise _fail("phases", f"{phases} must be increasing without repeats")
     if cfg.seed < 0:
-        raise C3POError(f"recipe key 'seed': must be a non-negative integer, got {cfg.seed}")
+        raise _fail("seed", f"must be a non-negative integer, got {cfg.seed}")
+    _validate_phase1(cfg)
+    _validate_phase2(cfg)
+
+
+def _validate_phase1(cfg) -> None:
+    _check_positive(
+        cfg,
+        ("phase1.epochs", "phase1.batch_size", "phase1.frames_per_class", "phase1.num_threads",
+         "phase1.lr"),
+    )  # fmt: skip
     p1 = cfg.phase1
     if not 0.0 < p1.test_fraction < 1.0:
-        raise C3POError("recipe key 'phase1.test_fraction': must lie in (0, 1)")
-    if not 0.0 < p1.lr < math.inf:
-        raise C3POError(f"recipe key 'phase1.lr': must be positive and finite, got {p1.lr}")
+        raise _fail("phase1.test_fraction", "must lie in (0, 1)")
     for key in ("beta", "weight_decay", "noise_scale"):
         value = p1[key]
         if not 0.0 <= value < math.inf:
-            raise C3POError(f"recipe key 'phase1.{key}': must be >= 0 and finite, got {value}")
+            raise _fail(f"phase1.{key}", f"must be >= 0 and finite, got {value}")
     if p1.max_skeleton_frames is not None and p1.max_skeleton_frames < 1:
-        raise C3POError("recipe key 'phase1.max_skeleton_frames': must be positive (or null)")
+        raise _fail("phase1.max_skeleton_frames", "must be positive (or null)")
+
+
+def _validate_phase2(cfg) -> None:
+    _check_positive(
+        cfg,
+        ("phase2.frames", "phase2.num_threads", "phase2.env.num_envs", "phase2.model.hidden_size",
+         "phase2.model.num_layers", "phase2.ppo.n_steps", "phase2.ppo.frames_per_batch",
+         "phase2.ppo.epochs", "phase2.ppo.minibatch_size", "phase2.ppo.clip_epsilon",
+         "phase2.ppo.actor_lr", "phase2.ppo.critic_lr", "phase2.ppo.adam_eps",
+         "phase2.ppo.max_grad_norm", "phase2.eval.frames", "phase2.eval.every"),
+    )  # fmt: skip
+    _check_range(cfg, "phase2.ppo.gamma", 0.0, 1.0, open_lo=True)
+    _check_range(cfg, "phase2.ppo.lmbda", 0.0, 1.0)
+    _check_range(cfg, "phase2.ppo.critic_coeff", 0.0, math.inf)
+    _check_range(cfg, "phase2.ppo.entropy_coeff", 0.0, math.inf)
+    env, ppo = cfg.phase2.env, cfg.phase2.ppo
+    if env.reward_lag not in (0, 1):
+        raise _fail("phase2.env.reward_lag", f"must be 0 or 1, got {env.reward_lag}")
+    if ppo.frames_per_batch % env.num_envs:
+        raise _fail(
+            "phase2.ppo.frames_per_batch",
+            f"{ppo.frames_per_batch} is not a multiple of phase2.env.num_envs={env.num_envs}",
+        )
+    if ppo.minibatch_size > ppo.frames_per_batch:
+        raise _fail(
+            "phase2.ppo.minibatch_size",
+            f"{ppo.minibatch_size} exceeds phase2.ppo.frames_per_batch={ppo.frames_per_batch}",
+        )
+    lowpass = cfg.phase2.eval.lowpass
+    if lowpass is not None and not 0.0 <= lowpass < 1.0:
+        raise _fail("phase2.eval.lowpass", f"must lie in [0, 1) (or null), got {lowpass}")
 
 
 SHORTCUTS = ("budget", "ablation", "value")
@@ -354,6 +480,31 @@ def _shortcut_layer(cfg, keys: Sequence[str]):
         expand = {"budget": BUDGETS.get, "ablation": _ablation_fields, "value": _value_fields}
         fields.update(expand[key](value))
     return OmegaConf.from_dotlist([f"{k}={v}" for k, v in fields.items()])
+
+
+def result_settings(phase: int, group: dict[str, Any]) -> dict[str, Any]:
+    """Phase ``phase``'s options (plain dict) without the keys its schema marks ``NOT_RESULT``."""
+
+    def keep(schema: type, values: dict[str, Any]) -> dict[str, Any]:
+        out = {}
+        for f in dataclasses.fields(schema):
+            if f.name not in values or f.metadata.get("result", True) is False:
+                continue
+            factory = f.default_factory if f.default_factory is not dataclasses.MISSING else None
+            value = values[f.name]
+            if factory is not None and dataclasses.is_dataclass(factory):
+                value = keep(factory, value)
+            out[f.name] = value
+        return out
+
+    return keep(PHASE_CONFIGS[phase], group)
+
+
+def phase_config(recipe: DictConfig, phase: int) -> Any:
+    """Phase ``phase``'s option group as its typed schema object (e.g. :class:`Phase2Config`)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_object(recipe[f"phase{phase}"])
 
 
 def load_recipe(name_or_path: str | Path, overrides: Sequence[str] = ()) -> DictConfig:

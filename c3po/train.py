@@ -5,7 +5,8 @@ A run folder holds ``recipe.yaml`` (the resolved recipe), one final checkpoint p
 ``summary.json``. Phases run in order; each is a function ``run(ctx) -> dict`` registered in
 :data:`PHASE_RUNNERS` (adding a phase is one entry there and one function). With
 ``resume=true`` a phase whose final checkpoint exists and was made with the same settings is
-skipped and its stored figures are reused.
+skipped and its stored figures are reused, and an interrupted phase continues from its partial
+checkpoint (``phase<N>_last.pt``); :class:`RunContext` holds that plumbing for every phase.
 """
 
 from __future__ import annotations
@@ -17,10 +18,15 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from c3po.atomic import write_text
 from c3po.errors import C3POError, InputFileError
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
+
+    from c3po.robots import Robot
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
 PHASE_RUNNERS: dict[int, str] = {1: "c3po.phase1:run"}
@@ -29,12 +35,20 @@ PHASE_TITLES = {1: "latent manifolds", 2: "mapping policy, PPO", 3: "direct-teac
 
 @dataclass
 class RunContext:
-    """Everything a phase runner needs: the resolved recipe, folders, robot, logger, seed."""
+    """Everything a phase runner needs, and the run plumbing every phase shares.
 
-    recipe: Any  # resolved OmegaConf DictConfig
+    A runner reads its typed options with :meth:`config`, saves its final state with
+    :meth:`save_phase` and, to survive an interruption, a partial state with
+    :meth:`save_partial` / :meth:`load_partial`. Both are tagged with the phase's
+    :meth:`fingerprint`: the recipe settings its result depends on, which leaves out the keys its
+    schema marks ``NOT_RESULT`` (thread counts, evaluation-only options), so changing those never
+    voids a resume.
+    """
+
+    recipe: DictConfig
     run_dir: Path
-    robot: Any  # c3po.robots.Robot
-    logger: Any = None
+    robot: Robot
+    logger: Any = None  # a TorchRL logger or None
     progress: bool = True
     results: dict[int, dict] = field(default_factory=dict)  # figures of the phases run so far
 
@@ -42,35 +56,76 @@ class RunContext:
     def seed(self) -> int:
         return int(self.recipe.seed)
 
+    def config(self, phase: int) -> Any:
+        """Phase ``phase``'s options as its typed schema object (e.g. ``Phase1Config``)."""
+        from c3po.recipe import phase_config
+
+        return phase_config(self.recipe, phase)
+
     def checkpoint_path(self, phase: int) -> Path:
         return self.run_dir / f"phase{phase}.pt"
 
+    def partial_path(self, phase: int) -> Path:
+        return self.run_dir / f"phase{phase}_last.pt"
+
     def fingerprint(self, phase: int) -> dict[str, Any]:
         """The recipe settings phase ``phase``'s result depends on (its own and earlier ones)."""
-        from c3po.recipe import to_dict
+        from c3po.recipe import result_settings, to_dict
 
         cfg = to_dict(self.recipe)
         out = {"robot": cfg["robot"], "data": cfg["data"], "seed": cfg["seed"]}
         for p in range(1, phase + 1):
-            group = dict(cfg[f"phase{p}"])
-            group.pop("num_threads", None)  # speed only, not the result
-            out[f"phase{p}"] = group
+            out[f"phase{p}"] = result_settings(p, cfg[f"phase{p}"])
         return out
 
-    def save_phase(self, phase: int, state: dict, summary: dict) -> Path:
-        """Write phase ``phase``'s final checkpoint, tagged with its fingerprint and figures."""
+    def _save(self, path: Path, kind: str, state: dict, extra: dict) -> Path:
         from c3po.checkpoint import save_checkpoint
         from c3po.recipe import to_dict
 
         return save_checkpoint(
-            self.checkpoint_path(phase),
-            kind=f"phase{phase}",
-            robot=self.robot.name,
-            joint_names=list(self.robot.joint_names),
-            recipe=to_dict(self.recipe),
-            state=state,
-            extra={"fingerprint": self.fingerprint(phase), "summary": summary},
-        )
+            path, kind=kind, robot=self.robot.name, joint_names=list(self.robot.joint_names),
+            recipe=to_dict(self.recipe), state=state, extra=extra,
+        )  # fmt: skip
+
+    def save_phase(self, phase: int, state: dict, summary: dict) -> Path:
+        """Write phase ``phase``'s final checkpoint, tagged with its fingerprint and figures,
+        and drop its partial checkpoint."""
+        path = self._save(
+            self.checkpoint_path(phase), f"phase{phase}", state,
+            {"fingerprint": self.fingerprint(phase), "summary": summary},
+        )  # fmt: skip
+        self.partial_path(phase).unlink(missing_ok=True)
+        return path
+
+    def save_partial(self, phase: int, state: dict, progress: dict) -> Path:
+        """Write phase ``phase``'s partial checkpoint; ``progress`` says how far it got
+        (e.g. ``{"epoch": 3}``), as :meth:`load_partial` gives it back."""
+        extra = {"fingerprint": self.fingerprint(phase), "progress": progress}
+        return self._save(self.partial_path(phase), f"phase{phase}_partial", state, extra)
+
+    def load_partial(self, phase: int) -> tuple[dict, dict] | None:
+        """``(state, progress)`` of a partial checkpoint to resume from, or None.
+
+        Only with ``resume=true``, and only when the checkpoint was made with the settings this
+        run has; otherwise the phase starts from scratch (and says why on stderr).
+        """
+        from c3po.checkpoint import load_checkpoint
+
+        path = self.partial_path(phase)
+        if not (self.recipe.resume and path.is_file()):
+            return None
+        try:
+            ckpt = load_checkpoint(
+                path, kind=f"phase{phase}_partial", robot=self.robot.name,
+                joint_names=self.robot.joint_names,
+            )  # fmt: skip
+        except C3POError as exc:
+            print(f"c3po: phase {phase}: not resuming from {path}: {exc}", file=sys.stderr)
+            return None
+        if ckpt.extra.get("fingerprint") != self.fingerprint(phase):
+            print(f"c3po: phase {phase}: {path} was made with other settings", file=sys.stderr)
+            return None
+        return ckpt.state, dict(ckpt.extra.get("progress", {}))
 
 
 def phase_runner(phase: int) -> Callable[[RunContext], dict]:
@@ -85,7 +140,7 @@ def phase_runner(phase: int) -> Callable[[RunContext], dict]:
     return getattr(importlib.import_module(module), func)
 
 
-def default_run_dir(recipe) -> Path:
+def default_run_dir(recipe: DictConfig) -> Path:
     return Path("runs") / f"{recipe.name}-s{recipe.seed}"
 
 
@@ -111,7 +166,7 @@ def completed_phase(ctx: RunContext, phase: int) -> dict | None:
     return dict(ckpt.extra.get("summary", {}))
 
 
-def _prepare_run_dir(recipe) -> Path:
+def _prepare_run_dir(recipe: DictConfig) -> Path:
     run_dir = Path(recipe.run_dir) if recipe.run_dir else default_run_dir(recipe)
     if run_dir.exists() and not run_dir.is_dir():
         raise C3POError(f"run_dir {run_dir} exists and is not a folder")
@@ -125,39 +180,59 @@ def _prepare_run_dir(recipe) -> Path:
     return run_dir
 
 
-def _tags(recipe) -> list[str]:
+def _tags(recipe: DictConfig) -> list[str]:
     p2 = recipe.phase2
-    estimator = p2.estimator + (str(p2.n_steps) if p2.estimator == "mc" else "")
+    estimator = p2.ppo.estimator + (str(p2.ppo.n_steps) if p2.ppo.estimator == "mc" else "")
     return [
         f"robot:{recipe.robot}",
-        f"ablation:{p2.reward_skeleton}_{p2.critic}",
+        f"ablation:{p2.env.reward_skeleton}_{p2.model.critic}",
         f"value:{estimator}",
     ]
 
 
-def train(recipe, *, progress: bool = True, echo: bool = True) -> dict[str, Any]:
-    """Run the phases of a resolved recipe; returns the summary also written to summary.json."""
+def _header(recipe: DictConfig, run_dir: Path) -> str:
+    phases = ", ".join(f"{p} ({PHASE_TITLES[p]})" for p in recipe.phases)
+    return (
+        f"c3po train: recipe {recipe.name}, robot {recipe.robot}, budget {recipe.budget}, "
+        f"seed {recipe.seed}; phases {phases}\n"
+        f"run folder: {run_dir} (the full recipe: {run_dir / 'recipe.yaml'})"
+    )
+
+
+def check_inputs(recipe: DictConfig) -> tuple[dict[int, Callable[[RunContext], dict]], Robot]:
+    """Everything that can be checked before a run starts: the phases, the device, the dataset
+    and the robot. Raises a one-line :class:`C3POError`; returns the runners and the robot."""
     import torch
 
+    from c3po.phase1 import open_prepared
+    from c3po.robots import load_robot
+
+    runners = {p: phase_runner(p) for p in recipe.phases}
+    if recipe.device != "cpu" and not torch.cuda.is_available():
+        raise C3POError(f"recipe key 'device': {recipe.device!r} is not available here")
+    if recipe.data:
+        if not Path(recipe.data).is_file():
+            raise InputFileError(recipe.data, "prepared dataset not found (recipe key 'data')")
+        open_prepared(recipe.data)
+    return runners, load_robot(recipe.robot)
+
+
+def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> dict[str, Any]:
+    """Run the phases of a resolved recipe; returns the summary also written to summary.json.
+
+    The inputs are checked before anything is printed or written; then a two-line header names
+    the run (the resolved recipe, ``run_dir`` filled in, is saved in the run folder).
+    """
     from c3po.checkpoint import package_versions
     from c3po.loggers import make_logger
     from c3po.recipe import to_dict, to_yaml
-    from c3po.robots import load_robot
 
-    runners = {p: phase_runner(p) for p in recipe.phases}  # fail before any work is done
-    if recipe.device != "cpu" and not torch.cuda.is_available():
-        raise C3POError(f"recipe key 'device': {recipe.device!r} is not available here")
-    if recipe.data and not Path(recipe.data).is_file():
-        raise InputFileError(recipe.data, "prepared dataset not found (recipe key 'data')")
-    robot = load_robot(recipe.robot)
+    runners, robot = check_inputs(recipe)
     run_dir = _prepare_run_dir(recipe)
-    text = to_yaml(recipe)
+    recipe.run_dir = str(run_dir)
     if echo:
-        print(
-            f"# c3po train: resolved recipe (saved to {run_dir / 'recipe.yaml'})\n{text}",
-            flush=True,
-        )
-    write_text(run_dir / "recipe.yaml", text)
+        print(_header(recipe, run_dir), flush=True)
+    write_text(run_dir / "recipe.yaml", to_yaml(recipe))
 
     logger = make_logger(
         recipe.logger,

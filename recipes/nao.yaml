@@ -1,4 +1,4 @@
-# NAO's whole pipeline with the paper's settings (SPEC 5-7 are the schema defaults).
+# NAO's whole pipeline with the paper's settings (the schema defaults, c3po/recipe.py).
 name: nao
 description: NAO (14 joints), phase 1 (the pipeline so far) with the paper's settings on the default data
 robot: nao

@@ -63,7 +63,7 @@ def test_train_phase1_writes_run_folder(tiny_data, tmp_path):
     summary = train(_smoke(tiny_data, run_dir), progress=False, echo=False)
     for name in ("recipe.yaml", "phase1.pt", "summary.json"):
         assert (run_dir / name).is_file()
-    assert not (run_dir / phase1.LAST_CHECKPOINT).exists()
+    assert not (run_dir / "phase1_last.pt").exists()
     on_disk = json.loads((run_dir / "summary.json").read_text())
     fig = on_disk["phases"]["1"]
     assert fig == summary["phases"]["1"] and fig["skipped"] is False
@@ -91,6 +91,9 @@ def test_train_phase1_writes_run_folder(tiny_data, tmp_path):
         train(_smoke(tiny_data, run_dir), progress=False, echo=False)
     again = train(_smoke(tiny_data, run_dir, "resume=true"), progress=False, echo=False)
     assert again["phases"]["1"]["skipped"] is True
+    # Keys that change speed or reporting only do not void the finished phase.
+    speed_only = _smoke(tiny_data, run_dir, "resume=true", "phase1.num_threads=2")
+    assert train(speed_only, progress=False, echo=False)["phases"]["1"]["skipped"] is True
     assert again["phases"]["1"]["skeleton_err_cm"] == fig["skeleton_err_cm"]
     changed = train(
         _smoke(tiny_data, run_dir, "resume=true", "phase1.beta=0.01"), progress=False, echo=False
@@ -114,8 +117,8 @@ def test_interrupted_phase1_resumes_from_last_epoch(tiny_data, tmp_path, monkeyp
     monkeypatch.setattr(phase1, "evaluate", interrupt)
     with pytest.raises(KeyboardInterrupt):
         train(_smoke(tiny_data, run_dir), progress=False, echo=False)
-    partial = torch.load(run_dir / phase1.LAST_CHECKPOINT, weights_only=True)
-    assert partial["extra"]["epoch"] == 0 and not (run_dir / "phase1.pt").exists()
+    partial = torch.load(run_dir / "phase1_last.pt", weights_only=True)
+    assert partial["extra"]["progress"] == {"epoch": 0} and not (run_dir / "phase1.pt").exists()
     monkeypatch.undo()
     summary = train(_smoke(tiny_data, run_dir, "resume=true"), progress=False, echo=False)
     assert summary["phases"]["1"]["final_loss_skeleton"] is None  # no epoch left to train
@@ -129,7 +132,9 @@ def test_cli_train_smoke(tiny_data, tmp_path, capsys):
     args = ["train", "nao", "phases=[1]", "budget=smoke", f"data={tiny_data}"]
     assert main([*args, f"run_dir={run_dir}", "seed=3", "--no-progress", "--json"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
-    assert "phase1:" in "\n".join(out) and "seed: 3" in "\n".join(out)  # resolved recipe shown
+    assert out[0].startswith("c3po train: recipe nao, robot nao, budget smoke, seed 3")
+    assert str(run_dir) in out[1] and len(out) < 8  # a short header, not the whole recipe
+    assert load_recipe(run_dir / "recipe.yaml").run_dir == str(run_dir)
     summary = json.loads(out[-1])
     assert summary["seed"] == 3 and summary["phases"]["1"]["robot_err_deg"] > 0
 

@@ -28,10 +28,16 @@ def test_override_parsing():
     assert list(load_recipe("nao", ["phases=1"]).phases) == [1]
 
 
-def test_typo_key_fails_with_its_name():
+def test_typo_key_fails_with_its_name_and_the_nearest_key():
     with pytest.raises(C3POError, match="'phase1.epoch'") as err:
         load_recipe("nao", ["phase1.epoch=3"])
     assert "command line" in str(err.value)
+    assert "did you mean 'phase1.epochs'?" in str(err.value)
+    # a phase-2 option outside its group points to the group that holds it
+    with pytest.raises(C3POError, match="did you mean 'phase2.ppo.gamma'"):
+        load_recipe("nao", ["phase2.gamma=0.9"])
+    with pytest.raises(C3POError, match="did you mean 'phase2.env.reward_lag'"):
+        load_recipe("nao", ["phase2.env.reward_lga=1"])
     with pytest.raises(C3POError, match="'sed'"):
         load_recipe("nao", ["sed=3"])
 
@@ -69,6 +75,41 @@ def test_out_of_range_phase1_values_fail_at_load(override):
         load_recipe("nao", [override])
 
 
+def test_phase2_groups_hold_the_papers_values():
+    p2 = load_recipe("nao").phase2
+    assert p2.env.reward_skeleton == "filtered" and p2.model.critic == "cyclic"
+    assert p2.env.sim == "servo" and p2.env.reward_lag == 0
+    assert (p2.ppo.gamma, p2.ppo.lmbda, p2.ppo.clip_epsilon) == (0.98, 0.95, 0.2)
+    assert (p2.ppo.frames_per_batch, p2.ppo.epochs, p2.ppo.minibatch_size) == (2048, 5, 64)
+    assert (p2.ppo.actor_lr, p2.ppo.critic_lr) == (1e-4, 2e-4)
+    assert (p2.model.hidden_size, p2.model.num_layers) == (512, 3)
+    assert p2.frames == 1_000_000 and p2.eval.frames == 5000
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("phase2.ppo.gamma=0", r"'phase2.ppo.gamma': must lie in \(0, 1\]"),
+        ("phase2.ppo.gamma=1.5", r"'phase2.ppo.gamma'"),
+        ("phase2.ppo.lmbda=-0.1", r"'phase2.ppo.lmbda'"),
+        ("phase2.ppo.actor_lr=0", r"'phase2.ppo.actor_lr': must be positive"),
+        ("phase2.ppo.n_steps=0", r"'phase2.ppo.n_steps'"),
+        ("phase2.env.num_envs=0", r"'phase2.env.num_envs'"),
+        ("phase2.env.reward_lag=2", r"'phase2.env.reward_lag': must be 0 or 1"),
+        ("phase2.env.sim=fast", r"'phase2.env.sim': 'fast' is not one of servo, kinematic"),
+        ("phase2.ppo.estimator=td1", r"'phase2.ppo.estimator': 'td1' is not one of td0, gae"),
+        ("phase2.model.critic=both", r"'phase2.model.critic'"),
+        ("phase2.ppo.frames_per_batch=1004", r"not a multiple of phase2.env.num_envs=8"),
+        ("phase2.ppo.minibatch_size=4096", r"exceeds phase2.ppo.frames_per_batch=2048"),
+        ("phase2.eval.lowpass=1.0", r"'phase2.eval.lowpass'"),
+        ("phase2.entropy_coeff=0.1", r"did you mean 'phase2.ppo.entropy_coeff'"),
+    ],
+)
+def test_phase2_values_are_checked_at_load(override, message):
+    with pytest.raises(C3POError, match=message):
+        load_recipe("nao", [override])
+
+
 def test_unknown_key_in_file_names_file_and_key(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text("robot: nao\nphase1:\n  epochs: 2\n  batchsize: 64\n")
@@ -88,15 +129,17 @@ def test_malformed_yaml_names_line(tmp_path):
 def test_shortcuts_and_precedence():
     smoke = load_recipe("nao", ["budget=smoke"])
     for key, value in BUDGETS["smoke"].items():
-        group, field = key.split(".")
-        assert smoke[group][field] == value
+        node = smoke
+        for part in key.split("."):
+            node = node[part]
+        assert node == value
     explicit = load_recipe("nao", ["budget=smoke", "phase1.epochs=3"])
     assert explicit.phase1.epochs == 3  # explicit group field beats the budget
     mc = load_recipe("nao", ["value=mc3", "ablation=raw_acyclic"])
-    assert mc.phase2.estimator == "mc" and mc.phase2.n_steps == 3
-    assert mc.phase2.reward_skeleton == "raw" and mc.phase2.critic == "acyclic"
-    assert load_recipe("nao", ["value=td0"]).phase2.estimator == "td0"
-    assert load_recipe("nao").phase2.estimator == "gae"
+    assert mc.phase2.ppo.estimator == "mc" and mc.phase2.ppo.n_steps == 3
+    assert mc.phase2.env.reward_skeleton == "raw" and mc.phase2.model.critic == "acyclic"
+    assert load_recipe("nao", ["value=td0"]).phase2.ppo.estimator == "td0"
+    assert load_recipe("nao").phase2.ppo.estimator == "gae"
 
 
 def test_base_composition(tmp_path):
@@ -132,6 +175,28 @@ def test_unavailable_phase_fails_before_any_work(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "phase 2" in err[0] and "not available yet" in err[0]
     assert not run_dir.exists()
+
+
+def test_unusable_data_file_fails_before_any_output(tmp_path, capsys):
+    """A dataset file that cannot be read answers with one line, prints nothing else and
+    leaves no run folder behind."""
+    run_dir = tmp_path / "run"
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file")
+    assert main(["train", "nao", "phases=[1]", f"data={bad}", f"run_dir={run_dir}"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and str(bad) in err[0]
+    assert not run_dir.exists()
+
+
+def test_train_without_arguments_names_only_the_recipe(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["train"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "recipe" in err and "key=value" not in err
 
 
 def test_missing_data_file_fails_before_any_work(tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""``c3po train RECIPE [key=value ...]``: run the phases a recipe names (SPEC 9)."""
+"""``c3po train RECIPE [key=value ...]``: run the phases a recipe names."""
 
 from __future__ import annotations
 
@@ -6,16 +6,26 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from c3po.recipe import CHOICES
+
     p = subparsers.add_parser(
         "train",
-        help="run a recipe's phases (e.g. c3po train nao phases=[1])",
+        help="run a recipe's phases (e.g. c3po train nao)",
         description="Run the phases of RECIPE (a name from `c3po recipes` or a .yaml path) and "
         "write a run folder with the resolved recipe, checkpoints, metrics and summary.json. "
-        "Overrides: phases=[1] budget=smoke|quick|paper ablation=... value=... data=FILE "
-        "seed=N run_dir=DIR logger=csv|wandb resume=true, or any recipe key (phase1.epochs=3).",
+        "Optional key=value overrides set any recipe key (phase1.epochs=3, "
+        "phase2.ppo.gamma=0.99) or a shortcut: "
+        f"budget={'|'.join(CHOICES['budget'])} (training length; smoke takes seconds), "
+        f"ablation={'|'.join(CHOICES['ablation'])} (the reward's skeleton and the critic's "
+        f"input, paper Fig. 5), value={'|'.join(CHOICES['value'])} (the value estimator; mcN "
+        "is the N-step Monte-Carlo return, paper Eq. 12), and phases=[1,2] data=FILE seed=N "
+        "run_dir=DIR logger=csv|wandb resume=true overwrite=true.",
     )
-    p.add_argument("recipe", help="recipe name or path to a recipe .yaml")
-    p.add_argument("overrides", nargs="*", metavar="key=value", help="recipe overrides")
+    p.add_argument("recipe", help="recipe name (see c3po recipes) or path to a recipe .yaml")
+    p.add_argument(
+        "overrides", nargs="*", default=[], metavar="key=value",
+        help="optional recipe overrides",
+    )  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=run)
