@@ -10,6 +10,7 @@ from c3po.objectives.reward import arm_vectors, phase2_reward, segment_angles
 _LAZY = {  # name -> module, imported on first access
     "ESTIMATORS": "c3po.objectives.value",
     "NStepMCEstimator": "c3po.objectives.value",
+    "VALID_KEY": "c3po.objectives.value",
     "configure_estimator": "c3po.objectives.value",
     "make_value_estimator": "c3po.objectives.value",
     "nstep_mc_return": "c3po.objectives.value",
@@ -29,6 +30,7 @@ __all__ = [
     "ESTIMATOR_NAMES",
     "NStepMCEstimator",
     "TAIL_MODES",
+    "VALID_KEY",
     "arm_vectors",
     "configure_estimator",
     "make_value_estimator",
