@@ -198,9 +198,8 @@ CHOICES: dict[str, tuple[str, ...]] = {
 
 def choices() -> dict[str, tuple[str, ...]]:
     """:data:`CHOICES` plus the enumerations owned by other modules."""
+    from c3po.objectives.names import ESTIMATOR_NAMES
     from c3po.robots.sim import MODES as SIM_MODES
-
-    ESTIMATOR_NAMES = ("td0", "gae", "tdlambda", "mc")
 
     return {**CHOICES, "phase2.env.sim": SIM_MODES, "phase2.ppo.estimator": ESTIMATOR_NAMES}
 
@@ -236,9 +235,13 @@ def _ablation_fields(name: str) -> dict[str, Any]:
 
 
 def _value_fields(name: str) -> dict[str, Any]:
-    if name.startswith("mc"):
-        return {"phase2.ppo.estimator": "mc", "phase2.ppo.n_steps": int(name[2:])}
-    return {"phase2.ppo.estimator": name}
+    from c3po.objectives.names import parse_value_shortcut
+
+    estimator, n_steps = parse_value_shortcut(name)
+    fields: dict[str, Any] = {"phase2.ppo.estimator": estimator}
+    if n_steps is not None:
+        fields["phase2.ppo.n_steps"] = n_steps
+    return fields
 
 
 def recipes_dir() -> Path:
