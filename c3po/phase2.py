@@ -20,6 +20,7 @@ once per epoch on the whole rollout, minibatches drawn without replacement.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -28,11 +29,11 @@ from typing import TYPE_CHECKING, Any
 import torch
 from torch import nn
 
+from c3po.baselines.base import Method
 from c3po.errors import C3POError
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
-    from c3po.baselines.base import Method
     from c3po.phase1 import Phase1Models
     from c3po.recipe import ModelConfig, Phase2Config
     from c3po.robots import Robot
@@ -86,3 +87,350 @@ def make_critic(in_dim: int, key: str, cfg: ModelConfig):
     from torchrl.modules import ValueOperator
 
     return ValueOperator(mlp(in_dim, 1, cfg.hidden_size, cfg.num_layers), in_keys=[key])
+
+
+# --------------------------------------------------------------------------------------------
+# Data and evaluation
+
+
+def training_frames(recipe: Any) -> dict[str, torch.Tensor]:
+    """The training split's frames as the environment streams them: aligned skeletons
+    ``[F, 25, 3]`` with their scene and frame indices (the clean skeleton is never used)."""
+    from c3po.phase1 import open_prepared
+
+    split = open_prepared(recipe.data).train
+    return {
+        "skeleton": torch.as_tensor(split.x, dtype=torch.float32),
+        "scene": torch.as_tensor(split.scene, dtype=torch.int64),
+        "frame": torch.as_tensor(split.frame, dtype=torch.int64),
+    }
+
+
+def check_finite(td: Any, keys: tuple) -> None:
+    """Stop with one line naming the first entry of ``td`` that holds NaN or inf."""
+    for key in keys:
+        value = td.get(key, None)
+        if value is not None and not torch.isfinite(value).all():
+            name = "/".join(key) if isinstance(key, tuple) else key
+            raise C3POError(
+                f"phase 2: non-finite values (NaN or inf) in {name!r} of the collected batch; "
+                "training stopped (check the data, or lower phase2.ppo.actor_lr)"
+            )
+
+
+def evaluation_stream(ctx: RunContext, frames: int) -> Any:
+    """The held-out protocol frames (paper Table II) with the run's filtered skeleton."""
+    from c3po.evaluate import protocol_stream, with_filtered
+
+    stream = protocol_stream(ctx.recipe.data, frames)
+    return with_filtered(stream, ctx.checkpoint_path(1), ctx.robot)
+
+
+def evaluate_policy(method: Method, ctx: RunContext, stream: Any, cfg: Phase2Config) -> dict:
+    """The evaluation figures of a policy on ``stream`` (c3po.evaluate, as every baseline)."""
+    from c3po.evaluate import evaluate
+
+    return evaluate(
+        method, ctx.robot, stream, mode=cfg.env.sim, low_pass=cfg.eval.lowpass, contacts=False,
+        latency_frames=0,
+    )  # fmt: skip
+
+
+def eval_scalars(result: dict) -> dict[str, float]:
+    """The ``eval/*`` scalars of one evaluation (reached poses)."""
+    out = {}
+    for target in ("filtered", "raw", "clean"):
+        stats = result["reward"][target]
+        if stats is not None:
+            out[f"eval/reward_{target}"] = stats["mean"]
+    stats = result["reward"]["raw"]
+    out["eval/reward_std"] = stats["std"]
+    commanded = result["commanded"]["reward"]["raw"]
+    out["eval/commanded_raw"] = commanded["mean"]
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# The runner
+
+
+def run(ctx: RunContext) -> dict[str, Any]:
+    """Phase-2 runner for :func:`c3po.train.train`: train the mapping, evaluate, write
+    ``phase2.pt``. Needs the run's phase-1 checkpoint (run phases=[1,2], or phase 2 alone in a
+    run folder that holds phase 1)."""
+    from c3po.phase1 import load_phase1
+
+    cfg: Phase2Config = ctx.config(2)
+    if not ctx.checkpoint_path(1).is_file():
+        raise C3POError(
+            f"phase 2 needs the phase-1 networks: {ctx.checkpoint_path(1)} not found "
+            "(run phases=[1,2], or phase 2 in a run folder that holds phase 1)"
+        )
+    models = load_phase1(ctx.checkpoint_path(1), ctx.robot)
+    with torch_threads(cfg.num_threads):
+        if cfg.algorithm == "direct":
+            return train_direct(ctx, cfg, models)
+        return train_ppo(ctx, cfg, models)
+
+
+def _optimizer(groups: list[dict], eps: float, device: torch.device) -> torch.optim.Adam:
+    # The fused kernel updates all parameters in one call (CPU and CUDA, torch >= 2.4).
+    return torch.optim.Adam(groups, eps=eps, fused=True)
+
+
+def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
+    """PPO on the batched servo environment (paper Sec. V); see the module docstring."""
+    from torchrl.collectors import Collector
+    from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+    from torchrl.objectives import ClipPPOLoss
+
+    from c3po.envs.factory import make_env, make_inference
+    from c3po.loggers import log_metrics, trim_scalars
+    from c3po.objectives.value import configure_estimator
+    from c3po.progress import progress_bar
+
+    device = torch.device(ctx.recipe.device)
+    ppo, robot = cfg.ppo, ctx.robot
+    env = make_env(
+        robot, models, training_frames(ctx.recipe), cfg.env, critic=cfg.model.critic,
+        seed=ctx.seed, device=device,
+    )  # fmt: skip
+    action_dim = int(env.action_spec.shape[-1])
+    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
+    critic_key = CRITIC_KEYS[cfg.model.critic]
+    critic_in = int(env.observation_spec[critic_key].shape[-1])
+    actor_net = make_actor_net(actor_in, action_dim, cfg.model)
+    policy = make_policy(actor_net, action_dim, cfg.model).to(device)
+    critic = make_critic(critic_in, critic_key, cfg.model).to(device)
+    loss = ClipPPOLoss(
+        policy, critic, clip_epsilon=ppo.clip_epsilon, entropy_coeff=ppo.entropy_coeff,
+        critic_coeff=ppo.critic_coeff, normalize_advantage=ppo.normalize_advantage,
+        loss_critic_type="l2",
+    )  # fmt: skip
+    configure_estimator(loss, ppo.estimator, gamma=ppo.gamma, lmbda=ppo.lmbda, n_steps=ppo.n_steps)
+    optim = _optimizer(
+        [{"params": policy.parameters(), "lr": ppo.actor_lr},
+         {"params": critic.parameters(), "lr": ppo.critic_lr}],
+        ppo.adam_eps, device,
+    )  # fmt: skip
+
+    done_frames, evals = 0, []
+    partial = ctx.load_partial(2)
+    if partial is not None:
+        state, progress = partial
+        policy.load_state_dict(state["policy"])
+        critic.load_state_dict(state["critic"])
+        optim.load_state_dict(state["optim"])
+        env.load_state_dict(state["env"])
+        torch.set_rng_state(state["rng"])
+        done_frames, evals = int(progress["frames"]), list(progress["evals"])
+        print(f"phase 2: resuming after {done_frames:,} frames", flush=True)
+    trim_scalars(ctx.run_dir, TRAIN_METRICS + EVAL_METRICS, after_step=done_frames)
+
+    stream = evaluation_stream(ctx, cfg.eval.frames)
+    remaining = max(cfg.frames - done_frames, 0)
+    collector = Collector(
+        env, policy, frames_per_batch=ppo.frames_per_batch, total_frames=remaining, device=device
+    )
+    buffer = ReplayBuffer(
+        storage=LazyTensorStorage(ppo.frames_per_batch, device=device),
+        sampler=SamplerWithoutReplacement(), batch_size=ppo.minibatch_size,
+    )  # fmt: skip
+    finite_keys = (ACTOR_KEY, critic_key, "action", ("next", "reward"))
+    bar = progress_bar(total=cfg.frames, initial=done_frames, desc="phase 2", unit="frame",
+                       enabled=ctx.progress)  # fmt: skip
+    next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
+    t_collect = time.perf_counter()
+    try:
+        for data in collector if remaining else ():
+            collect_s = time.perf_counter() - t_collect
+            check_finite(data, finite_keys)
+            frames = data.numel()
+            t_update = time.perf_counter()
+            stats = _ppo_update(data, loss, optim, buffer, policy, critic, ppo)
+            update_s = time.perf_counter() - t_update
+            collector.update_policy_weights_()
+            done_frames += frames
+            bar.update(frames)
+            row = {
+                "train/reward": float(data["next", "reward"].mean()), **stats,
+                "perf/fps_collect": frames / max(collect_s, 1e-9),
+                "perf/fps_update": frames / max(update_s, 1e-9),
+            }  # fmt: skip
+            if done_frames >= next_eval or done_frames >= cfg.frames:
+                next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
+                method = PolicyMethod(robot, make_inference(robot, models, actor_net, env))
+                with set_exploration_type(ExplorationType.DETERMINISTIC):
+                    result = evaluate_policy(method, ctx, stream, cfg)
+                scalars = eval_scalars(result)
+                row.update(scalars)
+                evals.append({"frames": done_frames, **scalars})
+                bar.set_postfix(eval=f"{scalars['eval/reward_raw']:.3f}")
+                ctx.save_partial(2, _ppo_state(policy, critic, optim, env),
+                                 {"frames": done_frames, "evals": evals})  # fmt: skip
+            log_metrics(ctx.logger, row, step=done_frames)
+            t_collect = time.perf_counter()
+    finally:
+        bar.close()
+        collector.shutdown()
+    return _finish(ctx, cfg, models, actor_net, env, stream, evals, algorithm="ppo",
+                   extra={"critic": critic.state_dict()})  # fmt: skip
+
+
+def _ppo_state(policy, critic, optim, env) -> dict[str, Any]:
+    return {
+        "policy": policy.state_dict(), "critic": critic.state_dict(),
+        "optim": optim.state_dict(), "env": env.state_dict(), "rng": torch.get_rng_state(),
+    }  # fmt: skip
+
+
+def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str, float]:
+    """``ppo.epochs`` passes of minibatches over one rollout; the advantage is recomputed on
+    the whole rollout (time dimension intact) before each pass."""
+    params = list(policy.parameters()) + list(critic.parameters())
+    sums: dict[str, float] = {}
+    count = 0
+    for _ in range(ppo.epochs):
+        with torch.no_grad():
+            loss.value_estimator(data)
+        buffer.empty()
+        buffer.extend(data.reshape(-1))
+        for batch in buffer:
+            out = loss(batch)
+            total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+            optim.zero_grad(set_to_none=True)
+            total.backward()
+            torch.nn.utils.clip_grad_norm_(params, ppo.max_grad_norm)
+            optim.step()
+            for key in ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx"):
+                if key in out.keys():
+                    sums[key] = sums.get(key, 0.0) + float(out[key].detach().mean())
+            count += 1
+    return {f"train/{k}": v / max(count, 1) for k, v in sums.items()}
+
+
+def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
+    """The direct-gradient actor: minimise ``-reward`` of the decoded, clamped pose (kinematic,
+    differentiable torch kinematics) over the training frames, with the same actor network,
+    input normalisation and action scaling as PPO."""
+    from c3po.envs.factory import make_env, make_inference
+    from c3po.loggers import log_metrics, trim_scalars
+    from c3po.objectives import phase2_reward
+    from c3po.progress import progress_bar
+    from c3po.skeleton import ARM_KEYPOINTS
+
+    robot, d = ctx.robot, cfg.direct
+    frames = training_frames(ctx.recipe)
+    env = make_env(robot, models, frames, cfg.env, critic="acyclic", seed=ctx.seed, num_envs=1)
+    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
+    action_dim = int(env.action_spec.shape[-1])
+    actor_net = make_actor_net(actor_in, action_dim, cfg.model)
+    pipeline = make_inference(robot, models, actor_net, env)
+    x = frames["skeleton"]
+    with torch.no_grad():
+        z, filtered = pipeline.encode(x)
+    target = (filtered if cfg.env.reward_skeleton == "filtered" else x)[:, ARM_KEYPOINTS, :]
+    optim = torch.optim.Adam(actor_net.parameters(), lr=d.lr)
+    gen = torch.Generator().manual_seed(ctx.seed)
+    trim_scalars(ctx.run_dir, ("train/reward",) + EVAL_METRICS, after_step=0)
+    stream = evaluation_stream(ctx, cfg.eval.frames)
+    steps = d.epochs * math.ceil(len(x) / d.batch_size)
+    bar = progress_bar(total=steps, desc="phase 2 (direct)", unit="batch", enabled=ctx.progress)
+    evals = []
+    try:
+        for epoch in range(d.epochs):
+            perm = torch.randperm(len(x), generator=gen)
+            total, count = 0.0, 0
+            for start in range(0, len(x), d.batch_size):
+                rows = perm[start : start + d.batch_size]
+                q = pipeline.act(z[rows])
+                reward = phase2_reward(target[rows], robot.keypoints(q))
+                optim.zero_grad(set_to_none=True)
+                (-reward.mean()).backward()
+                optim.step()
+                total, count = total + float(reward.sum()), count + len(rows)
+                bar.update(1)
+            log_metrics(ctx.logger, {"train/reward": total / count}, step=epoch + 1)
+        result = evaluate_policy(PolicyMethod(robot, pipeline), ctx, stream, cfg)
+        evals.append({"frames": 0, "epochs": d.epochs, **eval_scalars(result)})
+        log_metrics(ctx.logger, eval_scalars(result), step=d.epochs)
+    finally:
+        bar.close()
+    return _finish(ctx, cfg, models, actor_net, env, stream, evals, algorithm="direct",
+                   last=result)  # fmt: skip
+
+
+def _finish(
+    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, actor_net: nn.Module, env: Any,
+    stream: Any, evals: list[dict], *, algorithm: str, extra: dict | None = None,
+    last: dict | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """Final evaluation (the last one unless given), ``phase2.pt``, and the summary figures."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from c3po.envs.factory import inference_state, make_inference
+
+    pipeline = make_inference(ctx.robot, models, actor_net, env)
+    if last is None:
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            last = evaluate_policy(PolicyMethod(ctx.robot, pipeline), ctx, stream, cfg)
+    state = {
+        "actor_net": actor_net.state_dict(),
+        "actor_in": int(env.observation_spec[ACTOR_KEY].shape[-1]),
+        "action_dim": int(env.action_spec.shape[-1]),
+        "model": dataclasses.asdict(cfg.model),
+        "inference": inference_state(env),
+        **(extra or {}),
+    }
+    figures = {
+        "algorithm": algorithm,
+        **{k.removeprefix("eval/"): v for k, v in eval_scalars(last).items()},
+        "eval_frames": last["frames"],
+        "evals": evals,
+    }
+    ctx.save_phase(2, state, figures)
+    return figures
+
+
+# --------------------------------------------------------------------------------------------
+# The learned policy as a retargeting method
+
+
+class PolicyMethod(Method):
+    """A trained phase-2 policy as a :class:`~c3po.baselines.base.Method`: aligned skeletons
+    ``[T, 25, 3]`` -> joint targets ``[T, n]`` through the deterministic inference path (a
+    per-frame mapping: batched)."""
+
+    name = "policy"
+
+    def __init__(self, robot: Robot, inference: nn.Module) -> None:
+        super().__init__(robot)
+        self.inference = inference
+
+    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            return self.inference(skeletons)
+
+
+def load_policy(run_dir: str | Path, robot: Robot) -> PolicyMethod:
+    """The phase-2 policy of a run folder (its ``phase1.pt`` and ``phase2.pt``)."""
+    from c3po.checkpoint import load_checkpoint
+    from c3po.envs.factory import inference_from_state
+    from c3po.phase1 import load_phase1
+    from c3po.recipe import ModelConfig
+
+    run_dir = Path(run_dir)
+    models = load_phase1(run_dir / "phase1.pt", robot)
+    ckpt = load_checkpoint(
+        run_dir / "phase2.pt", kind="phase2", robot=robot.name, joint_names=robot.joint_names
+    )
+    s = ckpt.state
+    actor_net = make_actor_net(s["actor_in"], s["action_dim"], ModelConfig(**s["model"]))
+    actor_net.load_state_dict(s["actor_net"])
+    return PolicyMethod(robot, inference_from_state(robot, models, actor_net, s["inference"]))
+
+
+def policy_method(run_dir: str | Path, robot: Robot) -> Method:
+    """Entry point of the evaluation's ``policy`` method."""
+    return load_policy(run_dir, robot)

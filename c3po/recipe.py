@@ -118,14 +118,26 @@ class EvalConfig:
 
 
 @dataclass
+class DirectConfig:
+    """``phase2.algorithm=direct``: the reward backpropagated through the frozen decoder and the
+    differentiable kinematics (kinematic, no servo): the yardstick of what the actor can reach."""
+
+    epochs: int = 20  # passes over the training frames
+    batch_size: int = 256
+    lr: float = 3e-4
+
+
+@dataclass
 class Phase2Config:
     """Phase 2, the latent mapping learned in simulation (paper Sec. IV-C)."""
 
-    frames: int = 1_000_000  # training frames (environment steps over all streams)
+    algorithm: str = "ppo"  # ppo (the paper) | direct (gradient yardstick, see DirectConfig)
+    frames: int = 1_000_000  # PPO training frames (environment steps over all streams)
     num_threads: int = field(default=1, metadata=NOT_RESULT)
     env: EnvConfig = field(default_factory=EnvConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    direct: DirectConfig = field(default_factory=DirectConfig)
     eval: EvalConfig = field(default_factory=EvalConfig, metadata=NOT_RESULT)
 
 
@@ -190,6 +202,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "device": ("cpu", "cuda"),
     "phase1.latent": ("mean", "sample"),
     "phase1.noise": ("gaussian", "uniform"),
+    "phase2.algorithm": ("ppo", "direct"),
     "phase2.env.reward_skeleton": ("raw", "filtered"),
     "phase2.model.critic": ("acyclic", "cyclic"),
     "phase3.reward": ("latent", "joint"),
@@ -440,7 +453,8 @@ def _validate_phase2(cfg) -> None:
          "phase2.model.num_layers", "phase2.ppo.n_steps", "phase2.ppo.frames_per_batch",
          "phase2.ppo.epochs", "phase2.ppo.minibatch_size", "phase2.ppo.clip_epsilon",
          "phase2.ppo.actor_lr", "phase2.ppo.critic_lr", "phase2.ppo.adam_eps",
-         "phase2.ppo.max_grad_norm", "phase2.eval.frames", "phase2.eval.every"),
+         "phase2.ppo.max_grad_norm", "phase2.eval.frames", "phase2.eval.every",
+         "phase2.direct.epochs", "phase2.direct.batch_size", "phase2.direct.lr"),
     )  # fmt: skip
     _check_range(cfg, "phase2.ppo.gamma", 0.0, 1.0, open_lo=True)
     _check_range(cfg, "phase2.ppo.lmbda", 0.0, 1.0)
