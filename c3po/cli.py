@@ -1,18 +1,16 @@
 """The ``c3po`` console script: dispatches to the subcommand modules in :mod:`c3po.commands`.
 
-Contract (SPEC 9): a subcommand that reports figures accepts ``--json`` and then prints exactly
-one JSON object as the last line of stdout; bad input exits with status 2 and one line on stderr.
+Contract (README.md, "A tour of the command line"): a subcommand that reports figures accepts
+``--json`` and then prints exactly one JSON object as the last line of stdout
+(:func:`c3po.output.emit_json`); bad input exits with status 2 and one line on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import math
 import sys
 from collections.abc import Sequence
-from typing import Any
 
 from c3po import __version__
 from c3po.commands import COMMANDS
@@ -29,6 +27,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``c3po`` parser with the subcommands of this build (see :mod:`c3po.commands`)."""
     parser = _Parser(
         prog="c3po", description="Human-to-robot motion retargeting with reinforcement learning."
     )
@@ -43,35 +42,6 @@ def build_parser() -> argparse.ArgumentParser:
             raise
         module.register(subparsers)
     return parser
-
-
-def emit_json(obj: Any) -> None:
-    """Print ``obj`` as the single-line JSON object that ends a ``--json`` command's stdout.
-
-    A figure that is undefined (NaN, e.g. the smoothness of fewer than three frames) or
-    infinite is written as ``null``: bare ``NaN`` is not JSON, and strict parsers reject it.
-    """
-    print(json.dumps(_finite(obj), sort_keys=True, default=_jsonable, allow_nan=False))
-
-
-def _finite(value: Any) -> Any:
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    if hasattr(value, "tolist") and not hasattr(value, "__fspath__"):
-        return _finite(value.tolist())
-    return value
-
-
-def _jsonable(value: Any) -> Any:
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    if hasattr(value, "__fspath__"):
-        return str(value)
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

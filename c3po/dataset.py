@@ -286,9 +286,9 @@ def _relative(exc: InputFileError) -> str:
 def _progress(items: list[Path], enabled: bool) -> Iterable[Path]:
     if not enabled:
         return items
-    from tqdm import tqdm
+    from c3po.progress import progress
 
-    return tqdm(items, desc="prepare", unit="file", disable=None, leave=False)
+    return progress(items, desc="prepare", unit="file", leave=False)
 
 
 def _width(kept: list[_Scene]) -> int:

@@ -264,9 +264,8 @@ def fit(
     seeded per epoch, so a resumed run visits the data in the same order. Stops with a
     :class:`C3POError` if a loss stops being finite.
     """
-    from tqdm.auto import tqdm
-
     from c3po.loggers import log_metrics
+    from c3po.progress import progress as progress_display
 
     if trainers is None:
         trainers = tuple(
@@ -281,9 +280,9 @@ def fit(
         )
     ts, tr = trainers
     per_epoch = ts.num_batches(len(data.skeleton_train)) + tr.num_batches(len(data.robot_train))
-    bar = tqdm(
+    bar = progress_display(
         total=per_epoch * (cfg.epochs - start_epoch), desc="phase 1", unit="batch",
-        disable=not progress, dynamic_ncols=True,
+        enabled=progress,
     )  # fmt: skip
     history = []
     with torch_threads(getattr(cfg, "num_threads", None)):

@@ -61,7 +61,7 @@ def last_json(capsys) -> dict:
 def test_eval_analytic_json_matches_a_direct_computation(small_data, capsys):
     code = main(
         ["eval", "--method", "analytic", "--robot", "nao", "--data", str(small_data),
-         "--frames", "120", "--kinematic", "--json"]
+         "--frames", "120", "--sim", "kinematic", "--json"]
     )  # fmt: skip
     assert code == 0
     result = last_json(capsys)
@@ -86,19 +86,19 @@ def test_servo_lags_and_low_pass_smooths(small_data):
     robot = load_robot("nao")
     stream = protocol_stream(small_data, 150)
     method = make_method("analytic", robot)
-    kin = evaluate(method, robot, stream, mode="kinematic", contacts=False)
-    servo = evaluate(method, robot, stream, mode="servo", contacts=True)
+    kin = evaluate(method, robot, stream, sim="kinematic", contacts=False)
+    servo = evaluate(method, robot, stream, sim="servo", contacts=True)
     assert servo["reward"]["raw"]["mean"] < kin["reward"]["raw"]["mean"]  # lagging joints
     assert servo["commanded"]["reward"] == kin["commanded"]["reward"]
     assert servo["self_collision"]["frames_frac"] >= 0.0
-    smooth = evaluate(method, robot, stream, mode="kinematic", low_pass=0.9, contacts=False)
+    smooth = evaluate(method, robot, stream, sim="kinematic", low_pass=0.9, contacts=False)
     assert smooth["smoothness"]["acc_rms"] < kin["smoothness"]["acc_rms"]
 
 
 def test_filtered_skeleton_from_a_phase1_run(small_data, phase1_run, capsys):
     code = main(
         ["eval", "--method", "analytic", "--run", str(phase1_run), "--data", str(small_data),
-         "--frames", "60", "--kinematic", "--no-contacts", "--json"]
+         "--frames", "60", "--sim", "kinematic", "--no-contacts", "--json"]
     )  # fmt: skip
     assert code == 0
     result = last_json(capsys)
@@ -112,10 +112,41 @@ def test_filtered_skeleton_from_a_phase1_run(small_data, phase1_run, capsys):
 def test_policy_needs_a_phase2_run(phase1_run, capsys):
     assert main(["eval", "--run", str(phase1_run)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("c3po: error:") and "phase-2 policy not available in this run" in err
-    assert len(err.splitlines()) == 1
+    assert err == (
+        f"c3po: error: --run: {phase1_run}: phase-2 policy not available in this run "
+        "(no phase2.pt; --method policy needs one)"
+    )
     assert main(["eval", "--method", "policy", "--robot", "nao"]) == 2
-    assert "needs --run" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "c3po: error: --method policy: needs --run DIR (a run with a phase-2 checkpoint)"
+    ]
+
+
+def test_a_phase2_checkpoint_without_a_loader_is_one_line(
+    phase1_run, tmp_path, capsys, monkeypatch
+):
+    """A run that holds phase2.pt, in a build that cannot load it: eval stops with one line,
+    compare leaves the policy out with a note."""
+    import shutil
+
+    from c3po.evaluate import methods
+
+    monkeypatch.setattr(methods, "_policy_loader", lambda: None)
+
+    run = tmp_path / "run"
+    shutil.copytree(phase1_run, run)
+    (run / "phase2.pt").write_bytes(b"")
+    assert main(["eval", "--run", str(run)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "this build cannot load phase-2 checkpoints" in err[0]
+    from c3po.evaluate import default_methods, read_run
+    from c3po.robots import load_robot
+
+    notes: list[str] = []
+    names = default_methods(load_robot("nao"), read_run(run), notes)
+    assert names == ["analytic", "ik", "oracle"]
+    assert len(notes) == 1 and "comparing without policy" in notes[0]
 
 
 @pytest.mark.parametrize(
@@ -128,8 +159,9 @@ def test_policy_needs_a_phase2_run(phase1_run, capsys):
         (["compare", "--robot", "nao", "--plot", "noise.jpg"], ".png"),
         (["compare", "--robot", "nao", "--methods", "ik,magic"], "magic"),
         (["compare", "--robot", "nao", "--methods", ","], "no method named"),
-        (["compare", "--robot", "nao", "--noise", "0,x"], "--noise"),
-        (["compare", "--robot", "nao", "--noise", "0", "--noise-frames", "0"], "--noise-frames"),
+        (["compare", "--robot", "nao", "--noise-cm", "0,x"], "--noise-cm"),
+        (["compare", "--robot", "nao", "--noise-cm", "-1"], "--noise-cm"),
+        (["compare", "--robot", "nao", "--noise-cm", "0", "--noise-frames", "0"], "--noise-frames"),
         (["eval", "--method", "oracle", "--robot", "nao", "--oracle-target", "filtered"], "--run"),
     ],
 )
@@ -143,18 +175,71 @@ def test_compare_table_and_noise_plot(small_data, tmp_path, capsys):
     plot = tmp_path / "noise.png"
     code = main(
         ["compare", "--robot", "nao", "--data", str(small_data), "--frames", "80",
-         "--methods", "analytic,ik", "--kinematic", "--no-contacts", "--noise", "0,0.05",
+         "--methods", "analytic,ik", "--sim", "kinematic", "--no-contacts", "--noise-cm", "0,5",
          "--noise-frames", "60", "--plot", str(plot), "--json"]
     )  # fmt: skip
     assert code == 0
-    out = last_json(capsys)
+    captured = capsys.readouterr()
+    out = json.loads(captured.out.strip().splitlines()[-1])
     assert list(out["methods"]) == ["analytic", "ik"]
+    assert out["sim"] == "kinematic" and out["noise"]["sim"] == "kinematic"
     table = out["table"].splitlines()
     assert table[0].startswith("| method | raw | clean | filtered") and len(table) == 4
+    # The two speed columns say what they measure, for every method alike.
+    assert (
+        "| throughput (frames/s, all frames per call) | latency (ms, 1 frame per call) |"
+        in (table[0])
+    )
+    assert "throughput: every test frame in one call" in captured.out
     assert plot.is_file() and plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert out["noise"]["sigmas_m"] == [0.0, 0.05]  # --noise-cm is in centimetres
+    assert "| method | σ=0 cm | σ=5 cm |" in captured.out
     curves = out["noise"]["reward_clean"]
     for name in ("analytic", "ik"):
         assert curves[name][1] < curves[name][0]  # extra noise costs reward against clean
+    # Progress on a non-terminal stderr: plain lines, one per method and one per noise run.
+    err = captured.err
+    assert "\r" not in err
+    lines = err.strip().splitlines()
+    compare_lines = [x.split(" methods")[0] for x in lines if x.startswith("compare: ")]
+    assert compare_lines == ["compare: analytic: 0/2", "compare: ik: 1/2", "compare: done: 2/2"]
+    noise_lines = [x for x in lines if x.startswith("noise")]
+    assert len(noise_lines) == 5 and noise_lines[0].startswith("noise σ=0 cm: analytic: 0/4 runs")
+    assert noise_lines[-1].startswith("noise: done: 4/4 runs (100%)")
+
+
+def test_frames_beyond_the_split_are_noted_and_reported(small_data, capsys):
+    code = main(
+        ["eval", "--method", "analytic", "--robot", "nao", "--data", str(small_data),
+         "--frames", "100000", "--sim", "kinematic", "--no-contacts", "--no-progress", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    captured = capsys.readouterr()
+    result = json.loads(captured.out.strip().splitlines()[-1])
+    available = len(protocol_stream(small_data, None))
+    assert result["frames"] == available < 100000 and result["frames_requested"] == 100000
+    assert captured.err.strip().splitlines() == [
+        f"note: --frames 100000: the test split has {available:,} frames; evaluating those"
+    ]
+    assert f"{available:,} test frames (100,000 asked)" in captured.out.splitlines()[0]
+    code = main(
+        ["eval", "--method", "analytic", "--robot", "nao", "--data", str(small_data),
+         "--frames", "30", "--sim", "kinematic", "--no-contacts", "--no-progress", "--json"]
+    )  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0 and captured.err == ""  # enough frames: no note
+    assert "30 test frames," in captured.out.splitlines()[0]
+
+
+def test_unknown_method_lists_the_registry(capsys):
+    from c3po.evaluate import method_names
+
+    assert main(["eval", "--method", "magic", "--robot", "nao"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"c3po: error: --method: unknown method 'magic' (have {', '.join(method_names())})"
+    ]
+    assert {"analytic", "ik", "oracle", "policy", "latent_oracle"} <= set(method_names())
 
 
 def test_kinect_noise_is_larger_at_wrists():
@@ -182,7 +267,7 @@ def test_json_is_strict_when_a_figure_is_undefined(small_data, capsys):
     """Two frames have no second difference: the smoothness is null, not a bare NaN."""
     code = main(
         ["eval", "--method", "ik", "--robot", "nao", "--data", str(small_data), "--frames", "2",
-         "--kinematic", "--no-contacts", "--json"]
+         "--sim", "kinematic", "--no-contacts", "--json"]
     )  # fmt: skip
     assert code == 0
     line = capsys.readouterr().out.strip().splitlines()[-1]

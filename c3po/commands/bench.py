@@ -1,29 +1,46 @@
-"""``c3po bench``: the performance figures of SPEC 10."""
+"""``c3po bench``: measure the performance figures (throughput of each stage of the pipeline)."""
 
 from __future__ import annotations
 
 import argparse
 
+DESCRIPTION = (
+    "Measure the performance figures of this machine, one area at a time: synthetic data "
+    "generation, data preparation, robot kinematics and simulation, Phase-1 training, the "
+    "Phase-2 environment and training, retargeting inference and the baselines (analytic, IK, "
+    "oracle). Rates are medians over repeats, printed one figure per line; areas that are not "
+    "part of this build are skipped. The figures are measurements, never test assertions; "
+    "docs/baselines.md and docs/robots.md quote them."
+)
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("bench", help="measure the performance figures of SPEC 10")
-    p.add_argument("--only", action="append", default=None, help="run only this area (repeatable)")
+    """Add ``c3po bench`` to the subcommand parsers."""
+    from c3po.bench import AREAS
+
+    p = subparsers.add_parser(
+        "bench", help="measure the performance figures", description=DESCRIPTION
+    )
+    p.add_argument("--only", action="append", default=None, choices=AREAS, metavar="AREA",
+                   help=f"run only this area (repeatable): {', '.join(AREAS)}")  # fmt: skip
     p.add_argument("--quick", action="store_true", help="fewer repeats, smaller sizes")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """``c3po bench``: run the areas asked for, print each figure, then the JSON object."""
     from c3po.bench import available
-    from c3po.cli import emit_json
     from c3po.errors import C3POError
+    from c3po.output import emit_json
 
     benches = available()
     wanted = args.only or list(benches)
-    unknown = [a for a in wanted if a not in benches]
-    if unknown:
+    missing = [a for a in wanted if a not in benches]
+    if missing:
         raise C3POError(
-            f"--only: unknown benchmark area {unknown[0]!r} (have {', '.join(benches)})"
+            f"--only: benchmark area {missing[0]!r} is not part of this build "
+            f"(have {', '.join(benches)})"
         )
     results = {}
     for area in wanted:

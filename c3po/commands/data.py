@@ -61,8 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_synth(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from c3po.cli import emit_json
     from c3po.errors import C3POError
+    from c3po.output import emit_json
 
     try:
         from c3po.synth import generate_dataset
@@ -92,9 +92,9 @@ def run_synth(args: argparse.Namespace) -> int:
 
 
 def run_prepare(args: argparse.Namespace) -> int:
-    from c3po.cli import emit_json
     from c3po.dataset import prepare, sidecar_path
     from c3po.errors import C3POError
+    from c3po.output import emit_json
 
     if args.min_frames < 2:
         raise C3POError("--min-frames must be at least 2")

@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from c3po.cli import emit_json
+    from c3po.output import emit_json
     from c3po.recipe import available_recipes, load_recipe, to_dict, to_yaml
 
     if args.name is None:

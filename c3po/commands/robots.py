@@ -68,7 +68,7 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 def run_list(args: argparse.Namespace) -> int:
     """``c3po robots list``."""
-    from c3po.cli import emit_json
+    from c3po.output import emit_json
     from c3po.robots import list_robots, load_robot
 
     rows = []
@@ -85,7 +85,7 @@ def run_show(args: argparse.Namespace) -> int:
     """``c3po robots show``: joints, limits, zero-pose keypoints (JSON adds the step response)."""
     import torch
 
-    from c3po.cli import emit_json
+    from c3po.output import emit_json
     from c3po.robots import load_robot, step_response
     from c3po.skeleton import KEYPOINT_NAMES
 
@@ -200,7 +200,7 @@ def run_motion(args: argparse.Namespace) -> int:
 
 def run_keyframes(args: argparse.Namespace) -> int:
     """``c3po robots keyframes``: fitted keyframes written as an editable motions.yaml."""
-    from c3po.cli import emit_json
+    from c3po.output import emit_json
     from c3po.robots import load_robot
     from c3po.robots.motions import auto_keyframes, write_motions
 

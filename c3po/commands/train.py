@@ -22,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from c3po.cli import emit_json
+    from c3po.output import emit_json
     from c3po.recipe import load_recipe
     from c3po.train import train
 

@@ -1,0 +1,139 @@
+"""The frames of an evaluation: the protocol of the paper's Table II (Sec. V-B).
+
+:func:`protocol_stream` picks the held-out test scenes of a prepared dataset in
+class-interleaved order (one scene of each class in turn), frames in temporal order, the first
+``frames`` of them, with the raw (aligned, noisy) skeleton and the clean skeleton where the data
+has one (synthetic sets). :func:`with_filtered` adds the filtered skeleton
+``psi_s(rho_s(x))`` of a phase-1 model (paper Sec. IV-B), the skeleton the phase-2 reward is
+computed against. The constants are the protocol's defaults (frames, simulation modes, the
+noise sweep's levels), importable without torch for the commands' ``--help``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from c3po.errors import C3POError, InputFileError
+
+if TYPE_CHECKING:
+    import torch
+
+#: The skeletons a pose is scored against, in the order reports show them.
+TARGETS: tuple[str, ...] = ("filtered", "raw", "clean")
+#: Frames of the protocol: the paper evaluated "during 5k frames" (Table II).
+DEFAULT_FRAMES = 5000
+#: Simulation modes: ``servo`` plays the commands through the robot's position servos (lag and
+#: velocity limits, docs/robots.md); ``kinematic`` is perfect tracking (reached = commanded).
+SIMS: tuple[str, ...] = ("servo", "kinematic")
+#: Default levels of the noise-robustness sweep, in metres (0, 1, 2, 4 and 8 cm).
+DEFAULT_SIGMAS_M: tuple[float, ...] = (0.0, 0.01, 0.02, 0.04, 0.08)
+#: Default frames per noise level: the first 1,000 protocol frames.
+DEFAULT_NOISE_FRAMES = 1000
+
+
+def check_sim(sim: str) -> str:
+    """``sim`` if it is one of :data:`SIMS`, else a one-line error."""
+    if sim not in SIMS:
+        raise C3POError(f"--sim: expected {' or '.join(SIMS)}, got {sim!r}")
+    return sim
+
+
+@dataclass
+class EvalStream:
+    """The frames of one evaluation, in the order they are played.
+
+    ``raw``, ``clean`` and ``filtered`` are ``[T, 25, 3]`` aligned skeletons (the latter two may
+    be None: no clean skeleton in the data, no phase-1 model given); ``scene`` and ``cls`` are
+    ``[T]`` int64 (scene index, class index), used to keep smoothness within scenes.
+    ``requested`` is the number of frames asked for (None: all); ``len(stream)`` may be fewer
+    when the split holds fewer.
+    """
+
+    raw: torch.Tensor
+    clean: torch.Tensor | None
+    filtered: torch.Tensor | None
+    scene: torch.Tensor
+    cls: torch.Tensor
+    source: str = ""
+    requested: int | None = None
+
+    def __len__(self) -> int:
+        return int(self.raw.shape[0])
+
+    @property
+    def capped(self) -> bool:
+        """True when fewer frames are available than were requested."""
+        return self.requested is not None and len(self) < self.requested
+
+    def skeleton(self, target: str) -> torch.Tensor | None:
+        """The ``raw``, ``clean`` or ``filtered`` frames (None when absent)."""
+        if target not in TARGETS:
+            raise C3POError(f"unknown skeleton {target!r} (have {', '.join(TARGETS)})")
+        return getattr(self, target)
+
+    def head(self, frames: int) -> EvalStream:
+        """The first ``frames`` frames (``requested`` becomes ``frames``)."""
+        cut = slice(0, frames)
+        return replace(
+            self,
+            raw=self.raw[cut],
+            clean=None if self.clean is None else self.clean[cut],
+            filtered=None if self.filtered is None else self.filtered[cut],
+            scene=self.scene[cut],
+            cls=self.cls[cut],
+            requested=frames,
+        )
+
+
+def protocol_stream(
+    data: str | Path | None = None, frames: int | None = DEFAULT_FRAMES, split: str = "test"
+) -> EvalStream:
+    """The protocol frames of a prepared dataset (default: the embedded synthetic set).
+
+    At most ``frames`` (None: the whole split); the stream's ``requested`` records the request,
+    so a caller can say when the split held fewer.
+    """
+    import numpy as np
+    import torch
+
+    from c3po.dataset import default_dataset, load_prepared
+
+    if frames is not None and frames < 1:
+        raise C3POError(f"--frames: must be at least 1, got {frames}")
+    path = Path(data) if data is not None else default_dataset()
+    prepared = load_prepared(path)
+    part = getattr(prepared, split)
+    rows = part.class_interleaved(frames)
+    if len(rows) == 0:
+        raise InputFileError(path, f"the {split} split holds no frames")
+    raw = torch.from_numpy(np.ascontiguousarray(part.x[rows], dtype=np.float32))
+    clean = None
+    if part.clean is not None:
+        clean = torch.from_numpy(np.ascontiguousarray(part.clean[rows], dtype=np.float32))
+    return EvalStream(
+        raw=raw,
+        clean=clean,
+        filtered=None,
+        scene=torch.from_numpy(part.scene[rows].astype(np.int64)),
+        cls=torch.from_numpy(part.cls[rows].astype(np.int64)),
+        source=str(path),
+        requested=frames,
+    )
+
+
+def with_filtered(stream: EvalStream, phase1: str | Path, robot: Any = None) -> EvalStream:
+    """``stream`` plus the filtered skeleton ``psi_s(rho_s(x))`` of a phase-1 checkpoint or run.
+
+    The encoder mean is used (deterministic), as at run time by default.
+    """
+    import torch
+
+    from c3po.phase1 import load_phase1
+
+    models = load_phase1(phase1, robot)
+    with torch.no_grad():
+        flat = stream.raw.reshape(len(stream), -1)
+        filtered = models.skeleton.reconstruct(flat, sample=False).reshape(stream.raw.shape)
+    return replace(stream, filtered=filtered.float().contiguous())

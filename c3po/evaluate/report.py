@@ -1,0 +1,137 @@
+"""Human-readable output of evaluations: the ``c3po eval`` report, the ``c3po compare``
+Markdown tables and the noise-robustness plot."""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: Column headers of the two speed figures, the same for every method.
+THROUGHPUT = "throughput (frames/s, all frames per call)"
+LATENCY = "latency (ms, 1 frame per call)"
+#: What the speed columns measure, printed under the comparison table.
+SPEED_NOTE = (
+    "throughput: every test frame in one call (batched methods take them at once, sequential "
+    "ones frame by frame, warm-started); latency: one frame per call (batched methods: median "
+    "of single-frame calls; sequential ones: mean time per frame of the sequence)."
+)
+
+
+def format_stat(entry: dict[str, float] | None, absent: str = "absent") -> str:
+    """``mean ± std`` of a reward entry, or ``absent`` where that skeleton is missing."""
+    return absent if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
+
+
+def frames_text(frames: int, requested: int | None) -> str:
+    """``3,511 test frames``, with ``(5,000 asked)`` when the split held fewer."""
+    asked = f" ({requested:,} asked)" if requested is not None and frames < requested else ""
+    return f"{frames:,} test frames{asked}"
+
+
+def frames_note(frames: int, requested: int | None, option: str = "--frames") -> str | None:
+    """The note for a request the test split could not fill (None when it could)."""
+    if requested is None or frames >= requested:
+        return None
+    return f"{option} {requested}: the test split has {frames:,} frames; evaluating those"
+
+
+def eval_report(result: dict[str, Any]) -> str:
+    """Human-readable summary of one :func:`c3po.evaluate.evaluate` result."""
+    lp = "off" if result["low_pass"] is None else f"alpha {result['low_pass']}"
+    frames = frames_text(result["frames"], result.get("frames_requested"))
+    lines = [f"{result['method']} on {result['robot']}: {frames}, {result['sim']}, low-pass {lp}"]
+    for label, block in (("reached", result), ("commanded", result["commanded"])):
+        parts = [f"{t} {format_stat(block['reward'][t])}" for t in ("filtered", "raw", "clean")]
+        lines.append(f"  reward ({label}):  " + "   ".join(parts))
+    for target in ("clean", "raw"):
+        ang = result["angle_err_deg"].get(target)
+        if ang is not None:
+            segs = ", ".join(f"{k} {v:.1f}" for k, v in ang.items())
+            lines.append(f"  angle error vs {target} (deg): {segs}")
+            break
+    v = result["limit_violations"]
+    lines.append(
+        f"  limit violations: {v['frames_frac']:.1%} of frames (max {v['max_rad']:.3g} rad)"
+    )
+    c = result["self_collision"]
+    if c is not None:
+        lines.append(
+            f"  self-collision: {c['frames_frac']:.1%} of frames, {c['mean_contacts']:.2f} contacts"
+        )
+    s = result["smoothness"]
+    lines.append(f"  smoothness: rms joint acceleration {s['acc_rms']:.2f} rad/s^2")
+    lines.append(
+        f"  speed: throughput {result['fps']:,.0f} frames/s (all frames in one call), "
+        f"latency {result['latency_ms']:.2f} ms (one frame per call)"
+    )
+    if result.get("info"):
+        figures = ", ".join(
+            f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+            for k, v in result["info"].items()
+        )
+        lines.append(f"  {result['method']}: {figures}")
+    return "\n".join(lines)
+
+
+def compare_table(results: dict[str, dict[str, Any]]) -> str:
+    """One Markdown row per method: rewards of the reached and of the commanded poses, angle
+    error, limit violations, self-collisions, smoothness, throughput and latency."""
+    head = (
+        "| method | raw | clean | filtered | commanded raw | commanded clean "
+        f"| angle err clean (deg) | limit viol. | self-coll. | acc rms (rad/s²) "
+        f"| {THROUGHPUT} | {LATENCY} |"
+    )
+
+    def _pm(entry: dict[str, float] | None) -> str:
+        return format_stat(entry, absent="-")
+
+    rule = "|" + "|".join(["---"] + ["---:"] * 11) + "|"
+    rows = [head, rule]
+    for name, r in results.items():
+        ang = r["angle_err_deg"].get("clean") or r["angle_err_deg"].get("raw")
+        coll = r["self_collision"]
+        cmd = r["commanded"]["reward"]
+        rows.append(
+            f"| {name} | {_pm(r['reward']['raw'])} | {_pm(r['reward']['clean'])} "
+            f"| {_pm(r['reward']['filtered'])} | {_pm(cmd['raw'])} | {_pm(cmd['clean'])} "
+            f"| {ang['mean']:.1f} | {r['limit_violations']['frames_frac']:.1%} "
+            f"| {'-' if coll is None else format(coll['frames_frac'], '.1%')} "
+            f"| {r['smoothness']['acc_rms']:.1f} | {r['fps']:,.0f} | {r['latency_ms']:.2f} |"
+        )
+    return "\n".join(rows)
+
+
+def noise_table(noise: dict[str, Any]) -> str:
+    """Markdown table of the noise sweep: one row per method, one column per level (cm)."""
+    sig = noise["sigmas_m"]
+    head = "| method | " + " | ".join(f"σ={s * 100:g} cm" for s in sig) + " |"
+    rule = "|" + "|".join(["---"] + ["---:"] * len(sig)) + "|"
+    rows = [head, rule]
+    for name, values in noise["reward_clean"].items():
+        rows.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in values) + " |")
+    return "\n".join(rows)
+
+
+def write_plot(noise: dict[str, Any], path: str, robot: str) -> None:
+    """The noise-robustness figure, written atomically (temporary file, then rename)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from c3po.atomic import atomic_path
+
+    sig_cm = [s * 100 for s in noise["sigmas_m"]]
+    fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=120)
+    for name, values in noise["reward_clean"].items():
+        ax.plot(sig_cm, values, marker="o", label=name)
+    ax.set_xlabel("extra per-joint noise σ (cm; 1.5x elbows, 2x wrists)")
+    ax.set_ylabel("reward vs clean skeleton")
+    ax.set_title(f"Noise robustness on {robot} ({noise['frames']} frames, {noise['sim']})")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png")
+    finally:
+        plt.close(fig)

@@ -1,0 +1,147 @@
+"""One evaluation session: the robot, the protocol frames and the run, and methods by name.
+
+:func:`open_session` resolves what ``c3po eval`` / ``c3po compare`` are given (a robot, a run
+folder, a dataset, a number of frames, the methods) into a :class:`Session`;
+:func:`evaluate_method` scores one registered method on it and :func:`compare_methods`
+several, with the same protocol options (docs/baselines.md, "Protocol"). Every method is built
+and its input checked when it is added to the session, so a method that cannot run fails in
+seconds, before any other has run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from c3po.errors import C3POError
+from c3po.evaluate.methods import build_method, get_method
+from c3po.evaluate.protocol import (
+    DEFAULT_FRAMES,
+    EvalStream,
+    check_sim,
+    protocol_stream,
+    with_filtered,
+)
+from c3po.evaluate.runs import RunInfo, read_run
+from c3po.evaluate.scoring import evaluate
+
+if TYPE_CHECKING:
+    from c3po.baselines.base import Method
+
+
+@dataclass
+class Session:
+    """What every method of one evaluation shares: the robot, the frames and the run, and
+    the methods built for them (by name) with the skeleton each one is given."""
+
+    robot: Any
+    stream: EvalStream
+    run: RunInfo | None
+    methods: dict[str, Method] = field(default_factory=dict)
+    inputs: dict[str, str] = field(default_factory=dict)
+
+    def add(self, names: Sequence[str], oracle_target: str = "raw") -> None:
+        """Build the methods ``names`` (one-line errors for what they lack).
+
+        A method that sees its target (an oracle) is given the ``oracle_target`` skeleton,
+        every other the raw one; an absent skeleton is an error here, not after a long run.
+        """
+        for name in names:
+            spec = get_method(name)
+            target = oracle_target if spec.sees_target else "raw"
+            if self.stream.skeleton(target) is None:
+                why = "needs a phase-1 model (--run DIR)" if target == "filtered" else "is absent"
+                raise C3POError(f"--oracle-target {target}: the {target} skeleton {why}")
+            self.methods[name] = build_method(name, self.robot, self.run)
+            self.inputs[name] = target
+
+
+def open_session(
+    robot: str | Path | None = None,
+    run: str | Path | None = None,
+    data: str | Path | None = None,
+    frames: int | None = DEFAULT_FRAMES,
+    methods: Sequence[str] = (),
+    oracle_target: str = "raw",
+) -> Session:
+    """The robot (default: the run's), the protocol frames of ``data`` (default: the run's
+    dataset, else the embedded synthetic set), the filtered skeleton when the run has a
+    phase-1 checkpoint, and the ``methods`` built (:meth:`Session.add`).
+
+    The needs of ``methods`` (a run, a checkpoint) are checked against the run first, so a
+    method that cannot run fails before the robot and the data are loaded.
+    """
+    from c3po.robots import load_robot
+
+    info = read_run(run) if run is not None else None
+    for name in methods:
+        get_method(name).check(info)
+    robot_name = robot or (info.robot if info else None)
+    if robot_name is None:
+        raise C3POError("--robot: required (no --run with a recorded robot)")
+    loaded = load_robot(robot_name)
+    stream = protocol_stream(data or (info.data if info else None), frames)
+    if info is not None and info.phase1 is not None:
+        stream = with_filtered(stream, info.phase1, loaded)
+    session = Session(loaded, stream, info)
+    session.add(methods, oracle_target)
+    return session
+
+
+def evaluate_method(
+    name: str,
+    session: Session,
+    sim: str = "servo",
+    low_pass: float | None = None,
+    oracle_target: str = "raw",
+    contacts: bool = True,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """The metrics of the registered method ``name`` (see :func:`c3po.evaluate.evaluate`).
+
+    Uses the method built by :meth:`Session.add` (``oracle_target`` is then the one given
+    there); builds it first if the session does not hold it yet.
+    """
+    if name not in session.methods:
+        session.add([name], oracle_target)
+    return evaluate(
+        session.methods[name],
+        session.robot,
+        session.stream,
+        sim=sim,
+        low_pass=low_pass,
+        method_input=session.inputs[name],
+        contacts=contacts,
+        latency_frames=get_method(name).latency_frames,
+        progress=progress,
+    )
+
+
+def compare_methods(
+    names: Sequence[str],
+    session: Session,
+    sim: str = "servo",
+    low_pass: float | None = None,
+    oracle_target: str = "raw",
+    contacts: bool = True,
+    progress: bool = False,
+) -> dict[str, dict[str, Any]]:
+    """:func:`evaluate_method` of each of ``names`` on the same frames, in order, with one
+    progress line per method away from a terminal."""
+    from c3po.progress import progress as progress_display
+
+    check_sim(sim)
+    session.add([name for name in names if name not in session.methods], oracle_target)
+    results = {}
+    upcoming = [*names[1:], None]
+    with progress_display(
+        total=len(names), desc=f"compare: {names[0] if names else ''}", unit="method",
+        enabled=progress, lines=len(names), delay=0.0,
+    ) as bar:  # fmt: skip
+        for name, following in zip(names, upcoming, strict=True):
+            results[name] = evaluate_method(name, session, sim, low_pass, contacts=contacts)
+            bar.set_description(f"compare: {following or 'done'}")
+            bar.update(1)
+    return results
