@@ -131,7 +131,7 @@ def evaluate_policy(method: Method, ctx: RunContext, stream: Any, cfg: Phase2Con
     from c3po.evaluate import evaluate
 
     return evaluate(
-        method, ctx.robot, stream, mode=cfg.env.sim, low_pass=cfg.eval.lowpass, contacts=False,
+        method, ctx.robot, stream, sim=cfg.env.sim, low_pass=cfg.eval.lowpass, contacts=False,
         latency_frames=0,
     )  # fmt: skip
 
@@ -188,7 +188,7 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     from c3po.envs.factory import make_env, make_inference
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.objectives.value import configure_estimator
-    from c3po.progress import progress_bar
+    from c3po.progress import progress
 
     device = torch.device(ctx.recipe.device)
     ppo, robot = cfg.ppo, ctx.robot
@@ -238,8 +238,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
         sampler=SamplerWithoutReplacement(), batch_size=ppo.minibatch_size,
     )  # fmt: skip
     finite_keys = (ACTOR_KEY, critic_key, "action", ("next", "reward"))
-    bar = progress_bar(total=cfg.frames, initial=done_frames, desc="phase 2", unit="frame",
-                       enabled=ctx.progress)  # fmt: skip
+    bar = progress(total=cfg.frames, desc="phase 2", unit="frame", enabled=ctx.progress)
+    bar.update(done_frames)
     next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
     t_collect = time.perf_counter()
     try:
@@ -317,7 +317,7 @@ def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> di
     from c3po.envs.factory import make_env, make_inference
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.objectives import phase2_reward
-    from c3po.progress import progress_bar
+    from c3po.progress import progress
     from c3po.skeleton import ARM_KEYPOINTS
 
     robot, d = ctx.robot, cfg.direct
@@ -336,7 +336,7 @@ def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> di
     trim_scalars(ctx.run_dir, ("train/reward",) + EVAL_METRICS, after_step=0)
     stream = evaluation_stream(ctx, cfg.eval.frames)
     steps = d.epochs * math.ceil(len(x) / d.batch_size)
-    bar = progress_bar(total=steps, desc="phase 2 (direct)", unit="batch", enabled=ctx.progress)
+    bar = progress(total=steps, desc="phase 2 (direct)", unit="batch", enabled=ctx.progress)
     evals = []
     try:
         for epoch in range(d.epochs):
@@ -416,15 +416,16 @@ class PolicyMethod(Method):
 def load_policy(run_dir: str | Path, robot: Robot) -> PolicyMethod:
     """The phase-2 policy of a run folder (its ``phase1.pt`` and ``phase2.pt``)."""
     from c3po.checkpoint import load_checkpoint
-    from c3po.envs.factory import inference_from_state
     from c3po.phase1 import load_phase1
     from c3po.recipe import ModelConfig
 
     run_dir = Path(run_dir)
-    models = load_phase1(run_dir / "phase1.pt", robot)
     ckpt = load_checkpoint(
         run_dir / "phase2.pt", kind="phase2", robot=robot.name, joint_names=robot.joint_names
     )
+    models = load_phase1(run_dir / "phase1.pt", robot)
+    from c3po.envs.factory import inference_from_state
+
     s = ckpt.state
     actor_net = make_actor_net(s["actor_in"], s["action_dim"], ModelConfig(**s["model"]))
     actor_net.load_state_dict(s["actor_net"])

@@ -59,7 +59,7 @@ def test_bench_only_lists_its_choices(capsys):
 def test_eval_and_compare_take_their_methods_from_the_registry():
     from c3po.evaluate.methods import method_names
 
-    names = method_names(plugins=False)
+    names = method_names()
     for command, option in (("eval", "--method"), ("compare", "--methods")):
         action = next(a for a in _subparser(command)._actions if option in a.option_strings)
         assert all(f"{name}: " in action.help for name in names)

@@ -123,30 +123,25 @@ def test_policy_needs_a_phase2_run(phase1_run, capsys):
     ]
 
 
-def test_a_phase2_checkpoint_without_a_loader_is_one_line(
-    phase1_run, tmp_path, capsys, monkeypatch
-):
-    """A run that holds phase2.pt, in a build that cannot load it: eval stops with one line,
-    compare leaves the policy out with a note."""
+def test_a_corrupt_phase2_checkpoint_is_one_line(phase1_run, tmp_path, capsys):
+    """A run whose phase2.pt cannot be read: eval stops with one line naming the file."""
     import shutil
-
-    from c3po.evaluate import methods
-
-    monkeypatch.setattr(methods, "_policy_loader", lambda: None)
 
     run = tmp_path / "run"
     shutil.copytree(phase1_run, run)
     (run / "phase2.pt").write_bytes(b"")
     assert main(["eval", "--run", str(run)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "this build cannot load phase-2 checkpoints" in err[0]
+    assert len(err) == 1 and "phase2.pt" in err[0]
     from c3po.evaluate import default_methods, read_run
     from c3po.robots import load_robot
 
-    notes: list[str] = []
-    names = default_methods(load_robot("nao"), read_run(run), notes)
-    assert names == ["analytic", "ik", "oracle"]
-    assert len(notes) == 1 and "comparing without policy" in notes[0]
+    assert default_methods(load_robot("nao"), read_run(run)) == [
+        "policy",
+        "analytic",
+        "ik",
+        "oracle",
+    ]
 
 
 @pytest.mark.parametrize(

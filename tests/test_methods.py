@@ -1,8 +1,6 @@
-"""The method registry: one mapping name -> factory, description and needs, open to plugins."""
+"""The method registry: one mapping name -> factory, description and needs."""
 
 from __future__ import annotations
-
-import sys
 
 import pytest
 import torch
@@ -28,16 +26,15 @@ class RestPose(Method):
 def fresh_registry(monkeypatch):
     """The registry as shipped, restored after the test whatever it registers."""
     monkeypatch.setattr(methods, "_REGISTRY", dict(methods._REGISTRY))
-    monkeypatch.setattr(methods, "_plugins_loaded", False)
     return methods
 
 
 def test_builtin_entries_and_their_needs():
-    reg = methods.registry(plugins=False)
+    reg = methods.registry()
     assert list(reg)[:4] == ["policy", "analytic", "ik", "oracle"] and "latent_oracle" in reg
     assert reg["policy"].requires == "phase2" and reg["latent_oracle"].requires == "phase1"
     assert reg["ik"].requires is None and reg["oracle"].sees_target
-    assert not reg["latent_oracle"].default  # a placeholder is never run by default
+    assert not reg["latent_oracle"].default  # slow: only on request
     text = methods.help_text()
     assert "policy: the learned phase-2 policy of the run (needs a run with a phase-2" in text
     assert all(f"{name}: " in text for name in reg)
@@ -66,10 +63,6 @@ def test_needs_are_checked_before_building(tmp_path):
     )
     with pytest.raises(C3POError, match="phase-1 model not available in this run"):
         methods.build_method("latent_oracle", robot, bare)
-    with_phase1 = RunInfo(tmp_path, "nao", None, tmp_path / "phase1.pt", None)
-    with pytest.raises(C3POError) as exc:
-        methods.build_method("latent_oracle", robot, with_phase1)
-    assert str(exc.value) == "--method latent_oracle: not part of this build (Phase 2 registers it)"
 
 
 def test_a_registered_method_runs_through_eval_and_compare(fresh_registry, tmp_path, capsys):
@@ -90,33 +83,6 @@ def test_a_registered_method_runs_through_eval_and_compare(fresh_registry, tmp_p
     expected = per_frame_reward(robot, stream.raw, RestPose(robot)(stream.raw)).double()
     assert result["method"] == "rest"
     assert result["reward"]["raw"]["mean"] == pytest.approx(float(expected.mean()), abs=1e-5)
-
-
-def test_a_plugin_replaces_the_placeholder(fresh_registry, tmp_path, monkeypatch):
-    """How Phase 2 plugs in: a module listed in PLUGINS registers at import time."""
-    plugin = tmp_path / "c3po_test_plugin.py"
-    plugin.write_text(
-        "import torch\n"
-        "from c3po.baselines.base import Method\n"
-        "from c3po.evaluate.methods import register_method\n"
-        "class Rest(Method):\n"
-        "    name = 'latent_oracle'\n"
-        "    def solve(self, x):\n"
-        "        return torch.zeros(len(x), self.robot.n)\n"
-        "register_method('latent_oracle', lambda robot, run: Rest(robot),\n"
-        "                'stand-in latent oracle', requires='phase1', sees_target=True,\n"
-        "                replace=True)\n"
-    )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.delitem(sys.modules, "c3po_test_plugin", raising=False)
-    monkeypatch.setattr(methods, "PLUGINS", ("c3po_test_plugin", "c3po_no_such_plugin"))
-    assert methods.registry(plugins=False)["latent_oracle"].description.endswith("Phase 2")
-    robot = load_robot("nao")
-    run = RunInfo(tmp_path, "nao", None, tmp_path / "phase1.pt", None)
-    method = methods.build_method("latent_oracle", robot, run)
-    assert type(method).__name__ == "Rest" and method.robot is robot
-    assert list(methods.registry())[-1] == "latent_oracle"  # replaced in place
-    assert methods.registry()["latent_oracle"].description == "stand-in latent oracle"
 
 
 def test_register_method_rejects_bad_entries(fresh_registry):

@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--run", default=None, metavar="DIR",
                    help="a training run: adds its policy when it has one, and its phase-1 "
                    "filter for the filtered reward")  # fmt: skip
-    p.add_argument("--methods", default=None, metavar=",".join(method_names(plugins=False)),
+    p.add_argument("--methods", default=None, metavar=",".join(method_names()),
                    help="comma-separated methods to compare (default: policy if the run has "
                    f"one, analytic where the robot has a closed form, ik, oracle). {help_text()}")  # fmt: skip
     p.add_argument("--plot", default=None, metavar="FILE.png",
@@ -99,10 +99,7 @@ def run(args: argparse.Namespace) -> int:
         args.robot, args.run, args.data, args.frames, names or (), args.oracle_target
     )
     if names is None:
-        notes: list[str] = []
-        names = default_methods(session.robot, session.run, notes)
-        for line in notes:
-            note(line)
+        names = default_methods(session.robot, session.run)
         session.add(names, args.oracle_target)
     message = frames_note(len(session.stream), session.stream.requested)
     if message:

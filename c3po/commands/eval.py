@@ -51,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--run", default=None, metavar="DIR",
                    help="a training run: its policy (without --method), its phase-1 filter "
                    "and its data")  # fmt: skip
-    p.add_argument("--method", default=None, metavar="|".join(method_names(plugins=False)),
+    p.add_argument("--method", default=None, metavar="|".join(method_names()),
                    help=f"method to evaluate (default with --run: policy). {help_text()}")  # fmt: skip
     p.add_argument("--robot", default=None, metavar="NAME|PATH",
                    help="robot (default: the run's robot)")  # fmt: skip

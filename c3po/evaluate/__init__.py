@@ -35,7 +35,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "runs": ("RunInfo", "read_run"),
     "scoring": ("play", "run_method", "score", "per_frame_reward", "evaluate"),
     "methods": (
-        "MethodSpec", "PLUGINS", "register_method", "load_plugins", "registry", "method_names",
+        "MethodSpec", "register_method", "registry", "method_names",
         "get_method", "build_method", "check_names", "default_methods", "help_text",
     ),
     "session": ("Session", "open_session", "evaluate_method", "compare_methods"),

@@ -6,36 +6,25 @@ it), what the method needs (nothing, a run folder, a run with a phase-1 or a pha
 checkpoint), the robots it applies to, and whether ``c3po compare`` runs it by default.
 
 Built in: ``analytic``, ``ik`` and ``oracle`` (:mod:`c3po.baselines`, docs/baselines.md),
-``policy`` (a run's phase-2 policy, loaded through ``c3po.phase2.policy_method(run_dir,
-robot)``) and a placeholder for ``latent_oracle`` (the per-frame reward maximum over a run's
-robot latent), which Phase 2 provides.
+``policy`` (a run's phase-2 policy, :func:`c3po.phase2.policy_method`) and ``latent_oracle``
+(the per-frame reward maximum over a run's robot latent,
+:class:`c3po.baselines.latent_oracle.LatentOracle`).
 
 Adding a method
 ---------------
-Register it from any module that is imported before the registry is used::
+Register it before the commands run (e.g. from your own script that then calls
+``c3po.cli.main``)::
 
     from c3po.evaluate.methods import register_method
 
-    def latent_oracle(robot, run):                 # factory(robot, run: RunInfo | None) -> Method
+    def my_method(robot, run):                     # factory(robot, run: RunInfo | None) -> Method
         ...
 
-    register_method(
-        "latent_oracle", latent_oracle,
-        "per-frame reward maximum over a run's robot latent (its frozen decoder)",
-        requires="phase1", sees_target=True, replace=True,   # replaces the placeholder
-    )
-
-The modules named in :data:`PLUGINS` (``c3po.phase2``) are imported by the registry itself the
-first time a method is built or the full list is needed (:func:`load_plugins`; a module that is
-not part of the build is skipped), so ``c3po/phase2.py`` registers ``policy`` /
-``latent_oracle`` by calling :func:`register_method` at import time, without any edit of the
-command layer. The commands' ``--help`` lists the entries registered without plugins (the
-placeholders stand for what Phase 2 will register), so ``c3po --help`` stays fast.
+    register_method("mine", my_method, "what it does, in one line", requires="phase1")
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -51,9 +40,6 @@ Factory = Callable[[Any, "RunInfo | None"], "Method"]
 
 #: What a method may need, beyond the robot: a run folder, or a run with that checkpoint.
 REQUIREMENTS: tuple[str | None, ...] = (None, "run", "phase1", "phase2")
-
-#: Modules that register methods when imported (see the module docstring).
-PLUGINS: tuple[str, ...] = ("c3po.phase2",)
 
 _NEEDS = {
     "run": "a run folder",
@@ -82,9 +68,6 @@ class MethodSpec:
         sees_target: the method is given the skeleton it is scored against
             (``--oracle-target``), not the raw one; only an oracle may.
         latency_frames: single-frame calls timed for the latency (slow methods: fewer).
-        unavailable: ``unavailable(run) -> str | None``: the one-line message saying why this
-            build cannot build the method (None: it can), e.g. a loader that is not part of
-            it; checked after :attr:`requires`, without building anything.
     """
 
     name: str
@@ -95,7 +78,6 @@ class MethodSpec:
     default: bool = True
     sees_target: bool = False
     latency_frames: int = 20
-    unavailable: Callable[[RunInfo | None], str | None] | None = None
 
     @property
     def needs(self) -> str:
@@ -103,7 +85,7 @@ class MethodSpec:
         return _NEEDS.get(self.requires or "", "")
 
     def check(self, run: RunInfo | None) -> None:
-        """A one-line error unless ``run`` meets :attr:`requires` and the build can load it."""
+        """A one-line error unless ``run`` meets :attr:`requires`."""
         if self.requires is not None and run is None:
             raise C3POError(f"--method {self.name}: needs --run DIR ({self.needs})")
         if self.requires in _CHECKPOINT and run is not None:
@@ -113,9 +95,6 @@ class MethodSpec:
                     f"--run: {run.path}: {what} not available in this run (no {file}; "
                     f"--method {self.name} needs one)"
                 )
-        reason = self.unavailable(run) if self.unavailable is not None else None
-        if reason is not None:
-            raise C3POError(reason)
 
     def needs_met(self, run: RunInfo | None) -> bool:
         """True when ``run`` has what :attr:`requires` asks for."""
@@ -127,7 +106,6 @@ class MethodSpec:
 
 
 _REGISTRY: dict[str, MethodSpec] = {}
-_plugins_loaded = False
 
 
 def register_method(
@@ -140,13 +118,12 @@ def register_method(
     default: bool = True,
     sees_target: bool = False,
     latency_frames: int = 20,
-    unavailable: Callable[[RunInfo | None], str | None] | None = None,
     replace: bool = False,
 ) -> MethodSpec:
     """Add a method to the registry (see :class:`MethodSpec` for the fields); returns its entry.
 
-    A name already registered is an error unless ``replace`` (how a plugin takes over a
-    placeholder); a replacing entry keeps the registry's order.
+    A name already registered is an error unless ``replace``; a replacing entry keeps the
+    registry's order.
     """
     if not name or any(c in name for c in ", "):
         raise ValueError(f"register_method: {name!r} is not a method name")
@@ -156,39 +133,20 @@ def register_method(
         raise ValueError(f"register_method: {name!r} is already registered (use replace=True)")
     spec = MethodSpec(
         name, factory, " ".join(description.split()), requires, applies, default, sees_target,
-        latency_frames, unavailable,
+        latency_frames,
     )  # fmt: skip
     _REGISTRY[name] = spec
     return spec
 
 
-def load_plugins() -> None:
-    """Import the modules of :data:`PLUGINS` once, so they register their methods."""
-    global _plugins_loaded
-    if _plugins_loaded:
-        return
-    _plugins_loaded = True
-    for module in PLUGINS:
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise  # the plugin exists but one of its own imports is missing
-
-
-def registry(plugins: bool = True) -> dict[str, MethodSpec]:
-    """The registered methods by name, in registration order (a copy).
-
-    ``plugins=False`` skips :func:`load_plugins` (for ``--help``: fast, placeholders shown).
-    """
-    if plugins:
-        load_plugins()
+def registry() -> dict[str, MethodSpec]:
+    """The registered methods by name, in registration order (a copy)."""
     return dict(_REGISTRY)
 
 
-def method_names(plugins: bool = True) -> list[str]:
+def method_names() -> list[str]:
     """The names of the registered methods."""
-    return list(registry(plugins))
+    return list(_REGISTRY)
 
 
 def get_method(name: str) -> MethodSpec:
@@ -219,30 +177,21 @@ def check_names(names: list[str], option: str = "--methods") -> list[str]:
     return names
 
 
-def default_methods(robot: Any, run: RunInfo | None, notes: list[str] | None = None) -> list[str]:
+def default_methods(robot: Any, run: RunInfo | None) -> list[str]:
     """``c3po compare``'s methods: every default entry that applies to ``robot`` and whose
     needs ``run`` meets (the policy with a phase-2 run, analytic where the robot has a closed
-    form, ik, oracle). An entry whose needs are met but which this build cannot load is left
-    out, with the reason appended to ``notes``."""
-    names = []
-    for spec in registry().values():
-        if not spec.default or (spec.applies is not None and not spec.applies(robot)):
-            continue
-        if not spec.needs_met(run):
-            continue
-        reason = spec.unavailable(run) if spec.unavailable is not None else None
-        if reason is not None:
-            if notes is not None:
-                notes.append(f"{reason}; comparing without {spec.name}")
-            continue
-        names.append(spec.name)
-    return names
+    form, ik, oracle)."""
+    return [
+        spec.name
+        for spec in _REGISTRY.values()
+        if spec.default and (spec.applies is None or spec.applies(robot)) and spec.needs_met(run)
+    ]
 
 
-def help_text(plugins: bool = False) -> str:
+def help_text() -> str:
     """``name: description (needs ...)`` of every method, for the commands' ``--help``."""
     parts = []
-    for spec in registry(plugins).values():
+    for spec in _REGISTRY.values():
         needs = f" (needs {spec.needs})" if spec.needs else ""
         parts.append(f"{spec.name}: {spec.description}{needs}")
     return "; ".join(parts)
@@ -267,43 +216,22 @@ def _has_closed_form(robot: Any) -> bool:
     return has_closed_form(robot)
 
 
-def _policy_loader() -> Callable[[Any, Any], Method] | None:
-    try:
-        from c3po.phase2 import policy_method
-    except ImportError:
-        return None
-    return policy_method
-
-
-def _policy_unavailable(run: RunInfo | None) -> str | None:
-    if _policy_loader() is None:
-        where = f"--run: {run.path}: " if run is not None else "--method policy: "
-        return where + (
-            "phase-2 policy not available in this run (this build cannot load phase-2 checkpoints)"
-        )
-    return None
-
-
 def _policy(robot: Any, run: RunInfo | None) -> Method:
-    """The learned phase-2 policy of ``run``: ``c3po.phase2.policy_method(run_dir, robot)``."""
-    load = _policy_loader()
-    if run is None or load is None:
-        raise C3POError(_policy_unavailable(run) or "--method policy: needs --run DIR")
-    return load(run.path, robot)
+    """The learned phase-2 policy of ``run`` (checked to hold ``phase2.pt``)."""
+    from c3po.phase2 import policy_method
 
-
-def _latent_oracle_unavailable(run: RunInfo | None) -> str | None:
-    return "--method latent_oracle: not part of this build (Phase 2 registers it)"
+    return policy_method(run.path, robot)
 
 
 def _latent_oracle(robot: Any, run: RunInfo | None) -> Method:
-    raise C3POError(str(_latent_oracle_unavailable(run)))
+    """The per-frame reward maximum through ``run``'s frozen robot decoder."""
+    from c3po.baselines.latent_oracle import LatentOracle
+    from c3po.phase1 import load_phase1
+
+    return LatentOracle(robot, load_phase1(run.checkpoint(1), robot))
 
 
-register_method(
-    "policy", _policy, "the learned phase-2 policy of the run", requires="phase2",
-    unavailable=_policy_unavailable,
-)  # fmt: skip
+register_method("policy", _policy, "the learned phase-2 policy of the run", requires="phase2")
 register_method(
     "analytic", _baseline("analytic"),
     "closed-form arm angles (Shahverdi & Masouleh 2016), NAO and Pepper only",
@@ -317,7 +245,6 @@ register_method(
 )  # fmt: skip
 register_method(
     "latent_oracle", _latent_oracle,
-    "per-frame reward maximum over the run's robot latent, provided by Phase 2",
+    "per-frame reward maximum over the run's robot latent (not causal: sees its target)",
     requires="phase1", default=False, sees_target=True, latency_frames=3,
-    unavailable=_latent_oracle_unavailable,
 )  # fmt: skip
