@@ -22,8 +22,8 @@ import torch
 
 from c3po import metrics
 from c3po.baselines.base import Method
+from c3po.data.skeleton import ARM_KEYPOINTS, JOINT
 from c3po.errors import C3POError, InputFileError
-from c3po.skeleton import ARM_KEYPOINTS, JOINT
 
 TARGETS: tuple[str, ...] = ("filtered", "raw", "clean")
 DEFAULT_FRAMES = 5000
@@ -71,7 +71,8 @@ def protocol_stream(
     data: str | Path | None = None, frames: int | None = DEFAULT_FRAMES, split: str = "test"
 ) -> EvalStream:
     """The SPEC 6.6 frames of a prepared dataset (default: the embedded synthetic set)."""
-    from c3po.dataset import default_dataset, load_prepared
+    from c3po.data.default import default_dataset
+    from c3po.data.prepared import load_prepared
 
     if frames is not None and frames < 1:
         raise C3POError(f"--frames: must be at least 1, got {frames}")

@@ -23,9 +23,9 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.networks import VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
-from c3po.skeleton import ARM_KEYPOINTS
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
@@ -81,7 +81,8 @@ def load_skeletons(
     data: str | None, max_train: int | None = None, seed: int = 0
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
     """(train [N, 75], test [N_test, 75], test_clean or None) from a prepared dataset file."""
-    from c3po.dataset import default_dataset, load_prepared
+    from c3po.data.default import default_dataset
+    from c3po.data.prepared import load_prepared
 
     prepared = load_prepared(Path(data) if data else default_dataset())
     for part, split in (("training", prepared.train), ("test", prepared.test)):

@@ -19,10 +19,10 @@ import torch
 import yaml
 
 from c3po.atomic import write_text
+from c3po.data.skeleton import ARM_KEYPOINTS, CLASSES
 from c3po.errors import C3POError
 from c3po.robots.sim import CONTROL_DT
 from c3po.robots.spec import Keyframe, MotionsSpec
-from c3po.skeleton import ARM_KEYPOINTS, CLASSES
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
@@ -114,10 +114,10 @@ def augment(
 
 def _canonical_arm_keypoints(cls: str) -> np.ndarray:
     try:
-        from c3po.synth import canonical_motion
+        from c3po.data.synth import canonical_motion
     except ImportError as exc:
         raise C3POError(
-            "automatic reference keyframes need c3po.synth.canonical_motion, which is not "
+            "automatic reference keyframes need c3po.data.synth.canonical_motion, which is not "
             f"available ({exc}); give the robot a motions.yaml"
         ) from None
     seq = np.asarray(canonical_motion(cls, fps=1.0 / CONTROL_DT), dtype=np.float64)
@@ -139,7 +139,7 @@ def auto_keyframes(
 
     ``human`` maps class names to arm-keypoint sequences ``[T, 6, 3]`` (or full 25-joint
     skeletons ``[T, 25, 3]``) in the aligned torso frame at ``fps``; by default the canonical
-    sequences of ``c3po.synth.canonical_motion`` for ``classes``. Each sequence is subsampled to ``via_points``
+    sequences of ``c3po.data.synth.canonical_motion`` for ``classes``. Each sequence is subsampled to ``via_points``
     frames, all fitted at once with :func:`~c3po.robots.fitting.fit_directions`; along each
     sequence the keyframe is the start solution nearest to the previous keyframe among those
     within ``continuity_tol`` of the best reward (the first keyframe is measured from the rest

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 import torch
 
+from c3po.data.skeleton import CLASSES, KEYPOINT_NAMES
 from c3po.errors import C3POError, InputFileError
 from c3po.robots.kinematics import TorchFK
 from c3po.robots.spec import (
@@ -27,7 +28,6 @@ from c3po.robots.spec import (
     parse_motions_yaml,
     parse_robot_yaml,
 )
-from c3po.skeleton import CLASSES, KEYPOINT_NAMES
 
 if TYPE_CHECKING:
     from dm_control.mujoco import Physics
@@ -335,7 +335,7 @@ class Robot:
         """Phase-1 data: recordings cycled to ``frames_per_class`` frames with noise (SPEC 4.4).
 
         Returns ``(q [M, n] float32, class ids [M] int64)`` with ids indexing
-        ``c3po.skeleton.CLASSES``; hands get no noise; everything is clamped to the limits.
+        ``c3po.data.skeleton.CLASSES``; hands get no noise; everything is clamped to the limits.
         """
         from c3po.robots.motions import augment
 

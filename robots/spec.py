@@ -15,8 +15,8 @@ from typing import Any
 
 import yaml
 
+from c3po.data.skeleton import CLASSES, KEYPOINT_NAMES
 from c3po.errors import InputFileError
-from c3po.skeleton import CLASSES, KEYPOINT_NAMES
 
 GROUPS: tuple[str, ...] = ("head", "arm", "wrist", "hand")
 NOISE_KINDS: tuple[str, ...] = ("shared_uniform", "per_joint_uniform", "none")

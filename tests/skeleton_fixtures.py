@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from c3po.ntu import Body, SkeletonFile, write_skeleton
-from c3po.skeleton import JOINT
+from c3po.data.ntu import Body, SkeletonFile, write_skeleton
+from c3po.data.skeleton import JOINT
 
 # A standing person in the torso frame (x forward, y left, z up; SpineMid at the origin), metres.
 _POSE = {

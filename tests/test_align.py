@@ -7,8 +7,8 @@ import pytest
 import torch
 from skeleton_fixtures import FACING_CAMERA, standing_pose
 
-from c3po.align import align, align_torch, torso_rotation
-from c3po.skeleton import JOINT
+from c3po.data.align import align, align_torch, torso_rotation
+from c3po.data.skeleton import JOINT
 
 LS, RS = JOINT["ShoulderLeft"], JOINT["ShoulderRight"]
 SB, SM = JOINT["SpineBase"], JOINT["SpineMid"]

@@ -16,7 +16,7 @@ from c3po.baselines.analytic import (
     clip_circular,
     forward_fill,
 )
-from c3po.skeleton import ARM_KEYPOINTS
+from c3po.data.skeleton import ARM_KEYPOINTS
 
 KEYPOINT_JOINTS = (
     "LShoulderPitch", "LElbowRoll", "LWristYaw", "RShoulderPitch", "RElbowRoll", "RWristYaw",

@@ -9,9 +9,9 @@ import pytest
 from PIL import Image
 
 from c3po.cli import main
-from c3po.dataset import load_prepared
-from c3po.ntu import read_skeleton
-from c3po.skeleton import CLASSES
+from c3po.data.ntu import read_skeleton
+from c3po.data.prepared import load_prepared
+from c3po.data.skeleton import CLASSES
 
 SCENES = 8  # per class: 48 files
 

@@ -15,8 +15,8 @@ from c3po.robots import load_robot
 
 @pytest.fixture(scope="module")
 def small_data(tmp_path_factory):
-    from c3po.dataset import prepare
-    from c3po.synth import generate_dataset
+    from c3po.data.prepare import prepare
+    from c3po.data.synth import generate_dataset
 
     root = tmp_path_factory.mktemp("eval_data")
     generate_dataset(root / "raw", scenes_per_class=8, seed=3, clean=True)

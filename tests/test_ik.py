@@ -7,9 +7,9 @@ import pytest
 import torch
 
 from c3po.baselines.ik import MinkIK, arm_scaled_targets
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.objectives.reward import phase2_reward
 from c3po.robots import load_robot
-from c3po.skeleton import ARM_KEYPOINTS
 
 
 def smooth_reachable(robot, waypoints: int = 4, per_segment: int = 10, seed: int = 0):

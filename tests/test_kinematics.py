@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import torch
 
+from c3po.data.skeleton import KEYPOINT_NAMES
 from c3po.robots import list_robots, load_robot
-from c3po.skeleton import KEYPOINT_NAMES
 
 
 def _random_q(robot, count: int, seed: int = 0, dtype=torch.float64) -> torch.Tensor:

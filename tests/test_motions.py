@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from c3po.data.skeleton import CLASSES
 from c3po.objectives import phase2_reward
 from c3po.robots import load_robot
 from c3po.robots.fitting import fit_directions
@@ -20,7 +21,6 @@ from c3po.robots.motions import (
     write_motions,
 )
 from c3po.robots.spec import parse_motions_yaml
-from c3po.skeleton import CLASSES
 
 
 def test_keyframe_targets_interpolate_and_hold(toy_robot_dir: Path) -> None:

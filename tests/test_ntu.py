@@ -10,8 +10,7 @@ import pytest
 from skeleton_fixtures import bodies, motion, write_scene
 
 from c3po.cli import main
-from c3po.errors import InputFileError
-from c3po.ntu import (
+from c3po.data.ntu import (
     Body,
     SceneName,
     SkeletonFile,
@@ -21,6 +20,7 @@ from c3po.ntu import (
     read_skeleton,
     write_skeleton,
 )
+from c3po.errors import InputFileError
 
 STEM = "S001C002P003R001A022"
 

@@ -6,7 +6,8 @@ import torch
 
 from c3po import phase1
 from c3po.cli import main
-from c3po.dataset import load_prepared, save_npz
+from c3po.data.prepare import save_npz
+from c3po.data.prepared import load_prepared
 from c3po.errors import C3POError
 from c3po.loggers import read_scalar
 from c3po.networks import robot_vae, skeleton_vae

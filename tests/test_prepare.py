@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 from skeleton_fixtures import bodies, motion, write_scene
 
-from c3po.align import align
-from c3po.dataset import default_dataset, load_prepared, prepare, save_npz
+from c3po.data.align import align
+from c3po.data.default import default_dataset
+from c3po.data.prepare import prepare, save_npz
+from c3po.data.prepared import load_prepared
+from c3po.data.skeleton import CLASSES, NTU_ACTION
 from c3po.errors import InputFileError
-from c3po.skeleton import CLASSES, NTU_ACTION
 
 GOOD_PER_CLASS = 6
 
@@ -201,7 +203,7 @@ def test_default_dataset_is_built_once_and_atomically(tmp_path, monkeypatch):
 
 def test_default_dataset_cache_follows_the_pipeline_source(tmp_path, monkeypatch):
     """A changed generator or refinement must not reuse a dataset built by the old code."""
-    from c3po import dataset
+    from c3po.data import default as dataset
 
     monkeypatch.setenv("C3PO_CACHE", str(tmp_path / "cache"))
     fingerprint = dataset.pipeline_fingerprint()

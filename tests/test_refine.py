@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 from skeleton_fixtures import bodies, motion
 
-from c3po.errors import InputFileError
-from c3po.ntu import Body, SkeletonFile
-from c3po.refine import (
+from c3po.data.ntu import Body, SkeletonFile
+from c3po.data.refine import (
     MIN_FRAMES,
     NOISE_THRESHOLD_CM,
     load_exclusions,
@@ -16,6 +15,7 @@ from c3po.refine import (
     refine,
     split_scenes,
 )
+from c3po.errors import InputFileError
 
 
 def _file(frames: list[list[Body]]) -> SkeletonFile:

@@ -18,7 +18,7 @@ import pytest
 import torch
 import yaml
 
-from c3po.skeleton import CLASSES, KEYPOINT_NAMES
+from c3po.data.skeleton import CLASSES, KEYPOINT_NAMES
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = ("nao", "pepper", "baxter", "c3po")

@@ -8,11 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c3po.align import align
-from c3po.errors import C3POError
-from c3po.ntu import parse_name, read_skeleton
-from c3po.skeleton import BONES, CLASSES, JOINT, NTU_ACTION
-from c3po.synth import (
+from c3po.data.align import align
+from c3po.data.ntu import parse_name, read_skeleton
+from c3po.data.skeleton import BONES, CLASSES, JOINT, NTU_ACTION
+from c3po.data.synth import (
     BAD_KINDS,
     BAD_RATE,
     MANIFEST,
@@ -22,8 +21,9 @@ from c3po.synth import (
     scene_kind,
     scene_name,
 )
-from c3po.synth.body import HEIGHT_RANGE, make_performer
-from c3po.synth.kinect import COLOR_BASELINE, COLOR_C, COLOR_F, DEPTH_C, DEPTH_F
+from c3po.data.synth.body import HEIGHT_RANGE, make_performer
+from c3po.data.synth.kinect import COLOR_BASELINE, COLOR_C, COLOR_F, DEPTH_C, DEPTH_F
+from c3po.errors import C3POError
 
 SCENES = 12  # per class in the shared small set (72 files)
 SEED = 3

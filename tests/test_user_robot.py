@@ -10,11 +10,11 @@ import pytest
 import torch
 from conftest import write_toy_robot  # the folder a user would write
 
+from c3po.data.skeleton import CLASSES
 from c3po.objectives import phase2_reward
 from c3po.robots import load_robot
 from c3po.robots.motions import _canonical_arm_keypoints
 from c3po.robots.render import render
-from c3po.skeleton import CLASSES
 
 
 def test_user_robot_without_motions(tmp_path: Path) -> None:

@@ -30,11 +30,11 @@ from dataclasses import dataclass
 
 import torch
 
-from c3po.align import unit
 from c3po.baselines.base import Method
+from c3po.data.align import unit
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.metrics import angle_errors_deg
-from c3po.skeleton import ARM_KEYPOINTS
 
 NAO_JOINTS: tuple[str, ...] = (
     "HeadYaw", "HeadPitch",

@@ -18,9 +18,9 @@ import numpy as np
 import torch
 
 from c3po.baselines.base import Method
+from c3po.data.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES
 from c3po.errors import C3POError
 from c3po.objectives.reward import SEGMENT_KEYPOINTS, arm_vectors
-from c3po.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES
 
 
 def arm_scaled_targets(

@@ -20,8 +20,8 @@ from typing import Any
 import torch
 
 from c3po.baselines.base import Method
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.objectives.reward import phase2_reward, segment_angles
-from c3po.skeleton import ARM_KEYPOINTS
 from c3po.threads import torch_threads
 
 

@@ -10,23 +10,13 @@ import importlib
 import time
 from collections.abc import Callable
 
-AREAS: tuple[str, ...] = (
-    "synth", "data", "robots", "phase1", "env", "phase2", "retarget", "baselines",
-)  # fmt: skip
+# The benchmark areas, in the order ``c3po bench`` runs them; a new module is added here.
+AREAS: tuple[str, ...] = ("synth", "data", "robots", "phase1", "baselines")
 
 
 def available() -> dict[str, Callable[..., dict[str, float]]]:
-    """The ``run`` function of every benchmark module present, by area name."""
-    found = {}
-    for area in AREAS:
-        try:
-            module = importlib.import_module(f"c3po.bench.{area}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"c3po.bench.{area}":
-                continue
-            raise
-        found[area] = module.run
-    return found
+    """The ``run`` function of every benchmark area, by area name."""
+    return {area: importlib.import_module(f"c3po.bench.{area}").run for area in AREAS}
 
 
 def median_rate(fn: Callable[[], int], repeats: int = 5, warmup: int = 1) -> float:

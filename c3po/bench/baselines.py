@@ -28,7 +28,7 @@ def reachable_sequence(
     The path joins random in-limit joint vectors linearly, one per second at 20 Hz, so every
     target is reachable and arm scaling is exact: the IK's error is then its own.
     """
-    from c3po.skeleton import ARM_KEYPOINTS
+    from c3po.data.skeleton import ARM_KEYPOINTS
 
     gen = torch.Generator().manual_seed(seed)
     w = robot.random_q(waypoints, generator=gen)

@@ -1,7 +1,7 @@
 """Benchmark of the data pipeline (SPEC 10: ``prepare`` at >= 5,000 frames/s).
 
 Generates the default synthetic set (120 scenes per class, seed 0, with clean skeletons; 20 per
-class with ``quick``) into a temporary folder, then times :func:`c3po.dataset.prepare` on it
+class with ``quick``) into a temporary folder, then times :func:`c3po.data.prepare.prepare` on it
 (parse, refine, align, split, write) and the reader alone. Rates count every frame of every
 file read, kept or not.
 """
@@ -15,9 +15,10 @@ from c3po.bench import median_rate
 
 
 def run(quick: bool = False) -> dict[str, float]:
-    from c3po.dataset import DEFAULT_SCENES_PER_CLASS, prepare
-    from c3po.ntu import read_skeleton
-    from c3po.synth import generate_dataset
+    from c3po.data.default import DEFAULT_SCENES_PER_CLASS
+    from c3po.data.ntu import read_skeleton
+    from c3po.data.prepare import prepare
+    from c3po.data.synth import generate_dataset
 
     scenes = 20 if quick else DEFAULT_SCENES_PER_CLASS
     repeats = 1 if quick else 3

@@ -14,8 +14,8 @@ from c3po.bench import median_rate
 
 
 def run(quick: bool = False) -> dict[str, float]:
-    from c3po.skeleton import CLASSES
-    from c3po.synth import generate_dataset, generate_scene
+    from c3po.data.skeleton import CLASSES
+    from c3po.data.synth import generate_dataset, generate_scene
 
     scenes = 20 if quick else 120
     repeats = 1 if quick else 3

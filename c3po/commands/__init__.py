@@ -5,7 +5,5 @@ taking the parsed ``argparse.Namespace`` and returning an exit status). Modules 
 dependencies (torch, mujoco) inside their functions so that ``c3po --help`` stays fast.
 """
 
-# Order in which the subcommands appear in ``c3po --help``.
-COMMANDS: tuple[str, ...] = (
-    "data", "robots", "recipes", "train", "eval", "compare", "retarget", "bench", "reproduce",
-)  # fmt: skip
+# Order in which the subcommands appear in ``c3po --help``; a new module is added here.
+COMMANDS: tuple[str, ...] = ("data", "robots", "recipes", "train", "eval", "compare", "bench")

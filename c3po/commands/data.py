@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     synth.add_argument("--json", action="store_true", help="print one JSON object at the end")
     synth.set_defaults(func=run_synth)
 
-    from c3po.refine import MIN_FRAMES, NOISE_THRESHOLD_CM
+    from c3po.data.refine import MIN_FRAMES, NOISE_THRESHOLD_CM
 
     prep = sub.add_parser("prepare", help="parse, refine, align and split into one .npz")
     prep.add_argument("--raw", required=True, help="folder of .skeleton files (and clean/)")
@@ -62,14 +62,9 @@ def run_synth(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from c3po.cli import emit_json
+    from c3po.data.synth import generate_dataset
     from c3po.errors import C3POError
 
-    try:
-        from c3po.synth import generate_dataset
-    except ModuleNotFoundError as exc:
-        if exc.name != "c3po.synth":
-            raise
-        raise C3POError("data synth: the synthetic generator is not part of this build") from None
     if args.scenes_per_class < 1:
         raise C3POError("--scenes-per-class must be at least 1")
     if args.seed < 0:
@@ -93,7 +88,7 @@ def run_synth(args: argparse.Namespace) -> int:
 
 def run_prepare(args: argparse.Namespace) -> int:
     from c3po.cli import emit_json
-    from c3po.dataset import prepare, sidecar_path
+    from c3po.data.prepare import prepare, sidecar_path
     from c3po.errors import C3POError
 
     if args.min_frames < 2:
@@ -137,8 +132,8 @@ def run_prepare(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
+    from c3po.data.show import render
     from c3po.errors import C3POError
-    from c3po.show import render
 
     for option, value in (("--stride", args.stride), ("--max-frames", args.max_frames)):
         if value < 1:

@@ -86,8 +86,8 @@ def run_show(args: argparse.Namespace) -> int:
     import torch
 
     from c3po.cli import emit_json
+    from c3po.data.skeleton import KEYPOINT_NAMES
     from c3po.robots import load_robot, step_response
-    from c3po.skeleton import KEYPOINT_NAMES
 
     robot = load_robot(args.robot)
     kp = robot.keypoints(torch.zeros(robot.n, dtype=torch.float64))
@@ -182,10 +182,10 @@ def run_render(args: argparse.Namespace) -> int:
 
 def run_motion(args: argparse.Namespace) -> int:
     """``c3po robots motion``: a class's recorded reference motion to a GIF at 20 Hz."""
+    from c3po.data.skeleton import CLASSES
     from c3po.errors import C3POError
     from c3po.robots import load_robot
     from c3po.robots.render import render_motion, save_gif
-    from c3po.skeleton import CLASSES
 
     check_output(args.out, ".gif", args.width, args.height)
     robot = load_robot(args.robot)

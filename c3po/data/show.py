@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from c3po.data.skeleton import BONES, JOINT_NAMES
 from c3po.errors import C3POError, InputFileError
-from c3po.skeleton import BONES, JOINT_NAMES
 
 _LEFT, _RIGHT, _MID = "#1f77b4", "#d62728", "#555555"
 
@@ -35,7 +35,7 @@ def load_recording(path: str | os.PathLike) -> list[list[np.ndarray]]:
         if arr.ndim != 3 or arr.shape[1:] != (25, 3):
             raise InputFileError(path, f"expected a [T, 25, 3] array, got shape {arr.shape}")
         return [[frame] for frame in np.asarray(arr, dtype=np.float64)]
-    from c3po.ntu import read_skeleton
+    from c3po.data.ntu import read_skeleton
 
     sk = read_skeleton(path)
     return [[body.joints[:, :3] for body in frame] for frame in sk.frames]
@@ -48,7 +48,7 @@ def _view(joints: np.ndarray, aligned: bool) -> np.ndarray:
     the viewer's right, as in a photograph taken by the sensor.
     """
     if aligned:
-        from c3po.align import align
+        from c3po.data.align import align
 
         a = align(joints)
         return np.stack((a[..., 1], -a[..., 0], a[..., 2]), axis=-1)

@@ -2,7 +2,7 @@
 
 Everything here is noise-free and lives in the performer's *body frame*: origin on the floor
 between the feet, x forward, y to the performer's left, z up, metres. The capture geometry and
-the sensor noise are added by :mod:`c3po.synth.kinect`.
+the sensor noise are added by :mod:`c3po.data.synth.kinect`.
 
 A class is a parameterised arm (and head) motion: each arm follows a wrist path that blends,
 through a smooth envelope, from the rest pose to a class-specific active path (holds,
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from c3po.skeleton import JOINT, NUM_JOINTS
+from c3po.data.skeleton import JOINT, NUM_JOINTS
 
 # Segment lengths as fractions of body height (adult anthropometric tables, adapted to where
 # Kinect v2 places its joints).

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from c3po.skeleton import JOINT, NUM_JOINTS, PARENTS
-from c3po.synth.body import unit
+from c3po.data.skeleton import JOINT, NUM_JOINTS, PARENTS
+from c3po.data.synth.body import unit
 
 DEPTH_SIZE, DEPTH_F, DEPTH_C = (512, 424), 365.5, (256.0, 212.0)
 COLOR_SIZE, COLOR_F, COLOR_C = (1920, 1080), 1081.4, (959.5, 539.5)

@@ -1,17 +1,8 @@
-"""The prepared dataset: parse, refine, align and split a folder of NTU ``.skeleton`` files.
+"""Prepare a dataset: parse, refine, align and split a folder of NTU ``.skeleton`` files.
 
 :func:`prepare` turns ``raw_dir/*.skeleton`` (plus, when present, ``raw_dir/clean/<stem>.npy``
-noise-free joints) into one ``.npz`` file that every later stage reads with :func:`load_prepared`:
-
-========================  ========================================================================
-``train_x``, ``test_x``   float32 ``[N, 25, 3]`` aligned joints (metres, torso frame, SPEC 3.3)
-``train_clean`` ...       optional float32 ``[N, 25, 3]``: the clean skeleton of the same frames,
-                          aligned with its *own* torso frame (so it is what a perfect sensor gives)
-``*_scene``               int32 index into ``scenes`` (the kept stems, sorted)
-``*_class``               int64 index into ``classes`` (:data:`c3po.skeleton.CLASSES`)
-``*_frame``               int32 frame index in the source ``.skeleton`` file
-``meta``                  JSON: seed, source digest, version, settings, the table, rejections
-========================  ========================================================================
+noise-free joints) into one ``.npz`` file in the format of :mod:`c3po.data.prepared`, which every
+later stage reads with :func:`c3po.data.prepared.load_prepared`.
 
 Next to ``OUT.npz`` it writes ``OUT.train.txt`` / ``OUT.test.txt`` (the split, one stem a line)
 and ``OUT.rejected.txt`` (each rejected file with its reason, usable as an exclusion list). The
@@ -23,8 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
-import tempfile
 import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -34,11 +23,11 @@ from typing import Any
 import numpy as np
 
 from c3po import __version__
-from c3po.align import align
 from c3po.atomic import atomic_path, write_text
-from c3po.errors import C3POError, InputFileError
-from c3po.ntu import SUFFIX, parse_name, parse_skeleton, scene_stem
-from c3po.refine import (
+from c3po.data.align import align
+from c3po.data.ntu import SUFFIX, parse_name, parse_skeleton, scene_stem
+from c3po.data.prepared import FORMAT_VERSION
+from c3po.data.refine import (
     MIN_FRAMES,
     NOISE_THRESHOLD_CM,
     REASONS,
@@ -47,14 +36,10 @@ from c3po.refine import (
     refine,
     split_scenes,
 )
-from c3po.skeleton import CLASS_OF_ACTION, CLASS_TITLES, CLASSES, NUM_JOINTS
+from c3po.data.skeleton import CLASS_OF_ACTION, CLASS_TITLES, CLASSES, NUM_JOINTS
+from c3po.errors import C3POError, InputFileError
 
-FORMAT_VERSION = 1
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-_REQUIRED = (
-    "train_x", "test_x", "train_scene", "test_scene", "train_class", "test_class",
-    "train_frame", "test_frame", "scenes", "classes", "meta",
-)  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------
@@ -368,207 +353,3 @@ def save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
             info.external_attr = 0o644 << 16
             with zf.open(info, "w", force_zip64=True) as fh:
                 np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
-
-
-# --------------------------------------------------------------------------------------------
-# Loader
-
-
-@dataclass
-class Split:
-    """One split of a prepared dataset; row ``i`` is one frame of scene ``scene[i]``."""
-
-    x: np.ndarray  # float32 [N, 25, 3] aligned
-    clean: np.ndarray | None  # float32 [N, 25, 3] aligned clean skeleton, if present
-    scene: np.ndarray  # int32 [N], index into PreparedData.scenes
-    cls: np.ndarray  # int64 [N], index into CLASSES
-    frame: np.ndarray  # int32 [N], frame in the source file
-
-    def __len__(self) -> int:
-        return len(self.x)
-
-    def class_interleaved(self, max_frames: int | None = None) -> np.ndarray:
-        """Row indices: scenes in class-interleaved order, frames in temporal order (SPEC 6.6).
-
-        Round ``k`` takes the ``k``-th scene (by scene index) of each class in class order; a
-        class with fewer scenes drops out. The result is truncated to ``max_frames`` rows.
-        """
-        order = np.lexsort((self.frame, self.scene))
-        scenes, starts = np.unique(self.scene[order], return_index=True)
-        bounds = np.append(starts, len(order))
-        by_class: dict[int, list[int]] = {}
-        for k, _ in enumerate(scenes):
-            by_class.setdefault(int(self.cls[order[starts[k]]]), []).append(k)
-        queues = [by_class[c] for c in sorted(by_class)]
-        picked = []
-        for r in range(max((len(q) for q in queues), default=0)):
-            picked += [q[r] for q in queues if r < len(q)]
-        rows = (
-            np.concatenate([order[bounds[k] : bounds[k + 1]] for k in picked])
-            if picked
-            else np.zeros(0, dtype=np.int64)
-        )
-        return rows[:max_frames] if max_frames is not None else rows
-
-
-@dataclass
-class PreparedData:
-    """A prepared dataset file: both splits, the scene stems, class names and metadata."""
-
-    train: Split
-    test: Split
-    scenes: np.ndarray
-    classes: tuple[str, ...]
-    meta: dict[str, Any]
-    path: Path
-
-    @property
-    def has_clean(self) -> bool:
-        return self.train.clean is not None
-
-
-def load_prepared(path: str | os.PathLike) -> PreparedData:
-    """Load a file written by :func:`prepare`; a bad file raises InputFileError naming the key."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputFileError(path, "prepared dataset not found")
-    if not zipfile.is_zipfile(path):  # np.load would take a .npy, or try a pickle
-        raise InputFileError(path, "not a prepared dataset (.npz): not a complete zip archive")
-    try:
-        npz = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise InputFileError(path, f"not a prepared dataset (.npz): {exc}") from None
-    with npz:
-        names = set(npz.files)
-        for key in _REQUIRED:
-            if key not in names:
-                raise InputFileError(path, f"missing key '{key}' (not a prepared dataset?)")
-        if ("train_clean" in names) != ("test_clean" in names):
-            missing = "test_clean" if "train_clean" in names else "train_clean"
-            raise InputFileError(path, f"missing key '{missing}'")
-        arrays = {key: _member(npz, key, path) for key in sorted(names)}
-    try:
-        meta = json.loads(str(arrays["meta"]))
-    except json.JSONDecodeError:
-        raise InputFileError(path, "key 'meta' is not valid JSON") from None
-    scenes = arrays["scenes"]
-    splits = {}
-    for part in ("train", "test"):
-        x = arrays[f"{part}_x"]
-        if x.ndim != 3 or x.shape[1:] != (NUM_JOINTS, 3):
-            raise InputFileError(path, f"key '{part}_x' has shape {x.shape}, expected (N, 25, 3)")
-        n = len(x)
-        for key in ("clean", "scene", "class", "frame"):
-            name = f"{part}_{key}"
-            if name in arrays and len(arrays[name]) != n:
-                raise InputFileError(
-                    path, f"key '{name}' has {len(arrays[name])} rows, expected {n}"
-                )
-        scene = arrays[f"{part}_scene"]
-        if n and (scene.min() < 0 or scene.max() >= len(scenes)):
-            raise InputFileError(path, f"key '{part}_scene' indexes past 'scenes'")
-        splits[part] = Split(
-            x=x,
-            clean=arrays.get(f"{part}_clean"),
-            scene=scene,
-            cls=arrays[f"{part}_class"],
-            frame=arrays[f"{part}_frame"],
-        )
-    return PreparedData(
-        train=splits["train"],
-        test=splits["test"],
-        scenes=scenes,
-        classes=tuple(str(c) for c in arrays["classes"]),
-        meta=meta,
-        path=path,
-    )
-
-
-def _member(npz: Any, key: str, path: Path) -> np.ndarray:
-    try:
-        return npz[key]
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
-        raise InputFileError(path, f"key '{key}' is unreadable (truncated file?): {exc}") from None
-
-
-# --------------------------------------------------------------------------------------------
-# Default dataset
-
-
-DEFAULT_SCENES_PER_CLASS = 120
-DEFAULT_SEED = 0
-
-
-def cache_root(cache_dir: str | os.PathLike | None = None) -> Path:
-    """``cache_dir``, else ``$C3PO_CACHE``, else ``~/.cache/c3po``."""
-    if cache_dir is not None:
-        return Path(cache_dir)
-    env = os.environ.get("C3PO_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "c3po"
-
-
-# Modules whose code decides the content of the default dataset (generator, reader, refinement,
-# alignment, this file); their source is hashed into the cache key.
-_PIPELINE_MODULES = ("c3po.synth", "c3po.ntu", "c3po.refine", "c3po.align", "c3po.skeleton")
-
-
-def pipeline_fingerprint() -> str:
-    """Short hash of the source of the modules that generate and prepare the default dataset.
-
-    It is part of the cache key, so a changed generator or refinement (an upgrade, or an edited
-    editable install) builds a new default dataset instead of silently reusing a stale one.
-    """
-    import importlib
-
-    files = [Path(__file__)]
-    for name in _PIPELINE_MODULES:
-        module_file = Path(importlib.import_module(name).__file__)
-        is_package = module_file.name == "__init__.py"
-        files += sorted(module_file.parent.glob("*.py")) if is_package else [module_file]
-    digest = hashlib.sha256()
-    for path in files:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()[:12]
-
-
-def default_dataset(
-    cache_dir: str | os.PathLike | None = None,
-    *,
-    scenes_per_class: int = DEFAULT_SCENES_PER_CLASS,
-    seed: int = DEFAULT_SEED,
-) -> Path:
-    """Path of the embedded default dataset, generating and preparing it on first use.
-
-    The synthetic set (``c3po.synth``, with clean skeletons) is generated into a temporary folder
-    inside the cache, prepared, and the folder renamed into place in one step, so an interrupted
-    or concurrent first use never leaves a partial cache. The key holds the package version, a
-    hash of the pipeline's source (:func:`pipeline_fingerprint`) and the generator parameters;
-    the raw files are not kept.
-    """
-    root = cache_root(cache_dir)
-    key = f"synth-v{__version__}-{pipeline_fingerprint()}-n{scenes_per_class}-s{seed}-clean"
-    final = root / key
-    data = final / "data.npz"
-    if data.is_file():
-        return data
-    try:
-        from c3po.synth import generate_dataset
-    except ModuleNotFoundError as exc:
-        raise C3POError("the synthetic generator c3po.synth is not part of this build") from exc
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
-    try:
-        generate_dataset(tmp / "raw", scenes_per_class=scenes_per_class, seed=seed, clean=True)
-        prepare(tmp / "raw", tmp / "data.npz", seed=seed)
-        shutil.rmtree(tmp / "raw")
-        if final.exists() and not data.is_file():  # a damaged cache entry: replace it
-            shutil.rmtree(final, ignore_errors=True)
-        try:
-            os.rename(tmp, final)
-        except OSError:
-            if not data.is_file():  # neither we nor a concurrent builder succeeded
-                raise
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    return data

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from c3po.skeleton import JOINT
+from c3po.data.skeleton import JOINT
 
 SPINE_BASE = JOINT["SpineBase"]
 SPINE_MID = JOINT["SpineMid"]

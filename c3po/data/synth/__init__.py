@@ -21,16 +21,16 @@ from typing import Any
 import numpy as np
 
 from c3po.atomic import write_bytes, write_text
-from c3po.errors import C3POError
-from c3po.skeleton import CLASSES, FPS, NTU_ACTION
-from c3po.synth import kinect
-from c3po.synth.body import (
+from c3po.data.skeleton import CLASSES, FPS, NTU_ACTION
+from c3po.data.synth import kinect
+from c3po.data.synth.body import (
     ONE_ARM_CLASSES,
     Draw,
     Performer,
     make_performer,
     pose_scene,
 )
+from c3po.errors import C3POError
 
 __all__ = [
     "BAD_KINDS", "BAD_RATE", "MANIFEST", "Scene", "canonical_motion", "generate_dataset",
@@ -64,7 +64,7 @@ class Scene:
     """
 
     name: str
-    skeleton: Any  # c3po.ntu.SkeletonFile
+    skeleton: Any  # c3po.data.ntu.SkeletonFile
     clean: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -114,7 +114,7 @@ def _setup(seed: int, setup: int) -> kinect.Setup:
 
 def generate_scene(cls: str, index: int, seed: int = 0) -> Scene:
     """Generate scene ``index`` of class ``cls`` (deterministic in ``seed``, ``cls``, ``index``)."""
-    from c3po.ntu import Body, SkeletonFile, parse_name
+    from c3po.data.ntu import Body, SkeletonFile, parse_name
 
     name = scene_name(cls, index)
     ids = parse_name(name)
@@ -196,7 +196,7 @@ def generate_dataset(
     ground truth of every scene (class, kind, performer, hand, view, ...). Returns a summary:
     files and frames per class, bad files per kind and per class, left-handed performances.
     """
-    from c3po.ntu import SUFFIX
+    from c3po.data.ntu import SUFFIX
 
     if not 1 <= scenes_per_class <= MAX_SCENES:
         raise C3POError(f"scenes_per_class must be in 1..{MAX_SCENES}, got {scenes_per_class}")
@@ -254,8 +254,8 @@ _BODY_LINE = "%d %d %d %d %d %d %.6f %.6f %d"
 def format_scene(sk: Any) -> str:
     """NTU text of a generated recording, with the fixed precision the generator rounds to.
 
-    Same layout as :func:`c3po.ntu.format_skeleton` (which prints every float at repr
-    precision, for arbitrary input) and read back exactly by :func:`c3po.ntu.read_skeleton`;
+    Same layout as :func:`c3po.data.ntu.format_skeleton` (which prints every float at repr
+    precision, for arbitrary input) and read back exactly by :func:`c3po.data.ntu.read_skeleton`;
     fixed formats make writing the default set about five times faster.
     """
     out = [str(len(sk.frames))]
@@ -282,7 +282,7 @@ def canonical_motion(cls: str, fps: float = 20.0) -> np.ndarray:
     once with the typical value of every motion parameter and no idle sway, sampled at ``fps``
     (origin SpineMid, x forward, y to the performer's left, z up, metres).
     """
-    from c3po.align import align
+    from c3po.data.align import align
 
     _check_class(cls)
     if not fps > 0:

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from c3po.atomic import write_text
+from c3po.data.skeleton import NUM_JOINTS
 from c3po.errors import InputFileError
-from c3po.skeleton import NUM_JOINTS
 
 BODY_FIELDS: tuple[str, ...] = (
     "bodyID", "clippedEdges", "handLeftConfidence", "handLeftState", "handRightConfidence",
