@@ -13,9 +13,8 @@ from typing import Any
 
 import torch
 
+from c3po.data.skeleton import CONTROL_DT
 from c3po.objectives.reward import SEGMENTS, phase2_reward, segment_angles
-
-CONTROL_DT = 0.05  # s, the 20 Hz control step of the paper
 
 
 def reward_stats(reward: torch.Tensor) -> dict[str, float]:

@@ -114,7 +114,10 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
     cfg = recipe.phase1
     seed = int(recipe.seed)
     skel_train, skel_test, skel_clean = load_skeletons(recipe.data, cfg.max_skeleton_frames, seed)
-    q, _ = robot.reference_dataset(
+    from c3po.reference import reference_dataset
+
+    q, _ = reference_dataset(
+        robot,
         frames_per_class=int(cfg.frames_per_class),
         noise=str(cfg.noise),
         scale=float(cfg.noise_scale),

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from c3po.atomic import atomic_path
+from c3po.data.skeleton import CONTROL_DT
 from c3po.errors import C3POError
 
 if TYPE_CHECKING:
@@ -125,7 +126,7 @@ def save_png(path: str | Path, image: np.ndarray) -> Path:
     return _atomic_write(Path(path), lambda tmp: imageio.imwrite(tmp, image, format="png"))
 
 
-def save_gif(path: str | Path, frames: list[np.ndarray], fps: float = 20.0) -> Path:
+def save_gif(path: str | Path, frames: list[np.ndarray], fps: float = 1.0 / CONTROL_DT) -> Path:
     """Write ``frames`` as a looping GIF at ``fps``, atomically."""
     from PIL import Image
 

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 import torch
 
-from c3po.data.skeleton import CLASSES, KEYPOINT_NAMES
+from c3po.data.skeleton import KEYPOINT_NAMES
 from c3po.errors import C3POError, InputFileError
 from c3po.robots.kinematics import TorchFK
 from c3po.robots.spec import (
@@ -292,54 +292,12 @@ class Robot:
         mjspec.compile()
         return Physics.from_xml_string(mjspec.to_xml())
 
-    # -------------------------------------------------------------------- simulation, data
+    # -------------------------------------------------------------------------- simulation
     def simulator(self, batch: int = 1, mode: str = "servo", seed: int | None = None) -> RobotSim:
         """A batched simulator of ``batch`` independent copies (see :class:`RobotSim`)."""
         from c3po.robots.sim import RobotSim
 
         return RobotSim(self, batch=batch, mode=mode, seed=seed)
-
-    def reference_keyframes(self) -> MotionsSpec:
-        """The robot's keyframes for the six classes: those of ``motions.yaml``, and for every
-        class it lacks (all of them without the file) keyframes generated automatically."""
-        from c3po.robots.motions import auto_keyframes
-        from c3po.robots.spec import MotionsSpec
-
-        if not hasattr(self, "_keyframes"):
-            given = self.motions.classes if self.motions is not None else {}
-            missing = [c for c in CLASSES if c not in given]
-            spec = self.motions
-            if missing:
-                auto = auto_keyframes(self, classes=missing)
-                if spec is None:
-                    spec = auto
-                else:
-                    merged = {c: given.get(c) or auto.classes[c] for c in CLASSES}
-                    spec = MotionsSpec(path=spec.path, rest=spec.rest, classes=merged)
-            self._keyframes = spec
-        return self._keyframes
-
-    def reference_recordings(self) -> dict[str, np.ndarray]:
-        """Per class, the keyframes played through the servo model at 20 Hz: ``[T, n]`` rad."""
-        from c3po.robots.motions import record_keyframes
-
-        return record_keyframes(self, self.reference_keyframes())
-
-    def reference_dataset(
-        self,
-        frames_per_class: int = 20000,
-        noise: str = "gaussian",
-        scale: float = 0.05,
-        seed: int = 0,
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Phase-1 data: recordings cycled to ``frames_per_class`` frames with noise (SPEC 4.4).
-
-        Returns ``(q [M, n] float32, class ids [M] int64)`` with ids indexing
-        ``c3po.data.skeleton.CLASSES``; hands get no noise; everything is clamped to the limits.
-        """
-        from c3po.robots.motions import augment
-
-        return augment(self, self.reference_recordings(), frames_per_class, noise, scale, seed)
 
 
 @functools.lru_cache(maxsize=16)

@@ -22,10 +22,11 @@ import numpy as np
 import torch
 from mujoco import rollout
 
+from c3po.data.skeleton import CONTROL_DT
+
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
 
-CONTROL_DT = 0.05
 MODES: tuple[str, ...] = ("servo", "kinematic")
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -129,7 +130,7 @@ def step_response(robot: Robot, step: float = 0.5, joint: int | None = None) -> 
 
     Starts from rest (after settling under gravity) at the robot's rest pose, with ``joint``
     (default: the first arm joint) moved at least 10 % inside its range, stepping towards the
-    wider side (the step is shortened to fit the range). Steps larger than ``velocity_limit * 0.05`` are capped by
+    wider side (the step is shortened to fit the range). Steps larger than ``velocity_limit * CONTROL_DT`` are capped by
     the rate limit, e.g. NAO at 3 rad/s closes at most 0.15 rad per step.
     """
     core = _ServoCore(robot)

@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from c3po.data.skeleton import CLASSES, KEYPOINT_NAMES
+from c3po.data.skeleton import CLASSES, CONTROL_DT, KEYPOINT_NAMES
 from c3po.errors import InputFileError
 
 GROUPS: tuple[str, ...] = ("head", "arm", "wrist", "hand")
@@ -253,10 +253,10 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
         raise InputFileError(
             display_path(path), f"servo.response: must be in (0, 1), got {servo.response}"
         )
-    if servo.timestep > 0.05 or round(0.05 / servo.timestep, 6) % 1:
+    if servo.timestep > CONTROL_DT or round(CONTROL_DT / servo.timestep, 6) % 1:
         raise InputFileError(
             display_path(path),
-            f"servo.timestep: must divide the 0.05 s control step, got {servo.timestep}",
+            f"servo.timestep: must divide the {CONTROL_DT:g} s control step, got {servo.timestep}",
         )
 
     noise_raw = _mapping(path, "reset_noise", data.get("reset_noise") or {"kind": "none"})

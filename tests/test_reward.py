@@ -44,3 +44,33 @@ def test_batched_shapes():
     kp = torch.randn(7, 3, 6, 3)
     assert phase2_reward(kp, kp).shape == (7, 3)
     assert torch.allclose(phase2_reward(kp, kp), torch.ones(7, 3), atol=1e-5)
+
+
+def test_skeleton_helpers_pick_and_place_the_arm_joints():
+    from c3po.data.skeleton import ARM_KEYPOINTS
+    from c3po.objectives import arm_keypoints, arm_skeleton, skeleton_reward
+
+    gen = torch.Generator().manual_seed(0)
+    skeletons = torch.randn(4, 25, 3, generator=gen)
+    kp = arm_keypoints(skeletons)
+    assert kp.shape == (4, 6, 3)
+    assert torch.equal(kp[:, 2], skeletons[:, ARM_KEYPOINTS[2]])  # LW is WristLeft
+    placed = arm_skeleton(kp)
+    assert placed.shape == (4, 25, 3) and placed.dtype == kp.dtype
+    assert torch.equal(arm_keypoints(placed), kp)
+    others = [j for j in range(25) if j not in ARM_KEYPOINTS]
+    assert placed[:, others].abs().sum() == 0
+    robot_kp = torch.randn(4, 6, 3, generator=gen)
+    torch.testing.assert_close(skeleton_reward(skeletons, robot_kp), phase2_reward(kp, robot_kp))
+    assert skeleton_reward(placed, kp).min() > 1.0 - 1e-6  # a skeleton matches its own arms
+
+
+def test_skeleton_helpers_reject_wrong_shapes():
+    import pytest
+
+    from c3po.objectives import arm_keypoints, arm_skeleton
+
+    with pytest.raises(ValueError, match=r"\[\.\.\., 25, 3\]"):
+        arm_keypoints(torch.zeros(4, 6, 3))
+    with pytest.raises(ValueError, match=r"\[\.\.\., 6, 3\]"):
+        arm_skeleton(torch.zeros(4, 25, 3))

@@ -11,6 +11,7 @@ import pytest
 from PIL import Image
 
 from c3po.cli import main
+from c3po.reference import reference_recordings
 from c3po.robots import list_robots, load_robot
 from c3po.robots.spec import parse_motions_yaml
 
@@ -122,7 +123,7 @@ def test_motion_gif(capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path
                              "hand_waving", "--out", str(out), "--width", "96", "--height", "72")  # fmt: skip
     assert status == 0
     frames = imageio.mimread(out)
-    recording = load_robot(toy_robot_dir).reference_recordings()["hand_waving"]
+    recording = reference_recordings(load_robot(toy_robot_dir))["hand_waving"]
     assert frames[0].shape[:2] == (72, 96) and len(frames) > len(recording) // 2
     with Image.open(out) as gif:  # identical frames are merged; the playback time is kept
         total_ms = 0

@@ -12,8 +12,9 @@ from conftest import write_toy_robot  # the folder a user would write
 
 from c3po.data.skeleton import CLASSES
 from c3po.objectives import phase2_reward
+from c3po.reference import reference_dataset, reference_keyframes, reference_recordings
+from c3po.reference.keyframes import canonical_arm_keypoints
 from c3po.robots import load_robot
-from c3po.robots.motions import _canonical_arm_keypoints
 from c3po.robots.render import render
 
 
@@ -38,25 +39,25 @@ def test_user_robot_without_motions(tmp_path: Path) -> None:
     assert a.std() > 5 and np.abs(a.astype(int) - b.astype(int)).mean() > 0.5
 
     # reference generation: keyframes fitted to the canonical human motions, recorded, augmented
-    keyframes = robot.reference_keyframes()
+    keyframes = reference_keyframes(robot)
     assert set(keyframes.classes) == set(CLASSES)
-    recordings = robot.reference_recordings()
+    recordings = reference_recordings(robot)
     assert set(recordings) == set(CLASSES)
-    q_data, ids = robot.reference_dataset(frames_per_class=200, seed=0)
+    q_data, ids = reference_dataset(robot, frames_per_class=200, seed=0)
     assert q_data.shape == (1200, robot.n) and ids.bincount().tolist() == [200] * 6
     # the fitted keyframes reproduce the human arm directions where the toy can reach them
     rewards = []
     for cls in CLASSES:
         frames = keyframes.classes[cls]
         fitted = torch.tensor([[f.q[n] for n in robot.joint_names] for f in frames])
-        human = _canonical_arm_keypoints(cls)
+        human = canonical_arm_keypoints(cls)
         picks = np.unique(np.linspace(0, len(human) - 1, len(frames)).round().astype(int))
         rewards.append(
             phase2_reward(torch.as_tensor(human[picks]).float(), robot.keypoints(fitted))
         )
     rewards = torch.cat(rewards)
     assert rewards.mean() > 0.85
-    human_all = torch.as_tensor(np.concatenate([_canonical_arm_keypoints(c) for c in CLASSES]))
+    human_all = torch.as_tensor(np.concatenate([canonical_arm_keypoints(c) for c in CLASSES]))
     rest_kp = robot.keypoints(robot.rest).expand(len(human_all), 6, 3)
     assert rewards.mean() > phase2_reward(human_all.float(), rest_kp).mean() + 0.05
 

@@ -32,9 +32,9 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.data.align import unit
-from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.metrics import angle_errors_deg
+from c3po.objectives.reward import arm_keypoints, arm_skeleton
 
 NAO_JOINTS: tuple[str, ...] = (
     "HeadYaw", "HeadPitch",
@@ -253,7 +253,7 @@ class AnalyticSolver(Method):
         self._last_yaw = {1: None, -1: None}
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
-        kp = skeletons[..., ARM_KEYPOINTS, :].double()
+        kp = arm_keypoints(skeletons).double()
         n = len(self.joint_names)
         neutral = torch.zeros(n, dtype=torch.float64).clamp(
             self.limits[:, 0].double(), self.limits[:, 1].double()
@@ -293,8 +293,7 @@ def closed_form_error_deg(robot: object, solver: AnalyticSolver, poses: int = 64
     q = robot.random_q(poses, generator=gen, dtype=torch.float64)
     with torch.no_grad():
         target = robot.keypoints(q)
-        skeleton = torch.zeros(poses, 25, 3, dtype=torch.float64)
-        skeleton[:, list(ARM_KEYPOINTS)] = target
+        skeleton = arm_skeleton(target)
         solver.reset()
         reached = robot.keypoints(solver(skeleton).double())
         solver.reset()

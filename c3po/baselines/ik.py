@@ -18,9 +18,9 @@ import numpy as np
 import torch
 
 from c3po.baselines.base import Method
-from c3po.data.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES
+from c3po.data.skeleton import KEYPOINT_NAMES
 from c3po.errors import C3POError
-from c3po.objectives.reward import SEGMENT_KEYPOINTS, arm_vectors
+from c3po.objectives.reward import SEGMENT_KEYPOINTS, arm_keypoints, arm_vectors
 
 
 def arm_scaled_targets(
@@ -161,7 +161,7 @@ class MinkIK(Method):
         return self.configuration.q[self.qpos_index].copy()
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
-        kp = skeletons[:, ARM_KEYPOINTS, :].double().numpy()
+        kp = arm_keypoints(skeletons).double().numpy()
         out = np.stack([self.solve_frame(frame) for frame in kp]) if len(kp) else np.zeros((0,))
         q = torch.as_tensor(out, dtype=torch.float32).reshape(len(kp), len(self.qpos_index))
         return self.robot.clamp(q)

@@ -1,7 +1,7 @@
 """The oracle: per frame, the joint vector within limits that maximises the phase-2 reward.
 
 It is the ceiling any method can reach on a frame against the same skeleton (SPEC 8). The
-search is :func:`c3po.robots.fitting.fit_directions` (batched multi-start Adam inside the
+search is :func:`c3po.reference.fitting.fit_directions` (batched multi-start Adam inside the
 limits) over all frames at once. The oracle sees whichever skeleton it is scored against
 (the evaluation hands it the raw, clean or filtered frames), so it is not a causal method;
 its speed is reported for completeness only.
@@ -20,8 +20,7 @@ from typing import Any
 import torch
 
 from c3po.baselines.base import Method
-from c3po.data.skeleton import ARM_KEYPOINTS
-from c3po.objectives.reward import phase2_reward, segment_angles
+from c3po.objectives.reward import arm_keypoints, arm_skeleton, phase2_reward, segment_angles
 from c3po.threads import torch_threads
 
 
@@ -157,7 +156,7 @@ class Oracle(Method):
     def _search(
         self, target: torch.Tensor, init: torch.Tensor | None, seed: int
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        from c3po.robots.fitting import fit_directions
+        from c3po.reference.fitting import fit_directions
 
         b, n, count = target.shape[0], self.robot.n, self.starts
         first = self.robot.rest.expand(b, n) if init is None else self.robot.clamp(init.float())
@@ -180,10 +179,8 @@ class Oracle(Method):
         if init is not None:
             candidates.append(self.robot.clamp(init.float())[None])
         if self._closed_form is not None:
-            skel = torch.zeros(b, 25, 3)
-            skel[:, ARM_KEYPOINTS] = target
             self._closed_form.reset()
-            candidates.append(self._closed_form(skel)[None])
+            candidates.append(self._closed_form(arm_skeleton(target))[None])
         q = self._combine(target, torch.cat(candidates))
         for k in range(self.neighbour_rounds):
             # Frames come in temporal order: a neighbour's optimum is often in the right basin.
@@ -246,7 +243,7 @@ class Oracle(Method):
         return q, reward, torch.cat(spreads)
 
     def solve(self, skeletons: torch.Tensor, init: torch.Tensor | None = None) -> torch.Tensor:
-        target = skeletons[:, ARM_KEYPOINTS, :].float()
+        target = arm_keypoints(skeletons).float()
         if init is None and self._continuation is not None:
             self._continuation.reset()
             init = self._continuation(skeletons)

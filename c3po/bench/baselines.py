@@ -28,16 +28,14 @@ def reachable_sequence(
     The path joins random in-limit joint vectors linearly, one per second at 20 Hz, so every
     target is reachable and arm scaling is exact: the IK's error is then its own.
     """
-    from c3po.data.skeleton import ARM_KEYPOINTS
+    from c3po.objectives.reward import arm_skeleton
 
     gen = torch.Generator().manual_seed(seed)
     w = robot.random_q(waypoints, generator=gen)
     steps = torch.linspace(0, 1, per_segment)[:, None]
     q = torch.cat([w[i] + (w[i + 1] - w[i]) * steps for i in range(waypoints - 1)])
-    skeletons = torch.zeros(len(q), 25, 3)
     with torch.no_grad():
-        skeletons[:, ARM_KEYPOINTS] = robot.keypoints(q)
-    return skeletons
+        return arm_skeleton(robot.keypoints(q))
 
 
 def run(quick: bool = False) -> dict[str, float]:

@@ -182,8 +182,9 @@ def run_render(args: argparse.Namespace) -> int:
 
 def run_motion(args: argparse.Namespace) -> int:
     """``c3po robots motion``: a class's recorded reference motion to a GIF at 20 Hz."""
-    from c3po.data.skeleton import CLASSES
+    from c3po.data.skeleton import CLASSES, CONTROL_DT
     from c3po.errors import C3POError
+    from c3po.reference import reference_recordings
     from c3po.robots import load_robot
     from c3po.robots.render import render_motion, save_gif
 
@@ -191,18 +192,19 @@ def run_motion(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     if args.cls not in CLASSES:
         raise C3POError(f"--class: unknown class {args.cls!r} (expected {', '.join(CLASSES)})")
-    trajectory = robot.reference_recordings()[args.cls]
+    trajectory = reference_recordings(robot)[args.cls]
     frames = render_motion(robot, trajectory, width=args.width, height=args.height)
-    path = save_gif(args.out, frames, fps=20.0)
-    print(f"wrote {path} ({len(frames)} frames, {len(frames) / 20.0:.2f} s at 20 Hz)")
+    path = save_gif(args.out, frames, fps=1.0 / CONTROL_DT)
+    seconds = len(frames) * CONTROL_DT
+    print(f"wrote {path} ({len(frames)} frames, {seconds:.2f} s at {1.0 / CONTROL_DT:g} Hz)")
     return 0
 
 
 def run_keyframes(args: argparse.Namespace) -> int:
     """``c3po robots keyframes``: fitted keyframes written as an editable motions.yaml."""
     from c3po.cli import emit_json
+    from c3po.reference.keyframes import auto_keyframes, write_motions
     from c3po.robots import load_robot
-    from c3po.robots.motions import auto_keyframes, write_motions
 
     robot = load_robot(args.robot)
     motions = auto_keyframes(robot)

@@ -1,4 +1,4 @@
-"""The Kinect v2 / NTU RGB+D 25-joint skeleton and the six motion classes of the paper.
+"""The Kinect v2 / NTU RGB+D 25-joint skeleton, the six motion classes and the control step.
 
 Indices here are 0-based (the NTU documentation and SPEC 3.1 count from 1).
 Left and right are the performer's anatomical sides.
@@ -70,3 +70,8 @@ CLASS_TITLES: dict[str, str] = {
 }  # fmt: skip
 
 FPS = 30.0  # NTU RGB+D capture rate
+
+# The control step of the paper's simulators (V-REP and Choregraphe at 20 Hz, Sec. V): one robot
+# command per step, and the rate of reference recordings and of every retargeted stream. This is
+# its one definition; robots, evaluation, metrics and the generators import it from here.
+CONTROL_DT = 0.05  # s

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from c3po.atomic import write_bytes, write_text
-from c3po.data.skeleton import CLASSES, FPS, NTU_ACTION
+from c3po.data.skeleton import CLASSES, CONTROL_DT, FPS, NTU_ACTION
 from c3po.data.synth import kinect
 from c3po.data.synth.body import (
     ONE_ARM_CLASSES,
@@ -275,7 +275,7 @@ def _atomic_save_npy(path: Path, array: np.ndarray) -> None:
     write_bytes(path, buf.getvalue())
 
 
-def canonical_motion(cls: str, fps: float = 20.0) -> np.ndarray:
+def canonical_motion(cls: str, fps: float = 1.0 / CONTROL_DT) -> np.ndarray:
     """Noise-free typical instance of ``cls``: joints ``[T, 25, 3]`` in the SPEC 3.3 torso frame.
 
     An average-height (1.70 m) right-handed performer with default proportions does the class

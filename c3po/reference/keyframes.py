@@ -1,10 +1,11 @@
-"""Reference motions (SPEC 4.4): keyframes, recording through the servo, augmentation, and
-automatic keyframes for a robot that has none.
+"""Reference motions: keyframe playback through the servo, augmentation into Phase-1 data, and
+automatic keyframes fitted to the canonical human motions (docs/robots.md, "Reference motions").
 
 A keyframe sets the commanded target (joints it omits take the rest value), reached by linear
 interpolation over ``move`` seconds from the previous target, then held for ``hold`` seconds;
 each sequence starts from the rest pose. Playing the targets through the servo model at 20 Hz
-gives the recording, which lags the targets like the authors' V-REP recordings did.
+gives the recording, which lags the targets like the authors' V-REP recordings did. The noise
+added to the cycled recordings is that of the paper's robot-motion data (Sec. IV-B).
 """
 
 from __future__ import annotations
@@ -19,9 +20,11 @@ import torch
 import yaml
 
 from c3po.atomic import write_text
-from c3po.data.skeleton import ARM_KEYPOINTS, CLASSES
+from c3po.data.skeleton import CLASSES, CONTROL_DT
+from c3po.data.synth import canonical_motion
 from c3po.errors import C3POError
-from c3po.robots.sim import CONTROL_DT
+from c3po.objectives.reward import arm_keypoints
+from c3po.reference.fitting import fit_directions
 from c3po.robots.spec import Keyframe, MotionsSpec
 
 if TYPE_CHECKING:
@@ -112,16 +115,10 @@ def augment(
     return torch.cat(qs), torch.cat(ids)
 
 
-def _canonical_arm_keypoints(cls: str) -> np.ndarray:
-    try:
-        from c3po.data.synth import canonical_motion
-    except ImportError as exc:
-        raise C3POError(
-            "automatic reference keyframes need c3po.data.synth.canonical_motion, which is not "
-            f"available ({exc}); give the robot a motions.yaml"
-        ) from None
+def canonical_arm_keypoints(cls: str) -> np.ndarray:
+    """The arm keypoints ``[T, 6, 3]`` of class ``cls``'s canonical human motion at 20 Hz."""
     seq = np.asarray(canonical_motion(cls, fps=1.0 / CONTROL_DT), dtype=np.float64)
-    return seq[:, list(ARM_KEYPOINTS)]
+    return arm_keypoints(seq)
 
 
 def auto_keyframes(
@@ -139,17 +136,16 @@ def auto_keyframes(
 
     ``human`` maps class names to arm-keypoint sequences ``[T, 6, 3]`` (or full 25-joint
     skeletons ``[T, 25, 3]``) in the aligned torso frame at ``fps``; by default the canonical
-    sequences of ``c3po.data.synth.canonical_motion`` for ``classes``. Each sequence is subsampled to ``via_points``
-    frames, all fitted at once with :func:`~c3po.robots.fitting.fit_directions`; along each
+    sequences of :func:`c3po.data.synth.canonical_motion` for ``classes``. Each sequence is
+    subsampled to ``via_points`` frames, all fitted at once with
+    :func:`~c3po.reference.fitting.fit_directions`; along each
     sequence the keyframe is the start solution nearest to the previous keyframe among those
     within ``continuity_tol`` of the best reward (the first keyframe is measured from the rest
     pose), so that the keyframes move continuously, then polished by a single-start fit from
     there. The timing follows the human sequence.
     """
-    from c3po.robots.fitting import fit_directions
-
     if human is None:
-        human = {cls: _canonical_arm_keypoints(cls) for cls in classes}
+        human = {cls: canonical_arm_keypoints(cls) for cls in classes}
     seqs: dict[str, np.ndarray] = {}
     for cls, seq in human.items():
         if cls not in CLASSES:
@@ -157,7 +153,7 @@ def auto_keyframes(
         seq = np.asarray(seq, dtype=np.float64)
         if seq.ndim != 3 or seq.shape[1] not in (6, 25) or seq.shape[2] != 3:
             raise C3POError(f"{cls}: expected a [T, 6, 3] or [T, 25, 3] sequence, got {seq.shape}")
-        seqs[cls] = seq[:, list(ARM_KEYPOINTS)] if seq.shape[1] == 25 else seq
+        seqs[cls] = arm_keypoints(seq) if seq.shape[1] == 25 else seq
     names = [c for c in CLASSES if c in seqs]
     picks = {
         c: np.unique(np.linspace(0, len(seqs[c]) - 1, max(2, via_points)).round().astype(int))
@@ -225,7 +221,9 @@ def motions_to_yaml(robot: Robot, motions: MotionsSpec, units: str = "deg") -> s
 
 
 def write_motions(path: str | Path, robot: Robot, motions: MotionsSpec, units: str = "deg") -> Path:
-    """Write ``motions.yaml`` atomically (temp file + rename); returns the path."""
+    """Write ``motions.yaml`` atomically (temp file + rename); returns the path.
+
+    The file reads back with :func:`c3po.robots.spec.parse_motions_yaml` (docs/robots.md)."""
     path = Path(path)
     text = motions_to_yaml(robot, motions, units)
     return write_text(path, text)

@@ -11,15 +11,16 @@ import torch
 
 from c3po.data.skeleton import CLASSES
 from c3po.objectives import phase2_reward
-from c3po.robots import load_robot
-from c3po.robots.fitting import fit_directions
-from c3po.robots.motions import (
+from c3po.reference import reference_dataset, reference_keyframes, reference_recordings
+from c3po.reference.fitting import fit_directions
+from c3po.reference.keyframes import (
     augment,
     auto_keyframes,
     keyframe_targets,
     record_keyframes,
     write_motions,
 )
+from c3po.robots import load_robot
 from c3po.robots.spec import parse_motions_yaml
 
 
@@ -40,10 +41,10 @@ def test_keyframe_targets_interpolate_and_hold(toy_robot_dir: Path) -> None:
 
 def test_recording_lags_the_targets_then_settles(toy_robot_dir: Path) -> None:
     robot = load_robot(toy_robot_dir)
-    recordings = robot.reference_recordings()
+    recordings = reference_recordings(robot)
     # the two classes of motions.yaml are played as written; the four it lacks are generated
     assert set(recordings) == set(CLASSES)
-    keyframes = robot.reference_keyframes()
+    keyframes = reference_keyframes(robot)
     for cls in ("hand_waving", "cheer_up"):
         assert keyframes.classes[cls] == robot.motions.classes[cls]
     rec = recordings["cheer_up"]
@@ -60,8 +61,8 @@ def test_recording_lags_the_targets_then_settles(toy_robot_dir: Path) -> None:
 
 def test_augment_gaussian_and_uniform(toy_robot_dir: Path) -> None:
     robot = load_robot(toy_robot_dir)
-    recordings = robot.reference_recordings()
-    q, ids = robot.reference_dataset(frames_per_class=3000, noise="gaussian", seed=1)
+    recordings = reference_recordings(robot)
+    q, ids = reference_dataset(robot, frames_per_class=3000, noise="gaussian", seed=1)
     assert q.shape == (6 * 3000, robot.n) and q.dtype == torch.float32
     assert ids.dtype == torch.int64 and ids.tolist()[:1] == [CLASSES.index("cheer_up")]
     assert ids.bincount().tolist() == [3000] * 6
@@ -76,7 +77,7 @@ def test_augment_gaussian_and_uniform(toy_robot_dir: Path) -> None:
     qu, _ = augment(robot, recordings, 3000, noise="uniform", scale=0.05, seed=1)
     noise_u = qu[:3000] - cycled
     assert noise_u.abs().max() <= 0.05 + 1e-6 and noise_u[:, 0].abs().max() > 0.045
-    again, _ = robot.reference_dataset(frames_per_class=3000, noise="gaussian", seed=1)
+    again, _ = reference_dataset(robot, frames_per_class=3000, noise="gaussian", seed=1)
     torch.testing.assert_close(again, q)
 
 
@@ -132,3 +133,28 @@ def test_auto_keyframes_follow_a_human_template(toy_robot_dir: Path, tmp_path: P
     assert again.classes["pointing"][2].q["RShoulderPitch"] == pytest.approx(
         frames[2].q["RShoulderPitch"], abs=1e-3
     )
+
+
+def test_keyframes_are_cached_per_robot(toy_robot_dir: Path) -> None:
+    robot = load_robot(toy_robot_dir)
+    first = reference_keyframes(robot)
+    assert reference_keyframes(robot) is first  # the fit of the missing classes runs once
+    assert set(first.classes) == set(CLASSES)
+    # the toy's own motions.yaml classes are kept as written, the others are generated
+    assert first.classes["hand_waving"] == robot.motions.classes["hand_waving"]
+    assert first.path == robot.motions.path
+
+
+def test_robots_stay_a_leaf() -> None:
+    """Loading and simulating a robot imports neither the reward, the phases nor this package."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, torch; from c3po.robots import load_robot; r = load_robot('nao'); "
+        "r.simulator(batch=2, seed=0).step(r.rest.expand(2, r.n)); r.keypoints(r.rest); "
+        "print(sorted(m for m in sys.modules if m.startswith(('c3po.reference', "
+        "'c3po.objectives', 'c3po.phase', 'c3po.baselines', 'c3po.evaluate'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
