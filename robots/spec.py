@@ -13,10 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from c3po.data.skeleton import CLASSES, CONTROL_DT, KEYPOINT_NAMES
 from c3po.errors import InputFileError
+from c3po.yamlio import read_yaml
 
 GROUPS: tuple[str, ...] = ("head", "arm", "wrist", "hand")
 NOISE_KINDS: tuple[str, ...] = ("shared_uniform", "per_joint_uniform", "none")
@@ -109,21 +108,6 @@ def display_path(path: Path) -> Path:
         return Path(path)
 
 
-def read_yaml(path: Path) -> Any:
-    """Parse a YAML file; syntax errors become one-line errors naming the file and line."""
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise InputFileError(display_path(path), f"cannot read: {exc.strerror or exc}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise InputFileError(display_path(path), f"invalid YAML: {problem}", line=line) from None
-
-
 def _number(path: Path, where: str, value: Any, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise InputFileError(display_path(path), f"{where}: expected a number, got {value!r}")
@@ -195,7 +179,7 @@ def _joint(path: Path, i: int, raw: Any) -> JointSpec:
 def parse_robot_yaml(path: str | Path) -> RobotSpec:
     """Read and validate ``robot.yaml`` (YAML-level checks only; see module docstring)."""
     path = Path(path)
-    data = _mapping(path, "top level", read_yaml(path))
+    data = _mapping(path, "top level", read_yaml(path, display_path(path)))
     allowed = {"name", "title", "model", "torso", "joints", "keypoints", "servo", "reset_noise"}
     _no_unknown(path, "", data, allowed | {"motions", "provenance"})
     for key in ("name", "model", "torso", "joints", "keypoints"):
@@ -293,7 +277,7 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
 def parse_motions_yaml(path: str | Path, joint_names: list[str]) -> MotionsSpec:
     """Read and validate ``motions.yaml`` against the robot's command joints; angles in rad."""
     path = Path(path)
-    data = _mapping(path, "top level", read_yaml(path))
+    data = _mapping(path, "top level", read_yaml(path, display_path(path)))
     _no_unknown(path, "", data, {"units", "rest", "classes"})
     units = data.get("units", "rad")
     if units not in UNITS:

@@ -1,4 +1,9 @@
-"""Robot benchmarks (SPEC 10): torch keypoint kinematics and the batched servo simulation (NAO)."""
+"""Robot benchmarks: torch keypoint kinematics and the batched servo simulation (NAO).
+
+The kinematics figures run on one torch thread (:func:`c3po.threads.torch_threads`, as Phase 1
+does), the setting that measures the same on an idle and on a loaded machine; their names end
+in ``_1thread``.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +16,8 @@ ROBOT = "nao"
 
 
 def run(quick: bool = False) -> dict[str, float]:
-    """``keypoints`` poses/s at batch 4096 (forward, and forward + backward), servo and kinematic
-    robot-steps/s at batch 1 and 64, and the measured step response."""
+    """``keypoints`` poses/s at batch 4096 on one thread (forward, and forward + backward),
+    servo and kinematic robot-steps/s at batch 1 and 64, and the measured step response."""
     from c3po.robots import load_robot, step_response
 
     robot = load_robot(ROBOT)
@@ -32,10 +37,9 @@ def run(quick: bool = False) -> dict[str, float]:
         robot.keypoints(qg).sum().backward()
         return len(qg)
 
-    figures["keypoints_poses_per_s_b4096"] = median_rate(forward, repeats=repeats, warmup=2)
-    figures["keypoints_grad_poses_per_s_b4096"] = median_rate(forward_backward, repeats, warmup=2)
-    # On a shared 2-core machine torch's intra-op threads can spin against other processes;
-    # the same figures with one thread show the cost of the kinematics itself.
+    # One torch thread, as Phase 1 trains: with the default thread count the intra-op threads
+    # spin against other processes on a loaded machine (145k poses/s measured, against 700k on
+    # one thread), so the figure would measure the machine's load, not the kinematics.
     with torch_threads(1):
         figures["keypoints_poses_per_s_b4096_1thread"] = median_rate(forward, repeats, warmup=2)
         figures["keypoints_grad_poses_per_s_b4096_1thread"] = median_rate(
