@@ -192,6 +192,11 @@ class Robot:
         """
         return self._fk(q)
 
+    @property
+    def units(self) -> list[str]:
+        """Per command joint, what its value measures: ``"rad"`` or ``"fraction"`` (hands)."""
+        return [joint.unit for joint in self.spec.joints]
+
     def joints_in(self, *groups: str) -> list[int]:
         """Command-vector indices of the joints in any of ``groups``, in order."""
         return sorted(i for g in groups for i in self.groups.get(g, []))

@@ -18,6 +18,9 @@ from c3po.errors import InputFileError
 from c3po.yamlio import read_yaml
 
 GROUPS: tuple[str, ...] = ("head", "arm", "wrist", "hand")
+# What a joint's value measures, by group: hand joints are openings (0 closed, 1 open), modelled
+# as a hinge whose range is the fraction; every other joint is an angle in radians.
+UNIT_OF_GROUP: dict[str, str] = {"head": "rad", "arm": "rad", "wrist": "rad", "hand": "fraction"}
 NOISE_KINDS: tuple[str, ...] = ("shared_uniform", "per_joint_uniform", "none")
 UNITS: tuple[str, ...] = ("deg", "rad")
 
@@ -28,8 +31,13 @@ class JointSpec:
 
     name: str
     group: str
-    velocity: float | None = None  # rad/s; None -> servo.velocity_limit
-    limits: tuple[float, float] | None = None  # rad; narrows the MJCF range
+    velocity: float | None = None  # unit/s; None -> servo.velocity_limit
+    limits: tuple[float, float] | None = None  # in the joint's unit; narrows the MJCF range
+
+    @property
+    def unit(self) -> str:
+        """``"rad"`` (an angle) or ``"fraction"`` (a hand opening, 0-1), from the group."""
+        return UNIT_OF_GROUP[self.group]
 
 
 @dataclass(frozen=True)

@@ -179,3 +179,61 @@ def test_synth_warns_about_other_files_in_the_folder(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "wrote 6 .skeleton files" in captured.out
     assert "1 other .skeleton file(s)" in captured.err
+
+
+def _one_scene(folder, stem: str = "S001C001P001R001A022", jitter: float = 0.003):
+    from skeleton_fixtures import bodies, motion, write_scene
+
+    folder.mkdir(exist_ok=True)
+    return write_scene(folder, stem, bodies(motion(40, jitter=jitter)))
+
+
+@pytest.mark.parametrize("case", ["one_kept", "none_kept"])
+def test_prepare_refuses_a_dataset_phase1_cannot_use(tmp_path, capsys, case):
+    raw = tmp_path / "raw"
+    # one clean scene: a training split and no test split; one noisy scene: nothing kept
+    _one_scene(raw, jitter=0.003 if case == "one_kept" else 0.08)
+    out = tmp_path / "out" / "d.npz"
+    capsys.readouterr()
+    assert main(["data", "prepare", "--raw", str(raw), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"c3po: error: {out}: not written:")
+    assert ("test split is empty" if case == "one_kept" else "no scene was kept") in err[0]
+    assert "d.rejected.txt" in err[0]
+    assert sorted(p.name for p in out.parent.iterdir()) == ["d.rejected.txt"]
+    reasons = (out.parent / "d.rejected.txt").read_text()
+    assert ("noise" in reasons) == (case == "none_kept")
+
+
+def test_prepare_out_must_be_an_npz_name(tmp_path, capsys):
+    raw = tmp_path / "raw"
+    _one_scene(raw)
+    capsys.readouterr()
+    for name in ("x.txt", "x"):
+        assert main(["data", "prepare", "--raw", str(raw), "--out", str(tmp_path / name)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--out:" in err[0] and "expected a .npz file name" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["raw"]
+
+
+@pytest.mark.parametrize("aligned", [False, True])
+def test_show_keeps_the_tick_labels_sparse(synth, tmp_path, monkeypatch, aligned):
+    """The depth axis is seen nearly end-on; at matplotlib's default density its tick labels
+    overlap (checked by eye on the PNG), so the figure keeps few ticks on every axis."""
+    import matplotlib.pyplot as plt
+
+    figures = []
+    monkeypatch.setattr(plt, "close", figures.append)  # keep the drawn figure to inspect it
+    scene = sorted(synth.glob("*.skeleton"))[0]
+    args = ["data", "show", str(scene), "--out", str(tmp_path / "s.png")]
+    assert main(args + (["--aligned"] if aligned else [])) == 0
+    (fig,) = figures
+    ax = fig.axes[0]
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        lo, hi = sorted(axis.get_view_interval())
+        ticks = [t for t in axis.get_ticklocs() if lo <= t <= hi]
+        assert 2 <= len(ticks) <= 5, axis.axis_name
+        if axis is ax.yaxis:  # depth (or torso -x): the foreshortened axis gets wide spacing
+            assert min(np.diff(ticks)) >= 0.3 * (hi - lo)
+    monkeypatch.undo()
+    plt.close(fig)

@@ -186,14 +186,19 @@ def test_save_npz_is_deterministic_and_loadable(tmp_path):
         assert json.loads(str(npz["m"])) == {"k": 1}
 
 
-def test_default_dataset_is_built_once_and_atomically(tmp_path, monkeypatch):
+def test_default_dataset_is_built_once_and_atomically(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("C3PO_CACHE", str(tmp_path / "cache"))
     path = default_dataset(scenes_per_class=2)
     assert path.is_file() and path.parent.parent == tmp_path / "cache"
+    # generating says so in one line on stderr (it takes a while); a cached use is silent
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "generating the default synthetic dataset" in err[0]
+    assert str(path.parent) in err[0]
     data = load_prepared(path)
     assert data.has_clean and len(data.train) > 0
     stamp = path.stat().st_mtime_ns
     assert default_dataset(scenes_per_class=2) == path and path.stat().st_mtime_ns == stamp
+    assert capsys.readouterr().err == ""
     leftovers = [p.name for p in (tmp_path / "cache").iterdir() if p.name.startswith(".")]
     assert leftovers == [] and not (path.parent / "raw").exists()
     assert (
@@ -208,8 +213,26 @@ def test_default_dataset_cache_follows_the_pipeline_source(tmp_path, monkeypatch
     monkeypatch.setenv("C3PO_CACHE", str(tmp_path / "cache"))
     fingerprint = dataset.pipeline_fingerprint()
     assert len(fingerprint) == 12 and fingerprint == dataset.pipeline_fingerprint()
-    first = default_dataset(scenes_per_class=1)
+    first = default_dataset(scenes_per_class=2)
     assert fingerprint in first.parent.name
     monkeypatch.setattr(dataset, "pipeline_fingerprint", lambda: "0" * 12)
-    second = default_dataset(scenes_per_class=1)
+    second = default_dataset(scenes_per_class=2)
     assert second != first and second.is_file() and first.is_file()
+
+
+def test_prepare_writes_no_dataset_with_an_empty_split(raw, tmp_path):
+    from c3po.errors import C3POError
+
+    one = tmp_path / "one"
+    one.mkdir()
+    (one / "S001C001P001R001A022.skeleton").write_bytes(
+        (raw / "S001C001P001R001A022.skeleton").read_bytes()
+    )
+    out = tmp_path / "d.npz"
+    with pytest.raises(C3POError, match=r"d.npz: not written: the test split is empty \(1 scene"):
+        prepare(one, out)
+    assert not out.exists() and (tmp_path / "d.rejected.txt").is_file()
+    assert not (tmp_path / "d.train.txt").exists() and not (tmp_path / "d.test.txt").exists()
+    with pytest.raises(C3POError, match=r"--out: .*x.txt: expected a .npz file name"):
+        prepare(raw, tmp_path / "x.txt")
+    assert not (tmp_path / "x.txt").exists()

@@ -137,9 +137,10 @@ def test_motion_gif(capsys: pytest.CaptureFixture, toy_robot_dir: Path, tmp_path
     status, _, _ = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "salute",
                         "--out", str(out))  # fmt: skip
     assert status == 0 and out.stat().st_size > 0
-    status, _, err = _run(capsys, "robots", "motion", str(toy_robot_dir), "--class", "dance",
-                          "--out", str(out))  # fmt: skip
-    assert status == 2 and "unknown class 'dance'" in err
+    with pytest.raises(SystemExit) as exc:  # a usage error, as for every argparse choice
+        main(["robots", "motion", str(toy_robot_dir), "--class", "dance", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 2 and len(err) == 1 and "invalid choice: 'dance'" in err[0]
 
 
 def test_unknown_robot_exits_2(capsys: pytest.CaptureFixture) -> None:
@@ -174,3 +175,40 @@ def test_keyframes_command_writes_motions(
                                          "salute", "palms_together"}  # fmt: skip
     motions = parse_motions_yaml(out, load_robot(toy_robot_dir).joint_names)
     assert len(motions.classes["salute"]) == summary["keyframes"]["salute"]
+
+
+def test_show_prints_hand_openings_as_fractions(capsys: pytest.CaptureFixture) -> None:
+    status, out, _ = _run(capsys, "robots", "show", "nao", "--json")
+    assert status == 0
+    lines = out.strip().splitlines()
+    rows = {line.split()[1]: line.split() for line in lines[2:16]}
+    assert set(rows) == set(load_robot("nao").joint_names)
+    for hand in ("LHand", "RHand"):  # opening fractions 0-1, not 0.0-57.3 "degrees"
+        assert rows[hand][2:6] == ["hand", "0.00", "1.00", "fraction"]
+    assert rows["LShoulderRoll"][2:6] == ["arm", "-18.0", "76.0", "deg"]
+    data = json.loads(lines[-1])
+    units = dict(zip(data["joint_names"], data["units"], strict=True))
+    assert units["LHand"] == units["RHand"] == "fraction"
+    assert {u for j, u in units.items() if not j.endswith("Hand")} == {"rad"}
+    hand = data["joint_names"].index("LHand")
+    assert data["limits"][hand] == [0.0, 1.0]
+
+
+def test_pose_in_degrees_keeps_hand_openings(toy_robot_dir: Path) -> None:
+    from c3po.commands.robots import parse_pose
+
+    robot = load_robot(toy_robot_dir)
+    q = parse_pose(robot, ["RElbowRoll=45", "RHand=0.5"], degrees=True)
+    assert float(q[robot.joint_names.index("RElbowRoll")]) == pytest.approx(np.pi / 4)
+    assert float(q[robot.joint_names.index("RHand")]) == pytest.approx(0.5)
+    assert robot.units[robot.joint_names.index("RHand")] == "fraction"
+
+
+def test_motion_help_lists_the_classes(capsys: pytest.CaptureFixture) -> None:
+    from c3po.data.skeleton import CLASSES
+
+    with pytest.raises(SystemExit) as exc:
+        main(["robots", "motion", "--help"])
+    assert exc.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert all(cls in text for cls in CLASSES)

@@ -113,13 +113,6 @@ def run_prepare(args: argparse.Namespace) -> int:
     print(
         f"wrote {args.out} ({report.files} files, {report.frames_read:,} frames, {rate:,.0f} frames/s)"
     )
-    kept = sum(stats.kept for stats in report.classes.values())
-    if kept == 0:
-        print(
-            f"warning: no scene was kept; {args.out} holds no frames (reasons in "
-            f"{sidecar_path(args.out, 'rejected.txt')})",
-            file=sys.stderr,
-        )
     if report.rejected["malformed"]:
         print(
             f"skipped {report.rejected['malformed']} malformed file(s); see "

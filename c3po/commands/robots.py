@@ -17,6 +17,8 @@ if TYPE_CHECKING:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``c3po robots`` and its actions to the subcommand parsers."""
+    from c3po.data.skeleton import CLASSES  # constants only: keeps ``c3po --help`` fast
+
     p = subparsers.add_parser("robots", help="list, show, render and animate robots")
     sub = p.add_subparsers(dest="robots_command", metavar="ACTION")
 
@@ -35,16 +37,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     render.add_argument(
         "--q", action="append", default=None, metavar="V1,V2,...|JOINT=V",
         help="the pose: either all n values comma-separated in command order, or JOINT=VALUE "
-        "(repeatable; other joints at the rest pose); radians unless --deg",
+        "(repeatable; other joints at the rest pose); radians unless --deg; hand openings 0-1",
     )  # fmt: skip
-    render.add_argument("--deg", action="store_true", help="--q values are in degrees")
+    render.add_argument("--deg", action="store_true", help="--q angles are in degrees")
     render.add_argument("--width", type=int, default=640)
     render.add_argument("--height", type=int, default=480)
     render.set_defaults(func=run_render)
 
     motion = sub.add_parser("motion", help="render a class's reference motion to a GIF")
     motion.add_argument("robot", metavar="NAME|PATH")
-    motion.add_argument("--class", dest="cls", required=True, help="motion class, e.g. hand_waving")
+    motion.add_argument(
+        "--class", dest="cls", required=True, choices=CLASSES, metavar="CLASS",
+        help=f"motion class: {', '.join(CLASSES)}",
+    )  # fmt: skip
     motion.add_argument("--out", required=True, help="output .gif")
     motion.add_argument("--width", type=int, default=320)
     motion.add_argument("--height", type=int, default=240)
@@ -82,7 +87,10 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    """``c3po robots show``: joints, limits, zero-pose keypoints (JSON adds the step response)."""
+    """``c3po robots show``: joints, limits, zero-pose keypoints (JSON adds the step response).
+
+    Angles print in degrees, hand openings as fractions (0-1); the JSON ``limits`` are in each
+    joint's own unit (``units``: ``"rad"`` or ``"fraction"``)."""
     import torch
 
     from c3po.cli import emit_json
@@ -92,12 +100,17 @@ def run_show(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     kp = robot.keypoints(torch.zeros(robot.n, dtype=torch.float64))
     print(f"{robot.name}: {robot.title}  ({robot.root})")
-    print(f"{'#':>2}  {'joint':<18} {'group':<6} {'lo (deg)':>9} {'hi (deg)':>9} {'v (rad/s)':>9}")
+    print(f"{'#':>2}  {'joint':<18} {'group':<6} {'lo':>8} {'hi':>8}  {'unit':<9} {'velocity':>14}")
     group_of = {i: g for g, idx in robot.groups.items() for i in idx}
-    for i, name in enumerate(robot.joint_names):
-        lo, hi = (math.degrees(float(x)) for x in robot.limits[i])
+    for i, (name, unit) in enumerate(zip(robot.joint_names, robot.units, strict=True)):
+        lo, hi = (float(x) for x in robot.limits[i])
         vel = float(robot.velocity_limits[i])
-        print(f"{i:>2}  {name:<18} {group_of[i]:<6} {lo:>9.1f} {hi:>9.1f} {vel:>9.2f}")
+        if unit == "rad":  # angles read in degrees; the velocity stays in rad/s
+            lo, hi, shown, speed = math.degrees(lo), math.degrees(hi), "deg", "rad/s"
+            limits = f"{lo:>8.1f} {hi:>8.1f}"
+        else:  # a hand opening: 0 closed, 1 open
+            limits, shown, speed = f"{lo:>8.2f} {hi:>8.2f}", "fraction", "/s"
+        print(f"{i:>2}  {name:<18} {group_of[i]:<6} {limits}  {shown:<9} {vel:>8.2f} {speed}")
     print("keypoints at q = 0 (torso frame, m):")
     for k, name in enumerate(KEYPOINT_NAMES):
         x, y, z = kp[k].tolist()
@@ -106,6 +119,7 @@ def run_show(args: argparse.Namespace) -> int:
         emit_json({
             "name": robot.name, "title": robot.title, "root": str(robot.root),
             "joint_names": robot.joint_names, "limits": robot.limits.tolist(),
+            "units": robot.units,
             "groups": robot.groups, "velocity_limits": robot.velocity_limits.tolist(),
             "rest": robot.rest.tolist(),
             "keypoints": {n: kp[k].tolist() for k, n in enumerate(KEYPOINT_NAMES)},
@@ -116,7 +130,9 @@ def run_show(args: argparse.Namespace) -> int:
 
 
 def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.Tensor:
-    """The pose of ``--q``: all n values comma-separated, or JOINT=VALUE items over the rest."""
+    """The pose of ``--q``: all n values comma-separated, or JOINT=VALUE items over the rest.
+
+    With ``degrees`` the angles are read in degrees; hand openings stay fractions (0-1)."""
     import torch
 
     from c3po.errors import C3POError
@@ -124,16 +140,16 @@ def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.T
     q = robot.rest.clone()
     if not values:
         return q
-    factor = math.pi / 180.0 if degrees else 1.0
 
-    def number(text: str, what: str) -> float:
+    def number(text: str, what: str, joint: int) -> float:
         try:
             value = float(text)
         except ValueError:
             raise C3POError(f"--q: {what}: not a number: {text!r}") from None
         if not math.isfinite(value):
             raise C3POError(f"--q: {what}: not finite: {text!r}")
-        return value * factor
+        angle = robot.units[joint] == "rad"
+        return math.radians(value) if degrees and angle else value
 
     if len(values) == 1 and "=" not in values[0]:
         items = [v for v in values[0].split(",") if v.strip()]
@@ -142,7 +158,7 @@ def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.T
                 f"--q: expected {robot.n} comma-separated values for {robot.name} "
                 f"({', '.join(robot.joint_names)}), got {len(items)}"
             )
-        return torch.tensor([number(v, f"value {i}") for i, v in enumerate(items)])
+        return torch.tensor([number(v, f"value {i}", i) for i, v in enumerate(items)])
     for item in values:
         if "=" not in item:
             raise C3POError(f"--q: expected JOINT=VALUE, got {item!r}")
@@ -151,7 +167,8 @@ def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.T
             raise C3POError(
                 f"--q: unknown joint {name!r} for {robot.name} (joints: {', '.join(robot.joint_names)})"
             )
-        q[robot.joint_names.index(name)] = number(text, name)
+        joint = robot.joint_names.index(name)
+        q[joint] = number(text, name, joint)
     return q
 
 
@@ -182,16 +199,13 @@ def run_render(args: argparse.Namespace) -> int:
 
 def run_motion(args: argparse.Namespace) -> int:
     """``c3po robots motion``: a class's recorded reference motion to a GIF at 20 Hz."""
-    from c3po.data.skeleton import CLASSES, CONTROL_DT
-    from c3po.errors import C3POError
+    from c3po.data.skeleton import CONTROL_DT
     from c3po.reference import reference_recordings
     from c3po.robots import load_robot
     from c3po.robots.render import render_motion, save_gif
 
     check_output(args.out, ".gif", args.width, args.height)
     robot = load_robot(args.robot)
-    if args.cls not in CLASSES:
-        raise C3POError(f"--class: unknown class {args.cls!r} (expected {', '.join(CLASSES)})")
     trajectory = reference_recordings(robot)[args.cls]
     frames = render_motion(robot, trajectory, width=args.width, height=args.height)
     path = save_gif(args.out, frames, fps=1.0 / CONTROL_DT)

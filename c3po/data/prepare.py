@@ -138,6 +138,8 @@ def prepare(
 
     Malformed files are skipped and reported (reason ``malformed``) unless ``strict``, where the
     first one raises its one-line :class:`InputFileError`. ``exclude`` lists exclusion files.
+    When no scene is kept, or one split would be empty, only ``OUT.rejected.txt`` is written
+    and a one-line :class:`C3POError` says so: such a file is of no use to Phase 1.
     """
     import time
 
@@ -150,6 +152,8 @@ def prepare(
         raise C3POError(f"--raw: no {SUFFIX} files in {raw}")
     if Path(out_path).is_dir():
         raise C3POError(f"--out: {out_path} is a folder, expected a .npz file name")
+    if Path(out_path).suffix != ".npz":  # numpy would write a zip under any name
+        raise C3POError(f"--out: {out_path}: expected a .npz file name (e.g. data.npz)")
     excluded = load_exclusions(exclude)
     clean_dir = raw / "clean"
     has_clean = clean_dir.is_dir()
@@ -244,14 +248,30 @@ def prepare(
     arrays["meta"] = np.array(json.dumps(meta, sort_keys=True))
 
     out = Path(out_path)
+    rejected = sidecar_path(out, "rejected.txt")
+    _write_text(
+        rejected, [f"{stem}  # {reason}: {detail}" for stem, reason, detail in report.rejections]
+    )
+    unusable = _unusable(report.files, len(kept), split.train, split.test)
+    if unusable:
+        raise C3POError(f"{out}: not written: {unusable} (reasons in {rejected})")
     _write_text(sidecar_path(out, "train.txt"), split.train)
     _write_text(sidecar_path(out, "test.txt"), split.test)
-    _write_text(
-        sidecar_path(out, "rejected.txt"),
-        [f"{stem}  # {reason}: {detail}" for stem, reason, detail in report.rejections],
-    )
     save_npz(out, arrays)
     return report
+
+
+def _unusable(files: int, kept: int, train: list[str], test: list[str]) -> str:
+    """Why a split cannot be used (Phase 1 trains on one split and measures on the other), or ''."""
+    if kept == 0:
+        return f"no scene was kept of {files} file(s)"
+    for part, stems in (("training", train), ("test", test)):
+        if not stems:
+            return (
+                f"the {part} split is empty ({kept} scene(s) kept; a class needs at least 2 "
+                "kept scenes to give one to each split)"
+            )
+    return ""
 
 
 def sidecar_path(out_path: str | os.PathLike, suffix: str) -> Path:

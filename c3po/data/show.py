@@ -95,7 +95,10 @@ def render(
     lo, hi = view.reshape(-1, 3).min(0), view.reshape(-1, 3).max(0)
     centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.5) * 1.05
 
+    from matplotlib.ticker import MaxNLocator
+
     fig = plt.figure(figsize=(size, size), dpi=100)
+    fig.subplots_adjust(left=0.02, right=0.92, bottom=0.04, top=0.96)  # fixed: GIF frames match
     ax = fig.add_subplot(projection="3d")
     images = []
     for t in picked:
@@ -108,10 +111,20 @@ def render(
             ax.scatter(v[:, 0], v[:, 1], v[:, 2], s=6, color="k")
         for axis, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
             axis(c - half, c + half)
-        if aligned:
-            ax.set_xlabel("y (torso)"), ax.set_ylabel("-x (torso)"), ax.set_zlabel("z (up)")
-        else:
-            ax.set_xlabel("-X (camera)"), ax.set_ylabel("Z (depth)"), ax.set_zlabel("Y (up)")
+        # The depth axis is seen nearly end-on from this viewpoint: few, small ticks on every
+        # axis keep the labels apart (at the default density they overlap).
+        for axis, bins in ((ax.xaxis, 4), (ax.yaxis, 2), (ax.zaxis, 4)):
+            axis.set_major_locator(MaxNLocator(nbins=bins))
+        ax.tick_params(labelsize=7, pad=0)
+        names = (
+            ("y (torso)", "-x (torso)", "z (up)")
+            if aligned
+            else ("-X (camera)", "Z (depth)", "Y (up)")
+        )
+        for set_label, name in zip(
+            (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), names, strict=True
+        ):
+            set_label(name, fontsize=8, labelpad=2)
         ax.set_title(f"{Path(path).name}  frame {t + 1}/{len(frames)}", fontsize=8)
         ax.view_init(elev=15, azim=-75)
         fig.canvas.draw()
