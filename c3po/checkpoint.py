@@ -1,4 +1,4 @@
-"""Checkpoints: atomic, self-describing ``torch.save`` files (SPEC 12).
+"""Checkpoints: atomic, self-describing ``torch.save`` files.
 
 Every checkpoint carries the robot name and joint order it was trained for, the resolved recipe,
 the versions of the packages that wrote it and a ``kind`` (e.g. ``"phase1"``). Loading checks

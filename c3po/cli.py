@@ -1,6 +1,6 @@
 """The ``c3po`` console script: dispatches to the subcommand modules in :mod:`c3po.commands`.
 
-Contract (SPEC 9): a subcommand that reports figures accepts ``--json`` and then prints exactly
+Contract: a subcommand that reports figures accepts ``--json`` and then prints exactly
 one JSON object as the last line of stdout; bad input exits with status 2 and one line on stderr.
 """
 

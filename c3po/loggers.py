@@ -1,4 +1,4 @@
-"""Metric loggers (SPEC 11): TorchRL's CSV logger by default, wandb (offline or online) on request.
+"""Metric loggers: TorchRL's CSV logger by default, wandb (offline or online) on request.
 
 Metric names share one namespace across phases and runs: ``train/loss_*``, ``train/reward``,
 ``eval/...``, ``perf/fps_*``. The run group is the recipe name; tags are robot, ablation and

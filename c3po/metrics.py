@@ -1,4 +1,4 @@
-"""Metrics shared by every retargeting method (SPEC 8).
+"""Metrics shared by every retargeting method (docs/baselines.md).
 
 All functions are pure: they take tensors (or a MuJoCo model for contacts) and return tensors or
 plain floats, so the same code scores the learned policy, the analytic solver, IK and the oracle.

@@ -1,6 +1,6 @@
 """Phase-1 networks: the skeleton VAE (rho_s, psi_s) and the robot-motion VAE (rho_r, psi_r).
 
-Both are plain MLP variational auto-encoders with a 7-d latent (SPEC 5, paper Sec. IV-B):
+Both are plain MLP variational auto-encoders with a 7-d latent (paper Sec. IV-B):
 
 - skeleton: 75 -> 512 -> 256 -> 128 -> 64 (ReLU) -> mu, logvar (7); decoder 7 -> 64 -> 128 -> 256
   -> 512 (ReLU) -> 75 linear;
@@ -153,12 +153,12 @@ def vae_loss(
 
 
 def skeleton_vae(latent_dim: int = LATENT_DIM) -> VAE:
-    """The skeleton network rho_s / psi_s of SPEC 5 (75 aligned joint coordinates)."""
+    """The skeleton network rho_s / psi_s of paper Sec. IV-B (75 aligned joint coordinates)."""
     return VAE(VAESpec(SKELETON_DIM, SKELETON_HIDDEN, "relu", latent_dim))
 
 
 def robot_vae(num_joints: int = 14, latent_dim: int = LATENT_DIM) -> VAE:
-    """The robot-motion network rho_r / psi_r of SPEC 5 (``num_joints`` joint angles)."""
+    """The robot-motion network rho_r / psi_r of paper Sec. IV-B (``num_joints`` joint angles)."""
     return VAE(VAESpec(num_joints, ROBOT_HIDDEN, "tanh", latent_dim))
 
 

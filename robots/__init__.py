@@ -1,7 +1,7 @@
 """Robots: one self-contained folder per robot (MJCF, robot.yaml, reference motions) and the loader.
 
 ``load_robot(name_or_path)`` returns a :class:`Robot` with names, limits, batched torch kinematics
-(``keypoints``), MuJoCo / dm_control models and a batched servo simulator (SPEC 4).
+(``keypoints``), MuJoCo / dm_control models and a batched servo simulator (docs/robots.md).
 """
 
 import os

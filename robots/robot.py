@@ -1,4 +1,4 @@
-"""The :class:`Robot` class and the loader ``load_robot(name_or_path)`` (SPEC 4.1).
+"""The :class:`Robot` class and the loader ``load_robot(name_or_path)`` (docs/robots.md).
 
 A robot is a folder with ``robot.yaml``, an MJCF model and optionally ``motions.yaml``. The loader
 validates the YAML (:mod:`c3po.robots.spec`), then checks it against the compiled MJCF: every

@@ -1,4 +1,4 @@
-"""Batched servo and kinematic simulation of a robot at the 50 ms control step (SPEC 4.3).
+"""Batched servo and kinematic simulation of a robot at the 50 ms control step (paper Sec. V: 20 Hz).
 
 Servo mode reproduces the authors' simulator: the next joint state lags the command (about two
 thirds of a small error is closed per control step) and never moves faster than the velocity

@@ -42,7 +42,7 @@ class JointSpec:
 
 @dataclass(frozen=True)
 class ServoSpec:
-    """Servo model parameters (SPEC 4.3); all optional in the YAML.
+    """Servo model parameters (docs/robots.md); all optional in the YAML.
 
     ``response`` is the fraction of a small commanded error closed within one 50 ms control
     step (the authors' simulator: about two thirds); ``bandwidth`` (rad/s) is the natural

@@ -32,6 +32,9 @@ def test_wheel_contains_robot_folders_and_recipes(tmp_path):
     for sub in ("envs", "objectives", "robots"):
         assert f"c3po/{sub}/__init__.py" in names
         assert not any(n.startswith(f"{sub}/") for n in names), "generic top-level package leaked"
+    # every module of the c3po folder ships (c3po bench and the data side import them)
+    for module in (REPO / "c3po").rglob("*.py"):
+        assert f"c3po/{module.relative_to(REPO / 'c3po').as_posix()}" in names, module
 
 
 def test_citation_file_is_cff_1_2_with_the_paper_as_preferred_citation():

@@ -1,4 +1,4 @@
-"""Closed-form arm angles for NAO and Pepper (the Shahverdi & Masouleh solver, SPEC 8).
+"""Closed-form arm angles for NAO and Pepper (the Shahverdi & Masouleh solver; docs/baselines.md).
 
 Derivation (left arm, torso frame x forward, y left, z up; everything batched in torch).
 The shoulder chain is ``R_s = Ry(pitch) Rz(roll)`` and the elbow joint sits at ``R_s o`` with

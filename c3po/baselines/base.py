@@ -1,7 +1,7 @@
 """The one interface every retargeting method implements, so one evaluation scores them all.
 
 A :class:`Method` maps a sequence of aligned skeleton frames ``[T, 25, 3]`` (torso frame of
-SPEC 3.3, in temporal order) to joint commands ``[T, n]`` in the robot's command order.
+paper Eq. 4-5, in temporal order) to joint commands ``[T, n]`` in the robot's command order.
 Stateful methods (warm-started IK, the analytic solver's memory of the last elbow yaw, a
 recurrent or low-pass policy) carry state from one call to the next until :meth:`reset`, so a
 long sequence may be fed in chunks.

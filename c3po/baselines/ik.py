@@ -1,4 +1,4 @@
-"""Differential inverse kinematics with mink for any robot folder (the IK baseline of SPEC 8).
+"""Differential inverse kinematics with mink for any robot folder (the IK baseline; docs/baselines.md).
 
 Per frame the human arm is scaled to the robot's: the robot's elbow target is its own shoulder
 plus the human upper-arm direction times the robot's upper-arm length, and the wrist target is

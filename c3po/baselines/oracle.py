@@ -1,6 +1,6 @@
 """The oracle: per frame, the joint vector within limits that maximises the phase-2 reward.
 
-It is the ceiling any method can reach on a frame against the same skeleton (SPEC 8). The
+It is the ceiling any method can reach on a frame against the same skeleton (docs/baselines.md). The
 search is :func:`c3po.reference.fitting.fit_directions` (batched multi-start Adam inside the
 limits) over all frames at once. The oracle sees whichever skeleton it is scored against
 (the evaluation hands it the raw, clean or filtered frames), so it is not a causal method;

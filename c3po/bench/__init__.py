@@ -1,4 +1,4 @@
-"""Benchmarks behind ``c3po bench`` (SPEC 10), one module per area.
+"""Benchmarks behind ``c3po bench``, one module per area, and the scripts of ``benchmarks/``.
 
 Each module defines ``run(quick: bool = False) -> dict[str, float]``: named figures (rates as
 medians over repeats, ratios where a baseline exists). Benchmarks are never timed tests.

@@ -1,4 +1,4 @@
-"""Baseline benchmarks (SPEC 8, 10): frames/s of each non-learned method on NAO.
+"""Baseline benchmarks (docs/baselines.md): frames/s of each non-learned method on NAO.
 
 Inputs are the first test frames of the embedded synthetic set in protocol order, so warm
 starts see real motion. The analytic solver and the oracle are batched (one call for all

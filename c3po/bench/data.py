@@ -1,4 +1,4 @@
-"""Benchmark of the data pipeline (SPEC 10: ``prepare`` at >= 5,000 frames/s).
+"""Benchmark of the data pipeline (docs/data.md, target: ``prepare`` at >= 5,000 frames/s).
 
 Generates the default synthetic set (120 scenes per class, seed 0, with clean skeletons; 20 per
 class with ``quick``) into a temporary folder, then times :func:`c3po.data.prepare.prepare` on it

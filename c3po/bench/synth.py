@@ -1,4 +1,4 @@
-"""Benchmark of the synthetic NTU-format generator (SPEC 3.4: the default set well under 30 s).
+"""Benchmark of the synthetic NTU-format generator (docs/synthetic.md; target: the default set well under 30 s).
 
 Writes the default set (120 scenes per class, seed 0, with clean skeletons; 20 per class with
 ``quick``) into a temporary folder and reports the generation rate and the projected time for the

@@ -1,4 +1,4 @@
-"""``c3po bench``: the performance figures of SPEC 10."""
+"""``c3po bench``: the performance figures of every area (modules of :mod:`c3po.bench`)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,9 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("bench", help="measure the performance figures of SPEC 10")
+    p = subparsers.add_parser(
+        "bench", help="measure the performance figures (data, robots, phase 1, baselines)"
+    )
     p.add_argument("--only", action="append", default=None, help="run only this area (repeatable)")
     p.add_argument("--quick", action="store_true", help="fewer repeats, smaller sizes")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")

@@ -1,4 +1,4 @@
-"""``c3po data``: synthesise, prepare and look at NTU RGB+D skeleton data (SPEC 3, 9)."""
+"""``c3po data``: synthesise, prepare and look at NTU RGB+D skeleton data (docs/data.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Skeleton alignment to the robot torso frame (paper Eq. 4-5, SPEC 3.3).
+"""Skeleton alignment to the robot torso frame (paper Eq. 4-5).
 
 Camera-space Kinect joints ``p`` become ``R^T (p - p_SpineMid)`` where the columns of ``R`` are
 the torso axes expressed in camera space:

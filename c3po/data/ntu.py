@@ -1,4 +1,4 @@
-"""NTU RGB+D ``.skeleton`` files: reader, writer and file-name parsing (SPEC 3.1).
+"""NTU RGB+D ``.skeleton`` files: reader, writer and file-name parsing (docs/data.md).
 
 A file is whitespace-separated text. Line 1 holds the frame count; each frame starts with a
 body-count line; each body is one line of 10 values (bodyID, clippedEdges, handLeftConfidence,

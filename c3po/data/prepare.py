@@ -72,7 +72,7 @@ class PrepareReport:
     has_clean: bool = False
 
     def to_json(self) -> dict[str, Any]:
-        """The SPEC 9 keys ``classes`` and ``rejected``, plus totals and the output path."""
+        """The ``--json`` object: ``classes`` (Table I) and ``rejected``, totals and the output path."""
         return {
             "classes": {name: vars(stats).copy() for name, stats in self.classes.items()},
             "rejected": dict(self.rejected),

@@ -49,7 +49,9 @@ class Split:
         return len(self.x)
 
     def class_interleaved(self, max_frames: int | None = None) -> np.ndarray:
-        """Row indices: scenes in class-interleaved order, frames in temporal order (SPEC 6.6).
+        """Row indices: scenes in class-interleaved order, frames in temporal order.
+
+        This is the evaluation order of the paper's Table II (docs/data.md).
 
         Round ``k`` takes the ``k``-th scene (by scene index) of each class in class order; a
         class with fewer scenes drops out. The result is truncated to ``max_frames`` rows.

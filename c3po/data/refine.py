@@ -1,4 +1,4 @@
-"""Refinement of NTU recordings and the seeded train/test split (SPEC 3.2, paper Table I).
+"""Refinement of NTU recordings and the seeded train/test split (paper Sec. III-B, Table I).
 
 A recording is kept when, after dropping leading and trailing frames without a body, every frame
 holds exactly one body, at least ``min_frames`` frames remain and its noise score is at most the

@@ -1,6 +1,6 @@
 """The Kinect v2 / NTU RGB+D 25-joint skeleton, the six motion classes and the control step.
 
-Indices here are 0-based (the NTU documentation and SPEC 3.1 count from 1).
+Indices here are 0-based (the NTU documentation counts from 1).
 Left and right are the performer's anatomical sides.
 """
 
@@ -48,7 +48,7 @@ _PARENTS_1BASED = (
 PARENTS: tuple[int, ...] = (0,) + tuple(p - 1 for p in _PARENTS_1BASED[1:])
 BONES: tuple[tuple[int, int], ...] = tuple((PARENTS[j], j) for j in range(1, NUM_JOINTS))
 
-# Arm keypoints used by the phase-2 reward, in the order LS, LE, LW, RS, RE, RW (SPEC 3.3).
+# Arm keypoints used by the phase-2 reward, in the order LS, LE, LW, RS, RE, RW (paper Eq. 6).
 ARM_KEYPOINTS: tuple[int, ...] = (
     JOINT["ShoulderLeft"], JOINT["ElbowLeft"], JOINT["WristLeft"],
     JOINT["ShoulderRight"], JOINT["ElbowRight"], JOINT["WristRight"],

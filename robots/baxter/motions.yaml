@@ -1,4 +1,4 @@
-# Keyframe reference motions for Baxter (SPEC 4.4). Each keyframe is a commanded target (joints
+# Keyframe reference motions for Baxter (docs/robots.md). Each keyframe is a commanded target (joints
 # left out take the rest value), reached by linear interpolation over `move` seconds and held
 # for `hold` seconds; every class starts from rest. Angles in degrees, Baxter SDK signs
 # (mirror of a left pose: negate s0, e0, w0, w2; keep s1, e1, w1).

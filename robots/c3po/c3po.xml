@@ -1,6 +1,6 @@
 <!-- C-3PO, a humanoid protocol droid of about 1.7 m, upper body on fixed legs. No public model
      of this robot exists: the whole model (shapes, sizes, masses) is this project's own design,
-     with the kinematics of SPEC 4.2 (the authors' joint names, axes and limits; zero pose with the
+     with the kinematics of the paper authors' C-3PO robot (their joint names, axes and limits; zero pose with the
      arms out and down). See README.md. -->
 <mujoco model="c3po">
   <compiler angle="radian" autolimits="true"/>

@@ -1,4 +1,4 @@
-# Keyframe reference motions for C-3PO (SPEC 4.4). Each keyframe is a commanded target (joints
+# Keyframe reference motions for C-3PO (docs/robots.md). Each keyframe is a commanded target (joints
 # left out take the rest value), reached by linear interpolation over `move` seconds and held
 # for `hold` seconds; every class starts from rest. Angles in degrees. Mirror of a right pose:
 # keep ShoulderRoll, ElbowYaw, WristYaw, WristPitch; negate ShoulderPitch and ElbowRoll.

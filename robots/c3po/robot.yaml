@@ -23,6 +23,6 @@ reset_noise: {kind: per_joint_uniform, scale: 0.1745, groups: [arm]}
 motions: motions.yaml
 provenance: >-
   No public model of C-3PO exists. Joint names, order, axis roles and limits follow the paper
-  authors' model as recorded in SPEC 4.2 (ShoulderRoll about the lateral axis, ShoulderPitch
+  authors' C-3PO model (README.md; ShoulderRoll about the lateral axis, ShoulderPitch
   about the forward axis, zero pose with the arms out and down); every shape, size and mass,
   the legs, contact filtering and the reference motions are this project's own design.

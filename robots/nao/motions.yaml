@@ -1,4 +1,4 @@
-# Keyframe reference motions for NAO (SPEC 4.4). Each keyframe is a commanded target (joints
+# Keyframe reference motions for NAO (docs/robots.md). Each keyframe is a commanded target (joints
 # left out take the rest value), reached by linear interpolation over `move` seconds and held
 # for `hold` seconds; every class starts from rest. Angles in degrees, NAOqi signs. The hand
 # opening is a plain number in [0, 1] written in the same units as the rest, so 14.3 "degrees"

@@ -1,4 +1,4 @@
-# Keyframe reference motions for Pepper (SPEC 4.4). Each keyframe is a commanded target (joints
+# Keyframe reference motions for Pepper (docs/robots.md). Each keyframe is a commanded target (joints
 # left out take the rest value), reached by linear interpolation over `move` seconds and held
 # for `hold` seconds; every class starts from rest. Angles in degrees, NAOqi signs. The hand
 # opening is a plain number in [0.02, 0.98] and is written here in the same units as the rest,

@@ -1,4 +1,4 @@
-"""Synthetic NTU RGB+D skeleton data: the embedded default data set (SPEC 3.4).
+"""Synthetic NTU RGB+D skeleton data: the embedded default data set (docs/synthetic.md).
 
 The real NTU RGB+D recordings are licence-gated, so c3po ships a procedural generator that
 writes genuine ``.skeleton`` files for the paper's six classes: anthropometric performers of
@@ -276,7 +276,7 @@ def _atomic_save_npy(path: Path, array: np.ndarray) -> None:
 
 
 def canonical_motion(cls: str, fps: float = 1.0 / CONTROL_DT) -> np.ndarray:
-    """Noise-free typical instance of ``cls``: joints ``[T, 25, 3]`` in the SPEC 3.3 torso frame.
+    """Noise-free typical instance of ``cls``: joints ``[T, 25, 3]`` in the torso frame (Eq. 4-5).
 
     An average-height (1.70 m) right-handed performer with default proportions does the class
     once with the typical value of every motion parameter and no idle sway, sampled at ``fps``

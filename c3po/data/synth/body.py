@@ -1,4 +1,4 @@
-"""Performers and their motions: a 25-joint body doing one of the six classes (SPEC 3.4).
+"""Performers and their motions: a 25-joint body doing one of the six classes (docs/synthetic.md).
 
 Everything here is noise-free and lives in the performer's *body frame*: origin on the floor
 between the feet, x forward, y to the performer's left, z up, metres. The capture geometry and
