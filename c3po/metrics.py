@@ -1,4 +1,4 @@
-"""Metrics shared by every retargeting method (SPEC 8).
+"""Metrics shared by every retargeting method (docs/baselines.md).
 
 All functions are pure: they take tensors (or a MuJoCo model for contacts) and return tensors or
 plain floats, so the same code scores the learned policy, the analytic solver, IK and the oracle.
@@ -13,9 +13,8 @@ from typing import Any
 
 import torch
 
+from c3po.data.skeleton import CONTROL_DT
 from c3po.objectives.reward import SEGMENTS, phase2_reward, segment_angles
-
-CONTROL_DT = 0.05  # s, the 20 Hz control step of the paper
 
 
 def reward_stats(reward: torch.Tensor) -> dict[str, float]:

@@ -23,15 +23,15 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.networks import VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
-from c3po.skeleton import ARM_KEYPOINTS
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
-    from c3po.dataset import PreparedData
+    from c3po.data.prepared import PreparedData
     from c3po.recipe import Phase1Config
     from c3po.robots import Robot
     from c3po.train import RunContext
@@ -81,7 +81,8 @@ def _flat(x: Any) -> torch.Tensor:
 def open_prepared(data: str | Path | None) -> PreparedData:
     """The prepared dataset ``data`` (None: the embedded synthetic set, generated on first use),
     checked to hold frames in both splits, as every phase needs."""
-    from c3po.dataset import default_dataset, load_prepared
+    from c3po.data.default import default_dataset
+    from c3po.data.prepared import load_prepared
 
     prepared = load_prepared(Path(data) if data else default_dataset())
     for part, split in (("training", prepared.train), ("test", prepared.test)):
@@ -121,7 +122,10 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
     cfg = recipe.phase1
     seed = int(recipe.seed)
     skel_train, skel_test, skel_clean = load_skeletons(recipe.data, cfg.max_skeleton_frames, seed)
-    q, _ = robot.reference_dataset(
+    from c3po.reference import reference_dataset
+
+    q, _ = reference_dataset(
+        robot,
         frames_per_class=int(cfg.frames_per_class),
         noise=str(cfg.noise),
         scale=float(cfg.noise_scale),

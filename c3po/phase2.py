@@ -314,11 +314,11 @@ def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> di
     """The direct-gradient actor: minimise ``-reward`` of the decoded, clamped pose (kinematic,
     differentiable torch kinematics) over the training frames, with the same actor network,
     input normalisation and action scaling as PPO."""
+    from c3po.data.skeleton import ARM_KEYPOINTS
     from c3po.envs.factory import make_env, make_inference
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.objectives import phase2_reward
     from c3po.progress import progress
-    from c3po.skeleton import ARM_KEYPOINTS
 
     robot, d = ctx.robot, cfg.direct
     frames = training_frames(ctx.recipe)

@@ -212,7 +212,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
 def choices() -> dict[str, tuple[str, ...]]:
     """:data:`CHOICES` plus the enumerations owned by other modules."""
     from c3po.objectives.names import ESTIMATOR_NAMES
-    from c3po.robots.sim import MODES as SIM_MODES
+    from c3po.robots.sim import SIM_MODES
 
     return {**CHOICES, "phase2.env.sim": SIM_MODES, "phase2.ppo.estimator": ESTIMATOR_NAMES}
 

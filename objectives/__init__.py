@@ -5,7 +5,14 @@ names (:data:`ESTIMATOR_NAMES`) come from the TorchRL-free :mod:`c3po.objectives
 """
 
 from c3po.objectives.names import ESTIMATOR_NAMES, TAIL_MODES, parse_value_shortcut
-from c3po.objectives.reward import arm_vectors, phase2_reward, segment_angles
+from c3po.objectives.reward import (
+    arm_keypoints,
+    arm_skeleton,
+    arm_vectors,
+    phase2_reward,
+    segment_angles,
+    skeleton_reward,
+)
 
 _LAZY = {  # name -> module, imported on first access
     "ESTIMATORS": "c3po.objectives.value",
@@ -31,6 +38,8 @@ __all__ = [
     "NStepMCEstimator",
     "TAIL_MODES",
     "VALID_KEY",
+    "arm_keypoints",
+    "arm_skeleton",
     "arm_vectors",
     "configure_estimator",
     "make_value_estimator",
@@ -38,4 +47,5 @@ __all__ = [
     "parse_value_shortcut",
     "phase2_reward",
     "segment_angles",
+    "skeleton_reward",
 ]

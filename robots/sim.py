@@ -1,4 +1,4 @@
-"""Batched servo and kinematic simulation of a robot at the 50 ms control step (SPEC 4.3).
+"""Batched servo and kinematic simulation of a robot at the 50 ms control step (paper Sec. V: 20 Hz).
 
 Servo mode reproduces the authors' simulator: the next joint state lags the command (about two
 thirds of a small error is closed per control step) and never moves faster than the velocity
@@ -22,11 +22,13 @@ import numpy as np
 import torch
 from mujoco import rollout
 
+from c3po.data.skeleton import CONTROL_DT
+
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
 
-CONTROL_DT = 0.05
-MODES: tuple[str, ...] = ("servo", "kinematic")
+#: The simulation modes, by the one name (``sim``) recipes, commands and this class use.
+SIM_MODES: tuple[str, ...] = ("servo", "kinematic")
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -129,7 +131,7 @@ def step_response(robot: Robot, step: float = 0.5, joint: int | None = None) -> 
 
     Starts from rest (after settling under gravity) at the robot's rest pose, with ``joint``
     (default: the first arm joint) moved at least 10 % inside its range, stepping towards the
-    wider side (the step is shortened to fit the range). Steps larger than ``velocity_limit * 0.05`` are capped by
+    wider side (the step is shortened to fit the range). Steps larger than ``velocity_limit * CONTROL_DT`` are capped by
     the rate limit, e.g. NAO at 3 rad/s closes at most 0.15 rad per step.
     """
     core = _ServoCore(robot)
@@ -144,21 +146,21 @@ class RobotSim:
     Args:
         robot: the loaded robot.
         batch: number of robots N.
-        mode: ``"servo"`` (MuJoCo position servos, lag and rate limit) or ``"kinematic"``.
+        sim: ``"servo"`` (MuJoCo position servos, lag and rate limit) or ``"kinematic"``.
         seed: seed of the reset-noise generator (None: a non-deterministic one; the global torch
             generator is never touched).
     """
 
     dt: float = CONTROL_DT
 
-    def __init__(self, robot: Robot, batch: int = 1, mode: str = "servo", seed: int | None = None):
-        if mode not in MODES:
-            raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
+    def __init__(self, robot: Robot, batch: int = 1, sim: str = "servo", seed: int | None = None):
+        if sim not in SIM_MODES:
+            raise ValueError(f"sim: expected one of {SIM_MODES}, got {sim!r}")
         if batch < 1:
             raise ValueError(f"batch must be >= 1, got {batch}")
         self.robot = robot
         self.batch = batch
-        self.mode = mode
+        self.sim = sim
         self.generator = torch.Generator()
         if seed is None:
             self.generator.seed()  # non-deterministic; torch.seed() would reseed the global RNG
@@ -168,7 +170,7 @@ class RobotSim:
         self._hi = robot.limits[:, 1]
         self._noise_cols = robot.joints_in(*robot.spec.reset_noise.groups)
         self._q = torch.zeros(batch, robot.n)
-        if mode == "servo":
+        if sim == "servo":
             self._core = _ServoCore(robot)
             self._core.alpha = _calibrated_alpha(robot)
             self._state = self._core.initial_state(np.zeros((batch, robot.n)))
@@ -183,7 +185,7 @@ class RobotSim:
     @property
     def physics_state(self) -> np.ndarray | None:
         """MuJoCo full-physics states ``[N, nstate]`` (servo mode; a copy)."""
-        return self._state.copy() if self.mode == "servo" else None
+        return self._state.copy() if self.sim == "servo" else None
 
     def reset_noise(self, count: int) -> torch.Tensor:
         """``count`` noisy start poses: the authors' reset noise around zero, clamped."""
@@ -215,7 +217,7 @@ class RobotSim:
             q = torch.as_tensor(q, dtype=torch.float32)
             start = self.robot.clamp(q.expand(self.batch, self.robot.n)[rows])
         self._q[rows] = start
-        if self.mode == "servo":
+        if self.sim == "servo":
             idx = rows.numpy()
             start64 = start.double().numpy()
             self._state[idx] = self._core.initial_state(start64)
@@ -233,7 +235,7 @@ class RobotSim:
         if not torch.isfinite(targets).all():
             raise ValueError("targets: non-finite values (NaN or inf) in the joint command")
         targets = self.robot.clamp(targets)
-        if self.mode == "kinematic":
+        if self.sim == "kinematic":
             self._q = targets.clone()
             return self.q
         core = self._core

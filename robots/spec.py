@@ -13,12 +13,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from c3po.data.skeleton import CLASSES, CONTROL_DT, KEYPOINT_NAMES
 from c3po.errors import InputFileError
-from c3po.skeleton import CLASSES, KEYPOINT_NAMES
+from c3po.yamlio import read_yaml
 
 GROUPS: tuple[str, ...] = ("head", "arm", "wrist", "hand")
+# What a joint's value measures, by group: hand joints are openings (0 closed, 1 open), modelled
+# as a hinge whose range is the fraction; every other joint is an angle in radians.
+UNIT_OF_GROUP: dict[str, str] = {"head": "rad", "arm": "rad", "wrist": "rad", "hand": "fraction"}
 NOISE_KINDS: tuple[str, ...] = ("shared_uniform", "per_joint_uniform", "none")
 UNITS: tuple[str, ...] = ("deg", "rad")
 
@@ -29,13 +31,18 @@ class JointSpec:
 
     name: str
     group: str
-    velocity: float | None = None  # rad/s; None -> servo.velocity_limit
-    limits: tuple[float, float] | None = None  # rad; narrows the MJCF range
+    velocity: float | None = None  # unit/s; None -> servo.velocity_limit
+    limits: tuple[float, float] | None = None  # in the joint's unit; narrows the MJCF range
+
+    @property
+    def unit(self) -> str:
+        """``"rad"`` (an angle) or ``"fraction"`` (a hand opening, 0-1), from the group."""
+        return UNIT_OF_GROUP[self.group]
 
 
 @dataclass(frozen=True)
 class ServoSpec:
-    """Servo model parameters (SPEC 4.3); all optional in the YAML.
+    """Servo model parameters (docs/robots.md); all optional in the YAML.
 
     ``response`` is the fraction of a small commanded error closed within one 50 ms control
     step (the authors' simulator: about two thirds); ``bandwidth`` (rad/s) is the natural
@@ -109,21 +116,6 @@ def display_path(path: Path) -> Path:
         return Path(path)
 
 
-def read_yaml(path: Path) -> Any:
-    """Parse a YAML file; syntax errors become one-line errors naming the file and line."""
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise InputFileError(display_path(path), f"cannot read: {exc.strerror or exc}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise InputFileError(display_path(path), f"invalid YAML: {problem}", line=line) from None
-
-
 def _number(path: Path, where: str, value: Any, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise InputFileError(display_path(path), f"{where}: expected a number, got {value!r}")
@@ -195,7 +187,7 @@ def _joint(path: Path, i: int, raw: Any) -> JointSpec:
 def parse_robot_yaml(path: str | Path) -> RobotSpec:
     """Read and validate ``robot.yaml`` (YAML-level checks only; see module docstring)."""
     path = Path(path)
-    data = _mapping(path, "top level", read_yaml(path))
+    data = _mapping(path, "top level", read_yaml(path, display_path(path)))
     allowed = {"name", "title", "model", "torso", "joints", "keypoints", "servo", "reset_noise"}
     _no_unknown(path, "", data, allowed | {"motions", "provenance"})
     for key in ("name", "model", "torso", "joints", "keypoints"):
@@ -253,10 +245,10 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
         raise InputFileError(
             display_path(path), f"servo.response: must be in (0, 1), got {servo.response}"
         )
-    if servo.timestep > 0.05 or round(0.05 / servo.timestep, 6) % 1:
+    if servo.timestep > CONTROL_DT or round(CONTROL_DT / servo.timestep, 6) % 1:
         raise InputFileError(
             display_path(path),
-            f"servo.timestep: must divide the 0.05 s control step, got {servo.timestep}",
+            f"servo.timestep: must divide the {CONTROL_DT:g} s control step, got {servo.timestep}",
         )
 
     noise_raw = _mapping(path, "reset_noise", data.get("reset_noise") or {"kind": "none"})
@@ -293,7 +285,7 @@ def parse_robot_yaml(path: str | Path) -> RobotSpec:
 def parse_motions_yaml(path: str | Path, joint_names: list[str]) -> MotionsSpec:
     """Read and validate ``motions.yaml`` against the robot's command joints; angles in rad."""
     path = Path(path)
-    data = _mapping(path, "top level", read_yaml(path))
+    data = _mapping(path, "top level", read_yaml(path, display_path(path)))
     _no_unknown(path, "", data, {"units", "rest", "classes"})
     units = data.get("units", "rad")
     if units not in UNITS:

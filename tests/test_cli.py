@@ -5,6 +5,7 @@ import sys
 import pytest
 
 from c3po.cli import main
+from c3po.robots.sim import SIM_MODES
 
 
 def test_help_lists_commands(capsys):
@@ -64,15 +65,14 @@ def test_eval_and_compare_take_their_methods_from_the_registry():
         action = next(a for a in _subparser(command)._actions if option in a.option_strings)
         assert all(f"{name}: " in action.help for name in names)
     sim = next(a for a in _subparser("eval")._actions if "--sim" in a.option_strings)
-    assert tuple(sim.choices) == ("servo", "kinematic") and sim.default == "servo"
+    assert sim.metavar == "|".join(SIM_MODES) and sim.default == "servo"
 
 
 def test_sim_takes_only_its_two_modes(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["eval", "--method", "ik", "--robot", "nao", "--sim", "physics"])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--sim" in err[0] and "'kinematic'" in err[0]
+    for command in (["eval", "--method", "ik"], ["compare"]):
+        assert main([*command, "--robot", "nao", "--sim", "physics"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == ["c3po: error: --sim: expected servo or kinematic, got 'physics'"]
 
 
 def test_help_does_not_import_torch():

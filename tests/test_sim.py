@@ -71,11 +71,11 @@ def test_servo_lags_then_tracks(toy_robot_dir: Path) -> None:
 
 def test_kinematic_mode_is_clamped_perfect_tracking(toy_robot_dir: Path) -> None:
     robot = load_robot(toy_robot_dir)
-    sim = robot.simulator(batch=3, mode="kinematic", seed=0)
+    sim = robot.simulator(batch=3, sim="kinematic", seed=0)
     targets = torch.randn(3, robot.n) * 4
     q = sim.step(targets)
     torch.testing.assert_close(q, robot.clamp(targets))
-    assert sim.mode == "kinematic" and sim.dt == 0.05
+    assert sim.sim == "kinematic" and sim.dt == 0.05
 
 
 def test_reset_noise_is_shared_and_masked(toy_robot_dir: Path) -> None:
@@ -125,9 +125,9 @@ def test_unseeded_simulator_leaves_the_global_rng_alone(toy_robot_dir: Path) -> 
     torch.manual_seed(123)
     expected = torch.rand(3)
     torch.manual_seed(123)
-    a = robot.simulator(batch=64, mode="kinematic").q
+    a = robot.simulator(batch=64, sim="kinematic").q
     assert torch.equal(torch.rand(3), expected)  # the caller's random stream is unchanged
-    b = robot.simulator(batch=64, mode="kinematic").q
+    b = robot.simulator(batch=64, sim="kinematic").q
     assert not torch.equal(a, b)  # unseeded: a fresh draw each time
 
 

@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 import torch
 
 from c3po.baselines.base import Method
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.objectives import phase2_reward
-from c3po.skeleton import ARM_KEYPOINTS
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:

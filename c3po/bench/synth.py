@@ -1,4 +1,4 @@
-"""Benchmark of the synthetic NTU-format generator (SPEC 3.4: the default set well under 30 s).
+"""Benchmark of the synthetic NTU-format generator (docs/synthetic.md; target: the default set well under 30 s).
 
 Writes the default set (120 scenes per class, seed 0, with clean skeletons; 20 per class with
 ``quick``) into a temporary folder and reports the generation rate and the projected time for the
@@ -14,8 +14,8 @@ from c3po.bench import median_rate
 
 
 def run(quick: bool = False) -> dict[str, float]:
-    from c3po.skeleton import CLASSES
-    from c3po.synth import generate_dataset, generate_scene
+    from c3po.data.skeleton import CLASSES
+    from c3po.data.synth import generate_dataset, generate_scene
 
     scenes = 20 if quick else 120
     repeats = 1 if quick else 3

@@ -72,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from c3po.errors import C3POError
     from c3po.evaluate.methods import check_names
     from c3po.evaluate.noise import noise_sweep
+    from c3po.evaluate.protocol import check_sim
     from c3po.evaluate.report import (
         SPEED_NOTE,
         compare_table,
@@ -85,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None and not args.plot.lower().endswith(".png"):
         raise C3POError(f"--plot: {args.plot}: expected a .png file name")
     # Check every option before the (slower) robot and data loading.
+    check_sim(args.sim)
     sweep = args.plot is not None or args.noise_cm is not None
     sigmas = parse_levels_cm(args.noise_cm) if sweep else None
     if sweep and args.noise_frames < 1:

@@ -1,4 +1,4 @@
-"""``c3po data``: synthesise, prepare and look at NTU RGB+D skeleton data (SPEC 3, 9)."""
+"""``c3po data``: synthesise, prepare and look at NTU RGB+D skeleton data (docs/data.md)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     synth.add_argument("--json", action="store_true", help="print one JSON object at the end")
     synth.set_defaults(func=run_synth)
 
-    from c3po.refine import MIN_FRAMES, NOISE_THRESHOLD_CM
+    from c3po.data.refine import MIN_FRAMES, NOISE_THRESHOLD_CM
 
     prep = sub.add_parser("prepare", help="parse, refine, align and split into one .npz")
     prep.add_argument("--raw", required=True, help="folder of .skeleton files (and clean/)")
@@ -61,15 +61,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_synth(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from c3po.data.synth import generate_dataset
     from c3po.errors import C3POError
     from c3po.output import emit_json
 
-    try:
-        from c3po.synth import generate_dataset
-    except ModuleNotFoundError as exc:
-        if exc.name != "c3po.synth":
-            raise
-        raise C3POError("data synth: the synthetic generator is not part of this build") from None
     if args.scenes_per_class < 1:
         raise C3POError("--scenes-per-class must be at least 1")
     if args.seed < 0:
@@ -92,7 +87,7 @@ def run_synth(args: argparse.Namespace) -> int:
 
 
 def run_prepare(args: argparse.Namespace) -> int:
-    from c3po.dataset import prepare, sidecar_path
+    from c3po.data.prepare import prepare, sidecar_path
     from c3po.errors import C3POError
     from c3po.output import emit_json
 
@@ -118,13 +113,6 @@ def run_prepare(args: argparse.Namespace) -> int:
     print(
         f"wrote {args.out} ({report.files} files, {report.frames_read:,} frames, {rate:,.0f} frames/s)"
     )
-    kept = sum(stats.kept for stats in report.classes.values())
-    if kept == 0:
-        print(
-            f"warning: no scene was kept; {args.out} holds no frames (reasons in "
-            f"{sidecar_path(args.out, 'rejected.txt')})",
-            file=sys.stderr,
-        )
     if report.rejected["malformed"]:
         print(
             f"skipped {report.rejected['malformed']} malformed file(s); see "
@@ -137,8 +125,8 @@ def run_prepare(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
+    from c3po.data.show import render
     from c3po.errors import C3POError
-    from c3po.show import render
 
     for option, value in (("--stride", args.stride), ("--max-frames", args.max_frames)):
         if value < 1:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from c3po.evaluate.methods import help_text, method_names
-from c3po.evaluate.protocol import DEFAULT_FRAMES, SIMS
+from c3po.evaluate.protocol import DEFAULT_FRAMES
 
 DESCRIPTION = (
     "Score one retargeting method on the held-out test frames with the protocol of the "
@@ -30,7 +30,7 @@ def add_protocol_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--low-pass", type=float, default=None, metavar="ALPHA",
                    help="filter commands y = ALPHA*y + (1-ALPHA)*q (the authors used 0.9; "
                    "default off)")  # fmt: skip
-    p.add_argument("--sim", choices=SIMS, default="servo",
+    p.add_argument("--sim", default="servo", metavar="servo|kinematic",
                    help="servo: play commands through the robot's position servos (lag, "
                    "velocity limits; default); kinematic: perfect tracking")  # fmt: skip
     p.add_argument("--oracle-target", choices=("raw", "clean", "filtered"), default="raw",
@@ -62,10 +62,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """``c3po eval``: print the report (and the JSON object with ``--json``)."""
     from c3po.errors import C3POError
+    from c3po.evaluate.protocol import check_sim
     from c3po.evaluate.report import eval_report, frames_note
     from c3po.evaluate.session import evaluate_method, open_session
     from c3po.output import emit_json, note
 
+    check_sim(args.sim)
     name = args.method or ("policy" if args.run else None)
     if name is None:
         raise C3POError(f"give --run DIR (a trained policy) or --method {'|'.join(method_names())}")

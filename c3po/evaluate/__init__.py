@@ -29,7 +29,7 @@ from typing import Any
 
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "protocol": (
-        "TARGETS", "DEFAULT_FRAMES", "SIMS", "DEFAULT_SIGMAS_M", "DEFAULT_NOISE_FRAMES",
+        "TARGETS", "DEFAULT_FRAMES", "DEFAULT_SIGMAS_M", "DEFAULT_NOISE_FRAMES",
         "check_sim", "EvalStream", "protocol_stream", "with_filtered",
     ),
     "runs": ("RunInfo", "read_run"),

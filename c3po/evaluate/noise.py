@@ -11,12 +11,12 @@ from typing import Any
 
 import torch
 
+from c3po.data.skeleton import JOINT
 from c3po.errors import C3POError
 from c3po.evaluate.methods import build_method, get_method
 from c3po.evaluate.protocol import DEFAULT_NOISE_FRAMES, DEFAULT_SIGMAS_M, check_sim
 from c3po.evaluate.scoring import per_frame_reward, play, run_method
 from c3po.evaluate.session import Session
-from c3po.skeleton import JOINT
 
 NOISE_MODEL = "Gaussian per joint in the torso frame; 1.5x at elbows, 2x wrists/hands"
 

@@ -24,9 +24,6 @@ if TYPE_CHECKING:
 TARGETS: tuple[str, ...] = ("filtered", "raw", "clean")
 #: Frames of the protocol: the paper evaluated "during 5k frames" (Table II).
 DEFAULT_FRAMES = 5000
-#: Simulation modes: ``servo`` plays the commands through the robot's position servos (lag and
-#: velocity limits, docs/robots.md); ``kinematic`` is perfect tracking (reached = commanded).
-SIMS: tuple[str, ...] = ("servo", "kinematic")
 #: Default levels of the noise-robustness sweep, in metres (0, 1, 2, 4 and 8 cm).
 DEFAULT_SIGMAS_M: tuple[float, ...] = (0.0, 0.01, 0.02, 0.04, 0.08)
 #: Default frames per noise level: the first 1,000 protocol frames.
@@ -34,9 +31,13 @@ DEFAULT_NOISE_FRAMES = 1000
 
 
 def check_sim(sim: str) -> str:
-    """``sim`` if it is one of :data:`SIMS`, else a one-line error."""
-    if sim not in SIMS:
-        raise C3POError(f"--sim: expected {' or '.join(SIMS)}, got {sim!r}")
+    """``sim`` if it is a simulation mode (:data:`c3po.robots.sim.SIM_MODES`: ``servo`` plays
+    the commands through the position servos, ``kinematic`` is perfect tracking), else a
+    one-line error."""
+    from c3po.robots.sim import SIM_MODES
+
+    if sim not in SIM_MODES:
+        raise C3POError(f"--sim: expected {' or '.join(SIM_MODES)}, got {sim!r}")
     return sim
 
 
@@ -98,7 +99,8 @@ def protocol_stream(
     import numpy as np
     import torch
 
-    from c3po.dataset import default_dataset, load_prepared
+    from c3po.data.default import default_dataset
+    from c3po.data.prepared import load_prepared
 
     if frames is not None and frames < 1:
         raise C3POError(f"--frames: must be at least 1, got {frames}")

@@ -19,9 +19,9 @@ import torch
 
 from c3po import metrics
 from c3po.baselines.base import Method
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.evaluate.protocol import TARGETS, EvalStream, check_sim
-from c3po.skeleton import ARM_KEYPOINTS
 
 
 def play(robot: Any, commands: torch.Tensor, sim: str = "servo") -> torch.Tensor:

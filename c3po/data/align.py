@@ -1,4 +1,4 @@
-"""Skeleton alignment to the robot torso frame (paper Eq. 4-5, SPEC 3.3).
+"""Skeleton alignment to the robot torso frame (paper Eq. 4-5).
 
 Camera-space Kinect joints ``p`` become ``R^T (p - p_SpineMid)`` where the columns of ``R`` are
 the torso axes expressed in camera space:
@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from c3po.skeleton import JOINT
+from c3po.data.skeleton import JOINT
 
 SPINE_BASE = JOINT["SpineBase"]
 SPINE_MID = JOINT["SpineMid"]

@@ -1,4 +1,4 @@
-"""NTU RGB+D ``.skeleton`` files: reader, writer and file-name parsing (SPEC 3.1).
+"""NTU RGB+D ``.skeleton`` files: reader, writer and file-name parsing (docs/data.md).
 
 A file is whitespace-separated text. Line 1 holds the frame count; each frame starts with a
 body-count line; each body is one line of 10 values (bodyID, clippedEdges, handLeftConfidence,
@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from c3po.atomic import write_text
+from c3po.data.skeleton import NUM_JOINTS
 from c3po.errors import InputFileError
-from c3po.skeleton import NUM_JOINTS
 
 BODY_FIELDS: tuple[str, ...] = (
     "bodyID", "clippedEdges", "handLeftConfidence", "handLeftState", "handRightConfidence",

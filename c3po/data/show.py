@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from c3po.data.skeleton import BONES, JOINT_NAMES
 from c3po.errors import C3POError, InputFileError
-from c3po.skeleton import BONES, JOINT_NAMES
 
 _LEFT, _RIGHT, _MID = "#1f77b4", "#d62728", "#555555"
 
@@ -35,7 +35,7 @@ def load_recording(path: str | os.PathLike) -> list[list[np.ndarray]]:
         if arr.ndim != 3 or arr.shape[1:] != (25, 3):
             raise InputFileError(path, f"expected a [T, 25, 3] array, got shape {arr.shape}")
         return [[frame] for frame in np.asarray(arr, dtype=np.float64)]
-    from c3po.ntu import read_skeleton
+    from c3po.data.ntu import read_skeleton
 
     sk = read_skeleton(path)
     return [[body.joints[:, :3] for body in frame] for frame in sk.frames]
@@ -48,7 +48,7 @@ def _view(joints: np.ndarray, aligned: bool) -> np.ndarray:
     the viewer's right, as in a photograph taken by the sensor.
     """
     if aligned:
-        from c3po.align import align
+        from c3po.data.align import align
 
         a = align(joints)
         return np.stack((a[..., 1], -a[..., 0], a[..., 2]), axis=-1)
@@ -95,7 +95,10 @@ def render(
     lo, hi = view.reshape(-1, 3).min(0), view.reshape(-1, 3).max(0)
     centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.5) * 1.05
 
+    from matplotlib.ticker import MaxNLocator
+
     fig = plt.figure(figsize=(size, size), dpi=100)
+    fig.subplots_adjust(left=0.02, right=0.92, bottom=0.04, top=0.96)  # fixed: GIF frames match
     ax = fig.add_subplot(projection="3d")
     images = []
     for t in picked:
@@ -108,10 +111,20 @@ def render(
             ax.scatter(v[:, 0], v[:, 1], v[:, 2], s=6, color="k")
         for axis, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
             axis(c - half, c + half)
-        if aligned:
-            ax.set_xlabel("y (torso)"), ax.set_ylabel("-x (torso)"), ax.set_zlabel("z (up)")
-        else:
-            ax.set_xlabel("-X (camera)"), ax.set_ylabel("Z (depth)"), ax.set_zlabel("Y (up)")
+        # The depth axis is seen nearly end-on from this viewpoint: few, small ticks on every
+        # axis keep the labels apart (at the default density they overlap).
+        for axis, bins in ((ax.xaxis, 4), (ax.yaxis, 2), (ax.zaxis, 4)):
+            axis.set_major_locator(MaxNLocator(nbins=bins))
+        ax.tick_params(labelsize=7, pad=0)
+        names = (
+            ("y (torso)", "-x (torso)", "z (up)")
+            if aligned
+            else ("-X (camera)", "Z (depth)", "Y (up)")
+        )
+        for set_label, name in zip(
+            (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), names, strict=True
+        ):
+            set_label(name, fontsize=8, labelpad=2)
         ax.set_title(f"{Path(path).name}  frame {t + 1}/{len(frames)}", fontsize=8)
         ax.view_init(elev=15, azim=-75)
         fig.canvas.draw()
