@@ -13,6 +13,15 @@ from c3po.evaluate import evaluate, kinect_noise, per_frame_reward, protocol_str
 from c3po.robots import load_robot
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _default_dataset_built():
+    """Some commands below read the default dataset; building it first keeps its one-time
+    "generating" line on stderr out of the tests that count stderr lines."""
+    from c3po.data.default import default_dataset
+
+    default_dataset()
+
+
 @pytest.fixture(scope="module")
 def small_data(tmp_path_factory):
     from c3po.data.prepare import prepare
