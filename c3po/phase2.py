@@ -59,14 +59,33 @@ def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
     return nn.Sequential(*mods)
 
 
-def make_actor_net(in_dim: int, action_dim: int, cfg: ModelConfig) -> nn.Sequential:
-    """The deterministic part of the actor: input -> action mean."""
-    return mlp(in_dim, action_dim, cfg.hidden_size, cfg.num_layers)
+class Standardize(nn.Module):
+    """``(x - mean) / std`` with fixed statistics (the direct actor's input normalisation)."""
+
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        super().__init__()
+        self.register_buffer("mean", mean.clone().float())
+        self.register_buffer("std", std.clone().float().clamp_min(1e-4))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
+def make_actor_net(
+    in_dim: int, action_dim: int, cfg: ModelConfig, standardize: bool = False
+) -> nn.Sequential:
+    """The deterministic part of the actor: input -> action mean. With ``standardize`` the
+    net starts with a :class:`Standardize` layer (statistics set by the caller)."""
+    net = mlp(in_dim, action_dim, cfg.hidden_size, cfg.num_layers)
+    if standardize:
+        net = nn.Sequential(Standardize(torch.zeros(in_dim), torch.ones(in_dim)), *net)
+    return net
 
 
 def make_policy(actor_net: nn.Module, action_dim: int, cfg: ModelConfig):
     """The Gaussian policy of PPO: ``N(actor_net(z_skel), exp(log_std))`` with a
-    state-independent log-std initialised at ``cfg.init_log_std``."""
+    state-independent log-std initialised at ``cfg.init_log_std``. Under deterministic
+    exploration (evaluation, inference) it outputs the mean."""
     from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
     from torchrl.modules import IndependentNormal, ProbabilisticActor
 
@@ -104,6 +123,24 @@ def training_frames(recipe: Any) -> dict[str, torch.Tensor]:
         "scene": torch.as_tensor(split.scene, dtype=torch.int64),
         "frame": torch.as_tensor(split.frame, dtype=torch.int64),
     }
+
+
+def build_env(
+    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, *, obs_norm: dict | None = None,
+    seed: int = 0, device: torch.device | str = "cpu", num_envs: int | None = None,
+    critic: str | None = None,
+) -> Any:  # fmt: skip
+    """The training environment of a recipe (:func:`c3po.envs.factory.make_env`)."""
+    from c3po.envs.factory import make_env
+
+    frames, env = training_frames(ctx.recipe), cfg.env
+    return make_env(
+        ctx.robot, models, frames["skeleton"], frames["scene"], frames["frame"],
+        num_envs=num_envs or env.num_envs, sim=env.sim, reward_skeleton=env.reward_skeleton,
+        reward_lag=env.reward_lag, critic=critic or cfg.model.critic,
+        normalize_obs=env.normalize_obs, obs_norm_state=obs_norm,
+        reward_scaling=env.reward_scaling, gamma=cfg.ppo.gamma, seed=seed, device=device,
+    )  # fmt: skip
 
 
 def check_finite(td: Any, keys: tuple) -> None:
@@ -185,17 +222,21 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     from torchrl.envs.utils import ExplorationType, set_exploration_type
     from torchrl.objectives import ClipPPOLoss
 
-    from c3po.envs.factory import make_env, make_inference
+    from c3po.envs.factory import make_inference, obs_norm_state
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.objectives.value import configure_estimator
     from c3po.progress import progress
 
     device = torch.device(ctx.recipe.device)
     ppo, robot = cfg.ppo, ctx.robot
-    env = make_env(
-        robot, models, training_frames(ctx.recipe), cfg.env, critic=cfg.model.critic,
-        seed=ctx.seed, device=device,
-    )  # fmt: skip
+    done_frames, evals, state = 0, [], None
+    partial = ctx.load_partial(2)
+    if partial is not None:
+        state, progress = partial
+        done_frames, evals = int(progress["frames"]), list(progress["evals"])
+        print(f"phase 2: resuming after {done_frames:,} frames", flush=True)
+    env = build_env(ctx, cfg, models, obs_norm=None if state is None else state["obs_norm"],
+                    seed=ctx.seed + done_frames, device=device)  # fmt: skip
     action_dim = int(env.action_spec.shape[-1])
     actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
     critic_key = CRITIC_KEYS[cfg.model.critic]
@@ -214,18 +255,11 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
          {"params": critic.parameters(), "lr": ppo.critic_lr}],
         ppo.adam_eps, device,
     )  # fmt: skip
-
-    done_frames, evals = 0, []
-    partial = ctx.load_partial(2)
-    if partial is not None:
-        state, progress = partial
+    if state is not None:
         policy.load_state_dict(state["policy"])
         critic.load_state_dict(state["critic"])
         optim.load_state_dict(state["optim"])
-        env.load_state_dict(state["env"])
         torch.set_rng_state(state["rng"])
-        done_frames, evals = int(progress["frames"]), list(progress["evals"])
-        print(f"phase 2: resuming after {done_frames:,} frames", flush=True)
     trim_scalars(ctx.run_dir, TRAIN_METRICS + EVAL_METRICS, after_step=done_frames)
 
     stream = evaluation_stream(ctx, cfg.eval.frames)
@@ -260,7 +294,9 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
             }  # fmt: skip
             if done_frames >= next_eval or done_frames >= cfg.frames:
                 next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
-                method = PolicyMethod(robot, make_inference(robot, models, actor_net, env))
+                method = PolicyMethod(
+                    robot, make_inference(models, robot, policy, obs_norm_state(env))
+                )
                 with set_exploration_type(ExplorationType.DETERMINISTIC):
                     result = evaluate_policy(method, ctx, stream, cfg)
                 scalars = eval_scalars(result)
@@ -274,14 +310,17 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     finally:
         bar.close()
         collector.shutdown()
-    return _finish(ctx, cfg, models, actor_net, env, stream, evals, algorithm="ppo",
-                   extra={"critic": critic.state_dict()})  # fmt: skip
+    return _finish(ctx, cfg, models, policy, obs_norm_state(env), stream, evals,
+                   algorithm="ppo", extra={"critic": critic.state_dict()})  # fmt: skip
 
 
 def _ppo_state(policy, critic, optim, env) -> dict[str, Any]:
+    from c3po.envs.factory import obs_norm_state
+
     return {
         "policy": policy.state_dict(), "critic": critic.state_dict(),
-        "optim": optim.state_dict(), "env": env.state_dict(), "rng": torch.get_rng_state(),
+        "optim": optim.state_dict(), "obs_norm": obs_norm_state(env),
+        "rng": torch.get_rng_state(),
     }  # fmt: skip
 
 
@@ -312,85 +351,96 @@ def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str
 
 def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
     """The direct-gradient actor: minimise ``-reward`` of the decoded, clamped pose (kinematic,
-    differentiable torch kinematics) over the training frames, with the same actor network,
-    input normalisation and action scaling as PPO."""
+    differentiable torch kinematics) over the training frames, with the same actor network and
+    action scaling as PPO; its input is standardised with the training frames' statistics."""
     from c3po.data.skeleton import ARM_KEYPOINTS
-    from c3po.envs.factory import make_env, make_inference
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.objectives import phase2_reward
     from c3po.progress import progress
 
     robot, d = ctx.robot, cfg.direct
-    frames = training_frames(ctx.recipe)
-    env = make_env(robot, models, frames, cfg.env, critic="acyclic", seed=ctx.seed, num_envs=1)
-    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
-    action_dim = int(env.action_spec.shape[-1])
-    actor_net = make_actor_net(actor_in, action_dim, cfg.model)
-    pipeline = make_inference(robot, models, actor_net, env)
-    x = frames["skeleton"]
+    x = training_frames(ctx.recipe)["skeleton"]
     with torch.no_grad():
-        z, filtered = pipeline.encode(x)
+        z = models.skeleton.latent(x.reshape(len(x), -1), sample=False)
+        filtered = models.skeleton.decode(z).reshape(x.shape)
     target = (filtered if cfg.env.reward_skeleton == "filtered" else x)[:, ARM_KEYPOINTS, :]
+    action_dim = int(models.robot_latent_mean.shape[-1])
+    actor_net = make_actor_net(z.shape[-1], action_dim, cfg.model, standardize=True)
+    actor_net[0].mean.copy_(z.mean(0))
+    actor_net[0].std.copy_(z.std(0).clamp_min(1e-4))
+    mean, std = models.robot_latent_mean.float(), models.robot_latent_std.float()
+
+    def act(zb: torch.Tensor) -> torch.Tensor:
+        return robot.clamp(models.robot.decode(mean + std * actor_net(zb)))
+
+    for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
+        p.requires_grad_(False)
     optim = torch.optim.Adam(actor_net.parameters(), lr=d.lr)
     gen = torch.Generator().manual_seed(ctx.seed)
     trim_scalars(ctx.run_dir, ("train/reward",) + EVAL_METRICS, after_step=0)
     stream = evaluation_stream(ctx, cfg.eval.frames)
     steps = d.epochs * math.ceil(len(x) / d.batch_size)
     bar = progress(total=steps, desc="phase 2 (direct)", unit="batch", enabled=ctx.progress)
-    evals = []
     try:
         for epoch in range(d.epochs):
             perm = torch.randperm(len(x), generator=gen)
-            total, count = 0.0, 0
+            total = 0.0
             for start in range(0, len(x), d.batch_size):
                 rows = perm[start : start + d.batch_size]
-                q = pipeline.act(z[rows])
-                reward = phase2_reward(target[rows], robot.keypoints(q))
+                reward = phase2_reward(target[rows], robot.keypoints(act(z[rows])))
                 optim.zero_grad(set_to_none=True)
                 (-reward.mean()).backward()
                 optim.step()
-                total, count = total + float(reward.sum()), count + len(rows)
+                total += float(reward.detach().sum())
                 bar.update(1)
-            log_metrics(ctx.logger, {"train/reward": total / count}, step=epoch + 1)
-        result = evaluate_policy(PolicyMethod(robot, pipeline), ctx, stream, cfg)
-        evals.append({"frames": 0, "epochs": d.epochs, **eval_scalars(result)})
-        log_metrics(ctx.logger, eval_scalars(result), step=d.epochs)
+            log_metrics(ctx.logger, {"train/reward": total / len(x)}, step=epoch + 1)
     finally:
         bar.close()
-    return _finish(ctx, cfg, models, actor_net, env, stream, evals, algorithm="direct",
-                   last=result)  # fmt: skip
+    policy = make_policy(actor_net, action_dim, cfg.model)
+    return _finish(ctx, cfg, models, policy, None, stream, [], algorithm="direct",
+                   extra={"standardize": True})  # fmt: skip
 
 
 def _finish(
-    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, actor_net: nn.Module, env: Any,
-    stream: Any, evals: list[dict], *, algorithm: str, extra: dict | None = None,
-    last: dict | None = None,
+    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, policy: Any,
+    obs_norm: dict | None, stream: Any, evals: list[dict], *, algorithm: str,
+    extra: dict | None = None,
 ) -> dict[str, Any]:  # fmt: skip
-    """Final evaluation (the last one unless given), ``phase2.pt``, and the summary figures."""
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
+    """Final evaluation (the last periodic one when it was at the end), ``phase2.pt``, and the
+    summary figures."""
+    from c3po.envs.factory import make_inference
 
-    from c3po.envs.factory import inference_state, make_inference
-
-    pipeline = make_inference(ctx.robot, models, actor_net, env)
-    if last is None:
-        with set_exploration_type(ExplorationType.DETERMINISTIC):
-            last = evaluate_policy(PolicyMethod(ctx.robot, pipeline), ctx, stream, cfg)
+    if evals and evals[-1].get("frames", 0) >= cfg.frames and algorithm == "ppo":
+        last_scalars = {k: v for k, v in evals[-1].items() if k.startswith("eval/")}
+    else:
+        method = PolicyMethod(ctx.robot, make_inference(models, ctx.robot, policy, obs_norm))
+        last_scalars = eval_scalars(evaluate_policy(method, ctx, stream, cfg))
+        evals.append({"frames": cfg.frames if algorithm == "ppo" else 0, **last_scalars})
+        log_metrics_final(ctx, last_scalars, algorithm, cfg)
     state = {
-        "actor_net": actor_net.state_dict(),
-        "actor_in": int(env.observation_spec[ACTOR_KEY].shape[-1]),
-        "action_dim": int(env.action_spec.shape[-1]),
+        "policy": policy.state_dict(),
+        "actor_in": int(models.skeleton.latent_dim),
+        "action_dim": int(models.robot_latent_mean.shape[-1]),
         "model": dataclasses.asdict(cfg.model),
-        "inference": inference_state(env),
+        "obs_norm": obs_norm,
+        "standardize": False,
         **(extra or {}),
     }
     figures = {
         "algorithm": algorithm,
-        **{k.removeprefix("eval/"): v for k, v in eval_scalars(last).items()},
-        "eval_frames": last["frames"],
+        **{k.removeprefix("eval/"): v for k, v in last_scalars.items()},
+        "eval_frames": len(stream),
         "evals": evals,
     }
     ctx.save_phase(2, state, figures)
     return figures
+
+
+def log_metrics_final(ctx: RunContext, scalars: dict, algorithm: str, cfg: Phase2Config) -> None:
+    from c3po.loggers import log_metrics
+
+    step = cfg.frames if algorithm == "ppo" else cfg.direct.epochs
+    log_metrics(ctx.logger, scalars, step=step)
 
 
 # --------------------------------------------------------------------------------------------
@@ -408,6 +458,9 @@ class PolicyMethod(Method):
         super().__init__(robot)
         self.inference = inference
 
+    def reset(self) -> None:
+        self.inference.reset()
+
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
             return self.inference(skeletons)
@@ -424,12 +477,13 @@ def load_policy(run_dir: str | Path, robot: Robot) -> PolicyMethod:
         run_dir / "phase2.pt", kind="phase2", robot=robot.name, joint_names=robot.joint_names
     )
     models = load_phase1(run_dir / "phase1.pt", robot)
-    from c3po.envs.factory import inference_from_state
+    from c3po.envs.factory import make_inference
 
-    s = ckpt.state
-    actor_net = make_actor_net(s["actor_in"], s["action_dim"], ModelConfig(**s["model"]))
-    actor_net.load_state_dict(s["actor_net"])
-    return PolicyMethod(robot, inference_from_state(robot, models, actor_net, s["inference"]))
+    s, cfg = ckpt.state, ModelConfig(**ckpt.state["model"])
+    net = make_actor_net(s["actor_in"], s["action_dim"], cfg, standardize=s["standardize"])
+    policy = make_policy(net, s["action_dim"], cfg)
+    policy.load_state_dict(s["policy"])
+    return PolicyMethod(robot, make_inference(models, robot, policy, s["obs_norm"]))
 
 
 def policy_method(run_dir: str | Path, robot: Robot) -> Method:
