@@ -32,10 +32,8 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
-from c3po.robots.sim import CONTROL_DT, RobotSim, _calibrated_alpha, _ServoCore
-
-from .kinematics import MujocoKeypoints
-from .retarget import (
+from c3po.envs.kinematics import MujocoKeypoints
+from c3po.envs.retarget import (
     KEYPOINT_NAMES,
     KEYPOINTS_KEY,
     Q_KEY,
@@ -44,7 +42,8 @@ from .retarget import (
     arm_reward,
     split_seed,
 )
-from .stream import SkeletonStream
+from c3po.envs.stream import SkeletonStream
+from c3po.robots.sim import CONTROL_DT, RobotSim, _calibrated_alpha, _ServoCore
 
 if TYPE_CHECKING:
     from c3po.networks import VAE
@@ -257,7 +256,7 @@ def make_dmc_env(
     """
     skeleton_filter = None
     if skeleton_vae is not None:
-        from .transforms import SkeletonEncoding
+        from c3po.envs.transforms import SkeletonEncoding
 
         encoding = SkeletonEncoding(skeleton_vae, sample)
 

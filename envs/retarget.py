@@ -43,12 +43,11 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from c3po.envs.kinematics import MujocoKeypoints
+from c3po.envs.stream import SkeletonStream
 from c3po.objectives.reward import phase2_reward
 from c3po.robots.sim import MODES, RobotSim
 from c3po.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES, NUM_JOINTS  # the only skeleton import
-
-from .kinematics import MujocoKeypoints
-from .stream import SkeletonStream
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
@@ -121,9 +120,8 @@ class RetargetEnv(EnvBase):
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
-        stream_seed, sim_seed = split_seed(seed, 2)
         self.stream = SkeletonStream(
-            frames, scenes, frame_index, num_streams=num_envs, shuffle=shuffle, seed=stream_seed
+            frames, scenes, frame_index, num_streams=num_envs, shuffle=shuffle
         )
         if self.stream.frames.shape[1] != NUM_JOINTS:
             raise ValueError(
@@ -136,8 +134,9 @@ class RetargetEnv(EnvBase):
         self.num_envs = int(num_envs)
         self.start_q = None if start_q is None else robot.clamp(torch.as_tensor(start_q).float())
         # RobotSim(robot, batch, mode, seed), by position
-        self.sim = RobotSim(robot, num_envs, sim, sim_seed)
+        self.sim = RobotSim(robot, num_envs, sim)
         self._keypoints = MujocoKeypoints(robot, KEYPOINT_NAMES)
+        self._set_seed(seed)  # the same state as after env.set_seed(seed)
         self._make_specs()
 
     # ------------------------------------------------------------------------------ specs

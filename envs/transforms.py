@@ -31,7 +31,7 @@ from torchrl.data import Composite, TensorSpec, Unbounded
 from torchrl.envs import Transform
 from torchrl.envs.transforms.rnd import RunningMeanStd
 
-from .retarget import (
+from c3po.envs.retarget import (
     ACTION_KEY,
     KEYPOINTS_KEY,
     Q_KEY,

@@ -1,0 +1,248 @@
+"""The one place that assembles the phase-2 environment, for training and for evaluation.
+
+:func:`make_env` builds the base :class:`RetargetEnv` and its transform chain; evaluation
+builds its environment with the same function (frozen statistics, no shuffling), and
+:func:`make_inference` runs the same transform objects' code on single frames, so the paths
+cannot drift apart. The chain, in order:
+
+1. :class:`SkeletonEncoding` -> ``"z_skel"``, ``"skeleton_filtered"``;
+2. :class:`SkeletonReward` (``reward_skeleton="filtered"``): the reward of Eq. 6-7 against
+   psi_s(rho_s(x)) instead of the raw skeleton (paper Sec. IV-C, the filtering path);
+3. :class:`CyclicState` (``critic="cyclic"``) -> ``"cyclic_state"``;
+4. ``VecNormV2`` (``normalize_obs``): running normalisation, in place, of the actor input and
+   the critic input, statistics pooled over the N environments;
+5. :class:`DiscountedReturnScaling` (``reward_scaling``);
+6. :class:`LatentActionDecoding`: the policy's action (a normalised robot latent) -> joints.
+
+Keys for the networks (see :func:`policy_keys`): the actor reads :data:`ACTOR_KEY`
+(``"z_skel"`` ``[N, 7]``) in every variant; the critic reads ``"z_skel"`` (``acyclic``) or
+``"cyclic_state"`` ``[N, 14]`` (``cyclic``); the action is ``"action"`` ``[N, 7]``, ``Unbounded``
+(a Gaussian policy, paper Sec. V; one unit = one phase-1 latent std around the latent mean).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModuleBase
+from torch import nn
+from torchrl.envs import Compose, ObservationNorm, TransformedEnv, VecNormV2
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from c3po.envs.retarget import ACTION_KEY, SKELETON_KEY, RetargetEnv
+from c3po.envs.transforms import (
+    CYCLIC_KEY,
+    FILTERED_KEY,
+    Z_SKEL_KEY,
+    CyclicState,
+    DiscountedReturnScaling,
+    LatentActionDecoding,
+    SkeletonEncoding,
+    SkeletonReward,
+)
+
+if TYPE_CHECKING:
+    from c3po.phase1 import Phase1Models
+    from c3po.robots.robot import Robot
+
+CRITICS: tuple[str, ...] = ("acyclic", "cyclic")
+REWARD_SKELETONS: tuple[str, ...] = ("raw", "filtered")
+ACTOR_KEY = Z_SKEL_KEY
+CRITIC_KEYS: dict[str, str] = {"acyclic": Z_SKEL_KEY, "cyclic": CYCLIC_KEY}
+OBS_NORM_DECAY = 0.9999
+OBS_NORM_EPS = 1e-4
+
+
+def critic_key(critic: str) -> str:
+    """The critic's input key for a variant (``"acyclic"`` or ``"cyclic"``, paper Fig. 5)."""
+    if critic not in CRITIC_KEYS:
+        raise ValueError(f"critic: expected one of {CRITICS}, got {critic!r}")
+    return CRITIC_KEYS[critic]
+
+
+def policy_keys(critic: str) -> dict[str, str]:
+    """``{"actor": ..., "critic": ..., "action": ...}``: the keys the networks read and write."""
+    return {"actor": ACTOR_KEY, "critic": critic_key(critic), "action": ACTION_KEY}
+
+
+def _check(name: str, value: Any, allowed: tuple) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name}: expected one of {allowed}, got {value!r}")
+
+
+def _obs_norm(keys: list[str], state: dict | None, decay: float) -> VecNormV2:
+    if state is not None:
+        keys = list(state["keys"])
+        decay = float(state["decay"])
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
+        return VecNormV2(in_keys=keys, decay=decay, eps=OBS_NORM_EPS, reduce_batch_dims=True)
+
+
+def make_env(
+    robot: Robot,
+    models: Phase1Models,
+    frames: torch.Tensor | np.ndarray,
+    scenes: torch.Tensor | np.ndarray,
+    frame_index: torch.Tensor | np.ndarray | None = None,
+    *,
+    num_envs: int = 8,
+    sim: str = "servo",
+    reward_skeleton: str = "filtered",
+    reward_lag: int = 0,
+    critic: str = "cyclic",
+    normalize_obs: bool = True,
+    obs_norm_state: dict | None = None,
+    obs_norm_decay: float = OBS_NORM_DECAY,
+    frozen: bool = False,
+    reward_scaling: bool = False,
+    gamma: float = 0.98,
+    shuffle: bool = True,
+    start_q: torch.Tensor | None = None,
+    seed: int | None = None,
+    device: torch.device | str = "cpu",
+) -> TransformedEnv:
+    """The phase-2 environment with its transform chain (see the module docstring).
+
+    Args:
+        robot, models: the robot and its phase-1 networks (``load_phase1``).
+        frames, scenes, frame_index: aligned skeletons ``[F, 25, 3]``, their scene ids and
+            positions in their scenes (e.g. a prepared split's ``x``, ``scene``, ``frame``).
+        num_envs, sim, reward_lag, shuffle, start_q, seed, device: see :class:`RetargetEnv`.
+        reward_skeleton: ``"filtered"`` (paper) or ``"raw"``.
+        critic: ``"cyclic"`` (paper) or ``"acyclic"``; decides the critic's input key.
+        normalize_obs: running normalisation of the actor and critic inputs.
+        obs_norm_state: statistics from :func:`obs_norm_state` to start from (resume,
+            evaluation); they also fix the normalised keys and the decay.
+        obs_norm_decay: memory of the running statistics (``VecNormV2``'s ``decay``).
+        frozen: freeze every running statistic (evaluation); see :func:`set_frozen`.
+        reward_scaling: divide the reward by the running std of the discounted return
+            (discount ``gamma``); leave it off to report rewards.
+    """
+    _check("reward_skeleton", reward_skeleton, REWARD_SKELETONS)
+    _check("critic", critic, CRITICS)
+    base = RetargetEnv(
+        robot, frames, scenes, frame_index, num_envs=num_envs, sim=sim, reward_lag=reward_lag,
+        shuffle=shuffle, start_q=start_q, seed=seed, device=device,
+    )  # fmt: skip
+    chain: list = [SkeletonEncoding(models.skeleton, models.sample)]
+    if reward_skeleton == "filtered":
+        chain.append(SkeletonReward(FILTERED_KEY))
+    if critic == "cyclic":
+        chain.append(CyclicState(models.robot, models.sample))
+    norm = None
+    if normalize_obs:
+        keys = [ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
+        norm = _obs_norm(keys, obs_norm_state, obs_norm_decay)
+        chain.append(norm)
+    if reward_scaling:
+        chain.append(DiscountedReturnScaling(gamma))
+    chain.append(
+        LatentActionDecoding(models.robot, models.robot_latent_mean, models.robot_latent_std, robot)
+    )
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
+        env = TransformedEnv(base, Compose(*chain))
+    if norm is not None and obs_norm_state is not None:
+        norm.load_state_dict(obs_norm_state["state_dict"])
+    if frozen:
+        set_frozen(env, True)
+    return env
+
+
+def _find(env: TransformedEnv, kind: type) -> list:
+    transform = env.transform
+    parts = list(transform) if isinstance(transform, Compose) else [transform]
+    return [t for t in parts if isinstance(t, kind)]
+
+
+def set_frozen(env: TransformedEnv, frozen: bool = True) -> None:
+    """Freeze (evaluation) or unfreeze every running statistic of a :func:`make_env` env."""
+    for t in _find(env, VecNormV2) + _find(env, DiscountedReturnScaling):
+        if frozen:
+            t.freeze()
+        else:
+            t.unfreeze()
+
+
+def obs_norm_state(env: TransformedEnv) -> dict | None:
+    """The observation statistics of a :func:`make_env` env (None without normalisation).
+
+    A dict of tensors and plain values (``torch.save``-able): the normalised keys, the decay
+    and ``VecNormV2``'s state dict. Pass it to :func:`make_env` or :func:`make_inference`.
+    """
+    found = _find(env, VecNormV2)
+    if not found:
+        return None
+    norm = found[0]
+    state = {k: v.clone() if torch.is_tensor(v) else v for k, v in norm.state_dict().items()}
+    return {"keys": [str(k) for k in norm.in_keys], "decay": norm.decay, "state_dict": state}
+
+
+class RetargetPolicy(nn.Module):
+    """Aligned skeletons ``[B, 25, 3]`` -> joint targets ``[B, n]``, frame by frame.
+
+    The same path as the environment: :class:`SkeletonEncoding` -> the actor input's
+    normalisation (``ObservationNorm`` from the training statistics) -> the actor, with
+    deterministic actions -> :class:`LatentActionDecoding`. Build it with
+    :func:`make_inference`.
+    """
+
+    def __init__(
+        self,
+        encoding: SkeletonEncoding,
+        obs_norm: ObservationNorm | None,
+        actor: TensorDictModuleBase,
+        decoding: LatentActionDecoding,
+    ) -> None:
+        super().__init__()
+        self.encoding = encoding
+        self.obs_norm = obs_norm
+        self.actor = actor
+        self.decoding = decoding
+
+    @torch.no_grad()
+    def forward(self, skeleton: torch.Tensor) -> torch.Tensor:
+        td = TensorDict({SKELETON_KEY: skeleton}, batch_size=skeleton.shape[:-2])
+        td = self.encoding(td)
+        if self.obs_norm is not None:
+            td = self.obs_norm(td)
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            td = self.actor(td)
+        return self.decoding(td).get(ACTION_KEY)
+
+
+def make_inference(
+    models: Phase1Models,
+    robot: Robot,
+    actor: TensorDictModuleBase,
+    obs_norm_state: dict | None = None,
+) -> RetargetPolicy:
+    """The deployed retargeting map (see :class:`RetargetPolicy`).
+
+    ``actor`` reads :data:`ACTOR_KEY` and writes ``"action"`` (e.g. the ``ProbabilisticActor``
+    trained on :func:`make_env`); ``obs_norm_state`` is :func:`obs_norm_state` of the training
+    environment (None when it ran without normalisation).
+    """
+    encoding = SkeletonEncoding(models.skeleton, models.sample)
+    norm = None
+    if obs_norm_state is not None:
+        running = _obs_norm([], obs_norm_state, OBS_NORM_DECAY)
+        with warnings.catch_warnings():  # a standalone copy: nothing to share between workers
+            warnings.filterwarnings("ignore", message="VecNorm wasn't initialized")
+            running.load_state_dict(obs_norm_state["state_dict"])
+        norm = ObservationNorm(
+            loc=running.loc[ACTOR_KEY].clone(),
+            scale=running.scale[ACTOR_KEY].clone(),
+            in_keys=[ACTOR_KEY],
+            standard_normal=True,
+            eps=running.eps,
+        )
+    decoding = LatentActionDecoding(
+        models.robot, models.robot_latent_mean, models.robot_latent_std, robot
+    )
+    return RetargetPolicy(encoding, norm, actor, decoding)
