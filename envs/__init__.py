@@ -17,6 +17,7 @@ from c3po.envs.factory import (
     RetargetPolicy,
     critic_key,
     make_env,
+    make_eval_env,
     make_inference,
     obs_norm_state,
     policy_keys,
@@ -26,6 +27,7 @@ from c3po.envs.kinematics import MujocoKeypoints
 from c3po.envs.retarget import RetargetEnv, arm_reward
 from c3po.envs.stream import SkeletonStream
 from c3po.envs.transforms import (
+    CommandSmoothing,
     CyclicState,
     DiscountedReturnScaling,
     LatentActionDecoding,
@@ -36,11 +38,11 @@ from c3po.envs.transforms import (
 _DMC = ("RetargetTask", "ServoPhysics", "make_dmc_env", "servo_physics")
 
 __all__ = [
-    "ACTOR_KEY", "CRITICS", "CRITIC_KEYS", "REWARD_SKELETONS", "CyclicState",
-    "DiscountedReturnScaling", "LatentActionDecoding", "MujocoKeypoints", "RetargetEnv",
-    "RetargetPolicy", "SkeletonEncoding", "SkeletonReward", "SkeletonStream", "arm_reward",
-    "critic_key", "make_env", "make_inference", "obs_norm_state", "policy_keys", "set_frozen",
-    *_DMC,
+    "ACTOR_KEY", "CRITICS", "CRITIC_KEYS", "REWARD_SKELETONS", "CommandSmoothing",
+    "CyclicState", "DiscountedReturnScaling", "LatentActionDecoding", "MujocoKeypoints",
+    "RetargetEnv", "RetargetPolicy", "SkeletonEncoding", "SkeletonReward", "SkeletonStream",
+    "arm_reward", "critic_key", "make_env", "make_eval_env", "make_inference",
+    "obs_norm_state", "policy_keys", "set_frozen", *_DMC,
 ]  # fmt: skip
 
 

@@ -12,7 +12,12 @@ cannot drift apart. The chain, in order:
 4. ``VecNormV2`` (``normalize_obs``): running normalisation, in place, of the actor input and
    the critic input, statistics pooled over the N environments;
 5. :class:`DiscountedReturnScaling` (``reward_scaling``);
-6. :class:`LatentActionDecoding`: the policy's action (a normalised robot latent) -> joints.
+6. :class:`CommandSmoothing` (``command_filter``): low-pass filter on the joint commands;
+7. :class:`LatentActionDecoding`: the policy's action (a normalised robot latent) -> joints.
+
+:func:`make_eval_env` is :func:`make_env` with the evaluation settings (paper Table II): one
+stream in the order given (pass the test frames class-interleaved), frozen statistics, no
+reward scaling.
 
 Keys for the networks (see :func:`policy_keys`): the actor reads :data:`ACTOR_KEY`
 (``"z_skel"`` ``[N, 7]``) in every variant; the critic reads ``"z_skel"`` (``acyclic``) or
@@ -38,6 +43,7 @@ from c3po.envs.transforms import (
     CYCLIC_KEY,
     FILTERED_KEY,
     Z_SKEL_KEY,
+    CommandSmoothing,
     CyclicState,
     DiscountedReturnScaling,
     LatentActionDecoding,
@@ -101,6 +107,7 @@ def make_env(
     frozen: bool = False,
     reward_scaling: bool = False,
     gamma: float = 0.98,
+    command_filter: float | None = None,
     shuffle: bool = True,
     start_q: torch.Tensor | None = None,
     seed: int | None = None,
@@ -122,6 +129,8 @@ def make_env(
         frozen: freeze every running statistic (evaluation); see :func:`set_frozen`.
         reward_scaling: divide the reward by the running std of the discounted return
             (discount ``gamma``); leave it off to report rewards.
+        command_filter: weight of the previous joint command in a low-pass filter of the
+            commands (None: no filter).
     """
     _check("reward_skeleton", reward_skeleton, REWARD_SKELETONS)
     _check("critic", critic, CRITICS)
@@ -141,6 +150,8 @@ def make_env(
         chain.append(norm)
     if reward_scaling:
         chain.append(DiscountedReturnScaling(gamma))
+    if command_filter is not None:
+        chain.append(CommandSmoothing(command_filter))  # runs after the decoding (inverse order)
     chain.append(
         LatentActionDecoding(models.robot, models.robot_latent_mean, models.robot_latent_std, robot)
     )
@@ -152,6 +163,38 @@ def make_env(
     if frozen:
         set_frozen(env, True)
     return env
+
+
+def make_eval_env(
+    robot: Robot,
+    models: Phase1Models,
+    frames: torch.Tensor | np.ndarray,
+    scenes: torch.Tensor | np.ndarray,
+    frame_index: torch.Tensor | np.ndarray | None = None,
+    *,
+    obs_norm_state: dict | None = None,
+    sim: str = "servo",
+    reward_skeleton: str = "filtered",
+    reward_lag: int = 0,
+    critic: str = "cyclic",
+    command_filter: float | None = None,
+    num_envs: int = 1,
+    start_q: torch.Tensor | None = None,
+    seed: int | None = 0,
+    device: torch.device | str = "cpu",
+) -> TransformedEnv:
+    """:func:`make_env` for evaluation: scenes in the order given, statistics frozen.
+
+    The observation normalisation is on exactly when the training run had it
+    (``obs_norm_state`` from :func:`obs_norm_state`, None without); the reward is unscaled.
+    """
+    return make_env(
+        robot, models, frames, scenes, frame_index, num_envs=num_envs, sim=sim,
+        reward_skeleton=reward_skeleton, reward_lag=reward_lag, critic=critic,
+        normalize_obs=obs_norm_state is not None, obs_norm_state=obs_norm_state, frozen=True,
+        reward_scaling=False, command_filter=command_filter, shuffle=False, start_q=start_q,
+        seed=seed, device=device,
+    )  # fmt: skip
 
 
 def _find(env: TransformedEnv, kind: type) -> list:
@@ -198,12 +241,19 @@ class RetargetPolicy(nn.Module):
         obs_norm: ObservationNorm | None,
         actor: TensorDictModuleBase,
         decoding: LatentActionDecoding,
+        smoothing: CommandSmoothing | None = None,
     ) -> None:
         super().__init__()
         self.encoding = encoding
         self.obs_norm = obs_norm
         self.actor = actor
         self.decoding = decoding
+        self.smoothing = smoothing
+
+    def reset(self) -> None:
+        """Start a new sequence: the command filter (if any) forgets the last command."""
+        if self.smoothing is not None:
+            self.smoothing.clear()
 
     @torch.no_grad()
     def forward(self, skeleton: torch.Tensor) -> torch.Tensor:
@@ -213,7 +263,10 @@ class RetargetPolicy(nn.Module):
             td = self.obs_norm(td)
         with set_exploration_type(ExplorationType.DETERMINISTIC):
             td = self.actor(td)
-        return self.decoding(td).get(ACTION_KEY)
+        td = self.decoding(td)
+        if self.smoothing is not None:
+            td = self.smoothing._inv_call(td)
+        return td.get(ACTION_KEY)
 
 
 def make_inference(
@@ -221,12 +274,14 @@ def make_inference(
     robot: Robot,
     actor: TensorDictModuleBase,
     obs_norm_state: dict | None = None,
+    command_filter: float | None = None,
 ) -> RetargetPolicy:
     """The deployed retargeting map (see :class:`RetargetPolicy`).
 
     ``actor`` reads :data:`ACTOR_KEY` and writes ``"action"`` (e.g. the ``ProbabilisticActor``
     trained on :func:`make_env`); ``obs_norm_state`` is :func:`obs_norm_state` of the training
-    environment (None when it ran without normalisation).
+    environment (None when it ran without normalisation); ``command_filter`` as in
+    :func:`make_env` (consecutive calls are consecutive frames; :meth:`RetargetPolicy.reset`).
     """
     encoding = SkeletonEncoding(models.skeleton, models.sample)
     norm = None
@@ -245,4 +300,5 @@ def make_inference(
     decoding = LatentActionDecoding(
         models.robot, models.robot_latent_mean, models.robot_latent_std, robot
     )
-    return RetargetPolicy(encoding, norm, actor, decoding)
+    smoothing = None if command_filter is None else CommandSmoothing(command_filter)
+    return RetargetPolicy(encoding, norm, actor, decoding, smoothing)

@@ -13,6 +13,8 @@ called on a plain TensorDict (``transform(td)``), which is how the inference pat
   decoded by the frozen psi_r into joint targets (an inverse transform).
 - :class:`DiscountedReturnScaling`: reward divided by the running std of the discounted
   return (the authors' reward scaling).
+- :class:`CommandSmoothing`: an optional low-pass filter on the joint commands (the authors
+  smoothed the commands at evaluation only).
 
 The frozen networks are private copies in eval mode with gradients off; ``train()`` on the
 environment does not switch them back.
@@ -367,4 +369,56 @@ class DiscountedReturnScaling(Transform):
                     0.0,
                     self._returns,
                 )
+        return tensordict_reset
+
+
+class CommandSmoothing(Transform):
+    """Low-pass filter on the joint commands: ``c_t = w * c_{t-1} + (1 - w) * a_t``.
+
+    An action-side transform between :class:`LatentActionDecoding` and the base environment
+    (list it *before* the decoding: inverse transforms run from the last to the first). The
+    first command after a reset passes unchanged. ``previous_weight`` is ``w``.
+    """
+
+    invertible = True
+
+    def __init__(self, previous_weight: float = 0.9, *, action_key: NestedKey = ACTION_KEY) -> None:
+        if not 0.0 <= previous_weight < 1.0:
+            raise ValueError(f"previous_weight must be in [0, 1), got {previous_weight}")
+        super().__init__(
+            in_keys=[], out_keys=[], in_keys_inv=[action_key], out_keys_inv=[action_key]
+        )
+        self.previous_weight = float(previous_weight)
+        self._previous: torch.Tensor | None = None
+        self._fresh: torch.Tensor | None = None  # [...] true where no command has passed yet
+
+    def clear(self) -> None:
+        """Forget the last command: the next one passes unchanged."""
+        self._previous = None
+        self._fresh = None
+
+    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
+        batch = action.shape[:-1]
+        if self._previous is None or self._previous.shape != action.shape:
+            self._previous = action.detach().clone()
+            self._fresh = torch.ones(batch, dtype=torch.bool, device=action.device)
+        w = self.previous_weight
+        smoothed = w * self._previous.to(action) + (1.0 - w) * action
+        out = torch.where(self._fresh.to(action.device)[..., None], action, smoothed)
+        self._previous = out.detach().clone()
+        self._fresh = torch.zeros_like(self._fresh)
+        return out
+
+    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        if self._fresh is not None:
+            mask = tensordict.get("_reset", None) if tensordict is not None else None
+            if mask is None:
+                self._fresh = torch.ones_like(self._fresh)
+            else:
+                self._fresh = self._fresh | mask.reshape(self._fresh.shape).to(self._fresh.device)
         return tensordict_reset

@@ -21,6 +21,7 @@ from c3po.envs import (
     RetargetEnv,
     SkeletonStream,
     make_env,
+    make_eval_env,
     make_inference,
     obs_norm_state,
     policy_keys,
@@ -293,11 +294,50 @@ def test_inference_takes_the_path_of_the_environment(nao):
     policy = make_inference(models, nao, actor, state)
     targets = policy(td["skeleton"].reshape(-1, 25, 3)).reshape(2, 6, nao.n)
     torch.testing.assert_close(targets, td["next", "q"], atol=1e-6, rtol=0)
+    # with the command filter, frame by frame
+    env = make_env(
+        nao, models, frames, scenes, index, num_envs=2, sim="kinematic", shuffle=False,
+        obs_norm_state=state, frozen=True, command_filter=0.9, seed=0,
+    )  # fmt: skip
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.rollout(6, actor, break_when_any_done=False)
+    policy = make_inference(models, nao, actor, state, command_filter=0.9)
+    targets = torch.stack([policy(td["skeleton"][:, t]) for t in range(6)], dim=1)
+    torch.testing.assert_close(targets, td["next", "q"], atol=1e-6, rtol=0)
+    policy.reset()
+    torch.testing.assert_close(policy(td["skeleton"][:, 3]), decoded_once(policy, td, 3))
     assert obs_norm_state(env)["state_dict"]["_extra_state"].keys() == (
         state["state_dict"]["_extra_state"].keys()
     )
     for key, value in obs_norm_state(env)["state_dict"]["_extra_state"].items():
         assert torch.equal(value, state["state_dict"]["_extra_state"][key])  # frozen
+
+
+def test_evaluation_env_plays_the_frames_in_order_with_frozen_statistics(nao):
+    frames, scenes, index = toy_frames(scenes=3, frames_per_scene=5)
+    models = toy_models(nao)
+    train = make_env(nao, models, frames, scenes, index, num_envs=2, reward_scaling=True, seed=0)
+    train.rollout(10, break_when_any_done=False)
+    state = obs_norm_state(train)
+    env = make_eval_env(nao, models, frames, scenes, index, obs_norm_state=state)
+    assert env.batch_size == (1,)
+    td = env.rollout(20, break_when_any_done=False)
+    assert td["frame_id"][0].tolist() == list(range(15)) + list(range(5))
+    assert (td["next", "reward"] <= 1.0).all()  # unscaled Eq. 7
+    assert obs_norm_state(env)["state_dict"]["_extra_state"].keys() == (
+        state["state_dict"]["_extra_state"].keys()
+    )
+    plain = make_eval_env(nao, models, frames, scenes, index)  # trained without normalisation
+    assert obs_norm_state(plain) is None
+
+
+def decoded_once(policy, td, t):
+    """The unfiltered command of frame ``t`` (what a fresh filter lets through)."""
+    smoothing, policy.smoothing = policy.smoothing, None
+    try:
+        return policy(td["skeleton"][:, t])
+    finally:
+        policy.smoothing = smoothing
 
 
 def test_running_statistics_freeze(nao):

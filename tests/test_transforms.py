@@ -12,6 +12,7 @@ from torchrl.envs.transforms.rnd import RunningMeanStd
 from torchrl.envs.utils import check_env_specs
 
 from c3po.envs import (
+    CommandSmoothing,
     CyclicState,
     DiscountedReturnScaling,
     LatentActionDecoding,
@@ -191,3 +192,23 @@ def test_discounted_return_scaling_by_hand(nao):
     assert torch.equal(scaling.stats.var, var)
     env.reset()
     assert torch.equal(scaling._returns, torch.zeros(2, 1))
+
+
+def test_command_smoothing_filters_the_decoded_commands(nao, models):
+    mean, std = models.robot_latent_mean, models.robot_latent_std
+    decoding = LatentActionDecoding(models.robot, mean, std, nao)
+    env = TransformedEnv(_base(nao, num_envs=2), Compose(CommandSmoothing(0.9), decoding.clone()))
+    check_env_specs(env)
+    env.reset()
+    g = torch.Generator().manual_seed(1)
+    actions = torch.randn(3, 2, 7, generator=g)
+    targets = [decoding.decode(a) for a in actions]
+    q = [env.step(TensorDict(action=a, batch_size=[2]))["next", "q"] for a in actions]
+    torch.testing.assert_close(q[0], targets[0])  # the first command passes unchanged
+    torch.testing.assert_close(q[1], 0.9 * q[0] + 0.1 * targets[1])
+    torch.testing.assert_close(q[2], 0.9 * q[1] + 0.1 * targets[2])
+    reset = env.reset(TensorDict(_reset=torch.tensor([[True], [False]]), q=q[2], batch_size=[2]))
+    assert torch.equal(reset["q"][1], q[2][1])
+    after = env.step(TensorDict(action=actions[0], batch_size=[2]))["next", "q"]
+    torch.testing.assert_close(after[0], targets[0][0])  # the reset env starts afresh
+    torch.testing.assert_close(after[1], 0.9 * q[2][1] + 0.1 * targets[0][1])
