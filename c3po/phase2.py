@@ -265,12 +265,23 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     stream = evaluation_stream(ctx, cfg.eval.frames)
     remaining = max(cfg.frames - done_frames, 0)
     collector = Collector(
-        env, policy, frames_per_batch=ppo.frames_per_batch, total_frames=remaining, device=device
-    )
+        env, policy, frames_per_batch=ppo.frames_per_batch, total_frames=remaining,
+        device=device, auto_register_policy_transforms=False,
+    )  # fmt: skip
     buffer = ReplayBuffer(
         storage=LazyTensorStorage(ppo.frames_per_batch, device=device),
         sampler=SamplerWithoutReplacement(), batch_size=ppo.minibatch_size,
     )  # fmt: skip
+
+    def evaluate_now() -> dict[str, float]:
+        method = PolicyMethod(robot, make_inference(models, robot, policy, obs_norm_state(env)))
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            scalars = eval_scalars(evaluate_policy(method, ctx, stream, cfg))
+        evals.append({"frames": done_frames, **scalars})
+        return scalars
+
+    if done_frames == 0:  # the initial policy: the curves start at frame 0
+        log_metrics(ctx.logger, evaluate_now(), step=0)
     finite_keys = (ACTOR_KEY, critic_key, "action", ("next", "reward"))
     bar = progress(total=cfg.frames, desc="phase 2", unit="frame", enabled=ctx.progress)
     bar.update(done_frames)
@@ -294,14 +305,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
             }  # fmt: skip
             if done_frames >= next_eval or done_frames >= cfg.frames:
                 next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
-                method = PolicyMethod(
-                    robot, make_inference(models, robot, policy, obs_norm_state(env))
-                )
-                with set_exploration_type(ExplorationType.DETERMINISTIC):
-                    result = evaluate_policy(method, ctx, stream, cfg)
-                scalars = eval_scalars(result)
+                scalars = evaluate_now()
                 row.update(scalars)
-                evals.append({"frames": done_frames, **scalars})
                 bar.set_postfix(eval=f"{scalars['eval/reward_raw']:.3f}")
                 ctx.save_partial(2, _ppo_state(policy, critic, optim, env),
                                  {"frames": done_frames, "evals": evals})  # fmt: skip

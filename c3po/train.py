@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from c3po.robots import Robot
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
-PHASE_RUNNERS: dict[int, str] = {1: "c3po.phase1:run"}
+PHASE_RUNNERS: dict[int, str] = {1: "c3po.phase1:run", 2: "c3po.phase2:run"}
 PHASE_TITLES = {1: "latent manifolds", 2: "mapping policy, PPO", 3: "direct-teaching fine-tuning"}
 
 

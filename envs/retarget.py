@@ -43,11 +43,11 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from c3po.data.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES, NUM_JOINTS  # the only skeleton import
 from c3po.envs.kinematics import MujocoKeypoints
 from c3po.envs.stream import SkeletonStream
 from c3po.objectives.reward import phase2_reward
-from c3po.robots.sim import MODES, RobotSim
-from c3po.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES, NUM_JOINTS  # the only skeleton import
+from c3po.robots.sim import SIM_MODES, RobotSim
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
@@ -113,8 +113,8 @@ class RetargetEnv(EnvBase):
         seed: int | None = None,
         device: torch.device | str = "cpu",
     ) -> None:
-        if sim not in MODES:
-            raise ValueError(f"sim: expected one of {MODES}, got {sim!r}")
+        if sim not in SIM_MODES:
+            raise ValueError(f"sim: expected one of {SIM_MODES}, got {sim!r}")
         if reward_lag not in REWARD_LAGS:
             raise ValueError(f"reward_lag: expected 0 or 1, got {reward_lag!r}")
         if num_envs < 1:
@@ -133,7 +133,7 @@ class RetargetEnv(EnvBase):
         self.reward_lag = int(reward_lag)
         self.num_envs = int(num_envs)
         self.start_q = None if start_q is None else robot.clamp(torch.as_tensor(start_q).float())
-        # RobotSim(robot, batch, mode, seed), by position
+        # RobotSim(robot, batch, sim, seed)
         self.sim = RobotSim(robot, num_envs, sim)
         self._keypoints = MujocoKeypoints(robot, KEYPOINT_NAMES)
         self._set_seed(seed)  # the same state as after env.set_seed(seed)

@@ -376,7 +376,7 @@ def test_factory_rejects_unknown_variants(nao):
 @pytest.fixture(scope="module")
 def phase1_run(tmp_path_factory) -> Path:
     """A phase-1 run folder from ``c3po train nao phases=[1] budget=smoke`` on tiny data."""
-    from c3po.dataset import save_npz
+    from c3po.data.prepare import save_npz
     from c3po.recipe import load_recipe
     from c3po.train import train
 

@@ -1,0 +1,136 @@
+"""Phase 2 end to end at the smoke budget: learning, checkpoints, resume, determinism, NaN."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+import torch
+
+from c3po import phase2
+from c3po.errors import C3POError
+from c3po.loggers import read_scalar
+from c3po.recipe import load_recipe
+from c3po.robots import load_robot
+from c3po.train import train
+
+SMOKE = ["budget=smoke", "phase2.eval.frames=400"]
+
+
+def _recipe(run_dir, *extra):
+    return load_recipe("nao", ["phases=[1,2]", *SMOKE, f"run_dir={run_dir}", *extra])
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    """``c3po train nao phases=[1,2] budget=smoke`` on the embedded synthetic data."""
+    run_dir = tmp_path_factory.mktemp("phase2") / "run"
+    summary = train(_recipe(run_dir), progress=False, echo=False)
+    return run_dir, summary
+
+
+def test_smoke_run_learns_and_writes_its_figures(smoke_run):
+    run_dir, summary = smoke_run
+    fig = summary["phases"]["2"]
+    assert (run_dir / "phase2.pt").is_file() and not (run_dir / "phase2_last.pt").exists()
+    evals = fig["evals"]
+    assert evals[0]["frames"] == 0 and evals[-1]["frames"] >= 8192
+    initial, final = evals[0]["eval/reward_raw"], evals[-1]["eval/reward_raw"]
+    assert final > initial + 0.02, (initial, final)  # PPO improved on its initial policy
+    assert fig["reward_raw"] == pytest.approx(final)
+    assert 0.0 < fig["reward_filtered"] < 1.0 and 0.0 < fig["reward_clean"] < 1.0
+    assert [s for s, _ in read_scalar(run_dir, "eval/reward_raw")][0] == 0
+    for name in ("train/reward", "train/loss_critic", "perf/fps_collect", "perf/fps_update"):
+        assert len(read_scalar(run_dir, name)) >= 2, name
+    on_disk = json.loads((run_dir / "summary.json").read_text())
+    assert on_disk["phases"]["2"]["reward_raw"] == fig["reward_raw"]
+
+
+def test_policy_method_reproduces_the_run_figures(smoke_run):
+    """The saved policy, loaded for evaluation, scores what training reported: one path."""
+    from c3po.evaluate import evaluate, protocol_stream, with_filtered
+
+    run_dir, summary = smoke_run
+    robot = load_robot("nao")
+    method = phase2.policy_method(run_dir, robot)
+    stream = with_filtered(protocol_stream(None, 400), run_dir / "phase1.pt", robot)
+    result = evaluate(method, robot, stream, sim="servo", contacts=False, latency_frames=0)
+    assert result["reward"]["raw"]["mean"] == pytest.approx(summary["phases"]["2"]["reward_raw"])
+    q = method(stream.raw[:50])
+    assert q.shape == (50, robot.n) and torch.all(q >= robot.limits[:, 0] - 1e-6)
+    assert torch.all(q <= robot.limits[:, 1] + 1e-6)
+
+
+def test_same_seed_same_figures(smoke_run, tmp_path):
+    run_dir, summary = smoke_run
+    again = tmp_path / "again"
+    again.mkdir()
+    shutil.copy(run_dir / "phase1.pt", again / "phase1.pt")
+    recipe = _recipe(again, "resume=true")
+    second = train(recipe, progress=False, echo=False)
+    assert second["phases"]["1"]["skipped"] is True
+    assert second["phases"]["2"]["evals"] == summary["phases"]["2"]["evals"]
+
+
+def test_interrupted_run_resumes_from_its_checkpoint(smoke_run, tmp_path, monkeypatch):
+    run_dir, summary = smoke_run
+    resumed = tmp_path / "resumed"
+    resumed.mkdir()
+    shutil.copy(run_dir / "phase1.pt", resumed / "phase1.pt")
+    calls = {"n": 0}
+    real = phase2.evaluate_policy
+
+    def interrupt_on_third(*args, **kwargs):  # initial, first periodic (saved), then stop
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(phase2, "evaluate_policy", interrupt_on_third)
+    with pytest.raises(KeyboardInterrupt):
+        train(_recipe(resumed, "resume=true"), progress=False, echo=False)
+    partial = torch.load(resumed / "phase2_last.pt", weights_only=False)
+    saved_at = partial["extra"]["progress"]["frames"]
+    assert 0 < saved_at < 8192
+    monkeypatch.undo()
+    finished = train(_recipe(resumed, "resume=true"), progress=False, echo=False)
+    fig = finished["phases"]["2"]
+    assert [e["frames"] for e in fig["evals"]] == [
+        e["frames"] for e in summary["phases"]["2"]["evals"]
+    ]
+    assert (resumed / "phase2.pt").is_file() and not (resumed / "phase2_last.pt").exists()
+    steps = [s for s, _ in read_scalar(resumed, "eval/reward_raw")]
+    assert steps == sorted(set(steps))  # resumed metrics continue, nothing logged twice
+
+
+def test_nan_in_an_observation_stops_with_one_line(smoke_run, tmp_path, monkeypatch):
+    run_dir, _ = smoke_run
+    bad = tmp_path / "nan"
+    bad.mkdir()
+    shutil.copy(run_dir / "phase1.pt", bad / "phase1.pt")
+    real = phase2.training_frames
+
+    def with_nan(recipe):
+        frames = real(recipe)
+        frames["skeleton"][5, 3, 1] = float("nan")
+        return frames
+
+    monkeypatch.setattr(phase2, "training_frames", with_nan)
+    with pytest.raises(C3POError) as err:
+        train(_recipe(bad, "resume=true"), progress=False, echo=False)
+    message = str(err.value)
+    assert "\n" not in message and "'skeleton'" in message and "NaN" in message
+
+
+def test_direct_actor_is_the_gradient_yardstick(smoke_run, tmp_path):
+    run_dir, summary = smoke_run
+    direct = tmp_path / "direct"
+    direct.mkdir()
+    shutil.copy(run_dir / "phase1.pt", direct / "phase1.pt")
+    recipe = _recipe(direct, "resume=true", "phase2.algorithm=direct", "phase2.direct.epochs=2")
+    fig = train(recipe, progress=False, echo=False)["phases"]["2"]
+    assert fig["algorithm"] == "direct"
+    assert fig["commanded_raw"] > summary["phases"]["2"]["evals"][0]["eval/commanded_raw"] + 0.05
+    method = phase2.policy_method(direct, load_robot("nao"))
+    assert method(torch.zeros(3, 25, 3)).shape == (3, load_robot("nao").n)
