@@ -21,8 +21,9 @@ reward scaling.
 
 Keys for the networks (see :func:`policy_keys`): the actor reads :data:`ACTOR_KEY`
 (``"z_skel"`` ``[N, 7]``) in every variant; the critic reads ``"z_skel"`` (``acyclic``) or
-``"cyclic_state"`` ``[N, 14]`` (``cyclic``); the action is ``"action"`` ``[N, 7]``, ``Unbounded``
-(a Gaussian policy, paper Sec. V; one unit = one phase-1 latent std around the latent mean).
+``"cyclic_state"`` ``[N, 14]`` (``cyclic``); the action is ``"action"`` ``[N, 7]``,
+``Unbounded`` (for a Gaussian PPO policy, paper Sec. III and V); one unit of it is one
+phase-1 latent std around the latent mean.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The batched phase-2 retargeting environment (paper Sec. IV-C, Fig. 2-3).
+"""The batched phase-2 retargeting environment (paper Sec. IV-C, Fig. 4).
 
 :class:`RetargetEnv` is a TorchRL ``EnvBase`` with ``batch_size=[N]``: N skeleton streams
 (:class:`~c3po.envs.stream.SkeletonStream`) and N simulated robots
@@ -20,17 +20,15 @@ a transform: :class:`~c3po.envs.transforms.SkeletonReward` recomputes ``("next",
 from the ``"skeleton_filtered"`` entry that :class:`~c3po.envs.transforms.SkeletonEncoding`
 writes, with the same lag (it reads ``reward_lag`` from this env).
 
-Keys (all float32 unless said otherwise):
+Keys (float32 unless said otherwise), N environments, n command joints:
 
-==================  =============  ===============================================================
-``"skeleton"``      ``[N, 25, 3]`` observation: the aligned skeleton frame ``x_t``
-``"q"``             ``[N, n]``     observation: the measured joint state (result of the last action)
-``"robot_keypoints"`` ``[N, 6, 3]`` observation: arm keypoints of ``q`` in the torso frame
-``"frame_id"``      ``[N]`` int64  observation: row of ``x_t`` in the ``frames`` given
-``"action"``        ``[N, n]``     joint targets (rad), bounded by the joint limits
-``"reward"``        ``[N, 1]``     Eq. 7, in [0, 1]
-``"done"`` etc.     ``[N, 1]`` bool always False (continuing task)
-==================  =============  ===============================================================
+- ``"skeleton"`` ``[N, 25, 3]``: observation, the aligned skeleton frame ``x_t``;
+- ``"q"`` ``[N, n]``: observation, the measured joint state (the result of the last action);
+- ``"robot_keypoints"`` ``[N, 6, 3]``: observation, the arm keypoints of ``q``, torso frame;
+- ``"frame_id"`` ``[N]`` int64: observation, the row of ``x_t`` in the ``frames`` given;
+- ``"action"`` ``[N, n]``: joint targets (rad), ``Bounded`` by the joint limits;
+- ``"reward"`` ``[N, 1]``: Eq. 7, in [0, 1];
+- ``"done"``, ``"terminated"``, ``"truncated"`` ``[N, 1]`` bool: always False (continuing).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""TorchRL transforms of the phase-2 environment (paper Sec. IV-C, Fig. 2-3).
+"""TorchRL transforms of the phase-2 environment (paper Sec. IV-C, Fig. 4).
 
 Each one works at reset as well as at step, declares what it adds in the specs, and can also be
 called on a plain TensorDict (``transform(td)``), which is how the inference path of

@@ -42,7 +42,7 @@ def _step(env, action):
 
 
 def _actor(env, hidden=(32,), seed=0):
-    """A Gaussian actor on the environment's keys (state-independent log-std, paper Sec. V)."""
+    """A Gaussian actor on the environment's keys (state-independent log-std)."""
     torch.manual_seed(seed)
     keys = policy_keys("cyclic")
     net = nn.Sequential(
