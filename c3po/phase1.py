@@ -39,7 +39,7 @@ if TYPE_CHECKING:
 # The scalars phase 1 logs: per epoch (step = epoch) and, at the end, the evaluation figures.
 EPOCH_METRICS = (
     "train/loss_skeleton", "train/mse_skeleton", "train/kl_skeleton",
-    "train/loss_robot", "train/mse_robot", "train/kl_robot", "perf/fps_update",
+    "train/loss_robot", "train/mse_robot", "train/kl_robot", "perf/phase1_fps",
 )  # fmt: skip
 EVAL_METRICS = tuple(
     f"eval/{k}"
@@ -316,7 +316,7 @@ def fit(
                     "train/loss_skeleton": s["loss"], "train/mse_skeleton": s["mse"],
                     "train/kl_skeleton": s["kl"], "train/loss_robot": r["loss"],
                     "train/mse_robot": r["mse"], "train/kl_robot": r["kl"],
-                    "perf/fps_update": frames / max(elapsed, 1e-9),
+                    "perf/phase1_fps": frames / max(elapsed, 1e-9),
                 }  # fmt: skip
                 log_metrics(logger, row, step=epoch + 1)
                 bar.set_postfix(skel=f"{s['loss']:.2e}", robot=f"{r['loss']:.2e}")

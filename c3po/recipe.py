@@ -115,6 +115,7 @@ class EvalConfig:
     frames: int = 5000  # first frames of the class-interleaved test split
     every: int = 100_000  # training frames between evaluations (the last batch always)
     lowpass: float | None = None  # e.g. 0.9 for the authors' 0.9/0.1 command filter
+    compare: bool = True  # end the run with a table of the policy against the baselines
 
 
 @dataclass
@@ -219,7 +220,9 @@ def choices() -> dict[str, tuple[str, ...]]:
 
 KNOWN_PHASES = (1, 2, 3)
 
-# budget=...: the fields each budget sets ("paper" keeps the recipe's values, the paper's).
+# budget=...: the fields each budget sets. Phase 1 trains with the paper's settings at every
+# budget but smoke (about 40 s); quick (the robot recipes' default: a few minutes on a 2-core
+# CPU) and paper differ in the phase-2 frames (200k against the paper's 1M).
 BUDGETS: dict[str, dict[str, Any]] = {
     "smoke": {
         "phase1.epochs": 1,
@@ -233,13 +236,8 @@ BUDGETS: dict[str, dict[str, Any]] = {
         "phase3.frames": 1024,
         "phase3.frames_per_class": 64,
     },
-    "quick": {
-        "phase1.epochs": 5,
-        "phase1.frames_per_class": 5000,
-        "phase2.frames": 200_000,
-        "phase3.frames": 20_000,
-    },
-    "paper": {},
+    "quick": {"phase2.frames": 200_000, "phase3.frames": 20_000},
+    "paper": {"phase2.frames": 1_000_000, "phase3.frames": 100_000},
 }
 
 

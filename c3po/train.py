@@ -258,9 +258,62 @@ def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> di
     finally:
         if recipe.logger == "wandb" and logger is not None:
             logger.experiment.finish()
+    if 2 in runners and ctx.config(2).eval.compare:
+        summary["comparison"] = compare_with_baselines(ctx)
     summary["seconds"] = round(time.perf_counter() - start, 3)
     write_text(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
     return summary
+
+
+#: The comparison's columns: reward of the reached poses against the raw and the clean
+#: skeleton, of the commanded poses against the raw one, and the batched throughput.
+COMPARISON_COLUMNS = ("reached_raw", "reached_clean", "commanded_raw", "frames_per_s")
+
+
+def compare_with_baselines(ctx: RunContext) -> dict[str, dict[str, float | None]]:
+    """The run's policy against the baselines on the held-out test frames (phase 2's
+    evaluation settings); the oracle is left out for its speed (``c3po compare --run``)."""
+    from c3po.evaluate.methods import default_methods
+    from c3po.evaluate.session import compare_methods, open_session
+
+    cfg = ctx.config(2)
+    session = open_session(run=ctx.run_dir, frames=cfg.eval.frames)
+    names = [n for n in default_methods(session.robot, session.run) if n != "oracle"]
+    results = compare_methods(
+        names, session, sim=cfg.env.sim, low_pass=cfg.eval.lowpass, contacts=False,
+        progress=ctx.progress,
+    )  # fmt: skip
+
+    def mean(stats: dict | None) -> float | None:
+        return None if stats is None else stats["mean"]
+
+    return {
+        name: dict(
+            zip(
+                COMPARISON_COLUMNS,
+                (
+                    mean(r["reward"]["raw"]),
+                    mean(r["reward"]["clean"]),
+                    mean(r["commanded"]["reward"]["raw"]),
+                    r["fps"],
+                ),
+                strict=True,
+            )
+        )  # fmt: skip
+        for name, r in results.items()
+    }
+
+
+def comparison_table(comparison: dict[str, dict[str, float | None]]) -> str:
+    """The comparison as a short Markdown table."""
+    rows = [
+        "| method | reached, raw | reached, clean | commanded, raw | frames/s (batched) |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for name, c in comparison.items():
+        cells = ["-" if c[k] is None else f"{c[k]:.3f}" for k in COMPARISON_COLUMNS[:3]]
+        rows.append(f"| {name} | " + " | ".join(cells) + f" | {c['frames_per_s']:,.0f} |")
+    return "\n".join(rows)
 
 
 def _run_phases(ctx: RunContext, runners: dict, summary: dict, echo: bool) -> None:

@@ -39,7 +39,7 @@ from torch import nn
 from torchrl.envs import Compose, ObservationNorm, TransformedEnv, VecNormV2
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from c3po.envs.retarget import ACTION_KEY, SKELETON_KEY, RetargetEnv
+from c3po.envs.retarget import ACTION_KEY, Q_KEY, REWARD_KEY, SKELETON_KEY, RetargetEnv
 from c3po.envs.transforms import (
     CYCLIC_KEY,
     FILTERED_KEY,
@@ -47,6 +47,7 @@ from c3po.envs.transforms import (
     CommandSmoothing,
     CyclicState,
     DiscountedReturnScaling,
+    FiniteCheck,
     LatentActionDecoding,
     SkeletonEncoding,
     SkeletonReward,
@@ -149,6 +150,8 @@ def make_env(
         keys = [ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
         norm = _obs_norm(keys, obs_norm_state, obs_norm_decay)
         chain.append(norm)
+    checked = [SKELETON_KEY, Q_KEY, ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
+    chain.append(FiniteCheck([*checked, REWARD_KEY]))
     if reward_scaling:
         chain.append(DiscountedReturnScaling(gamma))
     if command_filter is not None:

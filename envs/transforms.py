@@ -422,3 +422,40 @@ class CommandSmoothing(Transform):
             else:
                 self._fresh = self._fresh | mask.reshape(self._fresh.shape).to(self._fresh.device)
         return tensordict_reset
+
+
+class FiniteCheck(Transform):
+    """Stop at the first observation or reward that holds NaN or inf, naming its key.
+
+    Checked at reset and at every step, before the policy sees the values, so a corrupt frame
+    or a diverging network stops training with one line instead of a traceback from deep in
+    the simulator (or, worse, silently).
+    """
+
+    def __init__(self, keys: list[NestedKey]) -> None:
+        super().__init__(in_keys=[], out_keys=[])
+        self.keys = list(keys)
+
+    def _check(self, tensordict: TensorDictBase, where: str) -> TensorDictBase:
+        from c3po.errors import C3POError
+
+        for key in self.keys:
+            value = tensordict.get(key, None)
+            if value is not None and not torch.isfinite(value).all():
+                rows = (~torch.isfinite(value.reshape(*tensordict.batch_size, -1))).any(-1)
+                envs = torch.nonzero(rows.reshape(-1))[:, 0].tolist()
+                name = "/".join(key) if isinstance(key, tuple) else key
+                raise C3POError(
+                    f"phase 2: non-finite values (NaN or inf) in {where} {name!r} of "
+                    f"environment {envs[0]}; training stopped (check the data, or lower the "
+                    "learning rates)"
+                )
+        return tensordict
+
+    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return self._check(tensordict, "observation")
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return self._check(tensordict_reset, "observation")

@@ -1,6 +1,8 @@
 # Pepper trains its own networks and policy (the paper drove Pepper with NAO's policy).
 name: pepper
-description: Pepper (14 joints, NAO's joint names), phase 1 (the pipeline so far) with the paper's settings
+description: Pepper (14 joints, NAO's joint names), phases 1 and 2 with the paper's settings; 200k phase-2 frames (budget=paper for the paper's 1M)
 robot: pepper
-# The whole pipeline available in this version; phases 2 and 3 join the list with their runners.
-phases: [1]
+# The whole pipeline available in this version (phase 3 joins the list with its runner).
+phases: [1, 2]
+# A few minutes on a 2-core CPU; budget=paper trains the paper's 1M phase-2 frames.
+budget: quick

@@ -106,7 +106,7 @@ def test_train_phase1_writes_run_folder(tiny_data, tmp_path):
         (1, pytest.approx(changed["phases"]["1"]["skeleton_err_cm"]))
     ]
     train(_smoke(tiny_data, run_dir, "overwrite=true"), progress=False, echo=False)
-    assert [s for s, _ in read_scalar(run_dir, "perf/fps_update")] == [1]
+    assert [s for s, _ in read_scalar(run_dir, "perf/phase1_fps")] == [1]
 
 
 def test_interrupted_phase1_resumes_from_last_epoch(tiny_data, tmp_path, monkeypatch):

@@ -15,7 +15,13 @@ from c3po.recipe import load_recipe
 from c3po.robots import load_robot
 from c3po.train import train
 
-SMOKE = ["budget=smoke", "phase2.eval.frames=400"]
+# phase 1 a little longer than smoke, so that phase 2 has a latent space worth mapping to
+SMOKE = [
+    "budget=smoke",
+    "phase1.epochs=3",
+    "phase1.frames_per_class=2000",
+    "phase2.eval.frames=400",
+]
 
 
 def _recipe(run_dir, *extra):
@@ -113,7 +119,7 @@ def test_nan_in_an_observation_stops_with_one_line(smoke_run, tmp_path, monkeypa
 
     def with_nan(recipe):
         frames = real(recipe)
-        frames["skeleton"][5, 3, 1] = float("nan")
+        frames["skeleton"][::40, 3, 1] = float("nan")  # every scene holds one
         return frames
 
     monkeypatch.setattr(phase2, "training_frames", with_nan)

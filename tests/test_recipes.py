@@ -14,7 +14,8 @@ def test_shipped_recipes_listed_and_load():
         assert listed[name]  # one-line description
         recipe = load_recipe(name)
         assert recipe.name == name and recipe.robot == name
-        assert list(recipe.phases) == [1]  # the pipeline of this version
+        assert list(recipe.phases) == [1, 2]  # the pipeline of this version
+        assert recipe.budget == "quick" and recipe.phase2.frames == 200_000
         assert recipe.phase1.epochs == 10 and recipe.phase1.batch_size == 128
         assert recipe.phase1.lr == 1e-4 and recipe.phase1.weight_decay == 1e-6
 
@@ -217,7 +218,7 @@ def test_resolved_recipe_reloads_unchanged(tmp_path):
     saved.write_text(to_yaml(resolved))
     assert to_dict(load_recipe(saved)) == to_dict(resolved)
     # A shortcut given on the command line still applies over the saved fields.
-    assert load_recipe(saved, ["budget=quick"]).phase1.epochs == 5
+    assert load_recipe(saved, ["budget=quick"]).phase2.frames == 200_000
     # In a hand-written file, a field written out beats the file's own shortcut.
     mine = tmp_path / "mine.yaml"
     mine.write_text("base: nao\nbudget: smoke\nphase1:\n  epochs: 4\n")

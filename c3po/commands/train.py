@@ -34,13 +34,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from c3po.output import emit_json
     from c3po.recipe import load_recipe
-    from c3po.train import train
+    from c3po.train import comparison_table, train
 
     recipe = load_recipe(args.recipe, args.overrides)
     summary = train(recipe, progress=not args.no_progress)
     for phase, figures in summary["phases"].items():
         shown = {k: v for k, v in figures.items() if isinstance(v, float)}
         print(f"phase {phase}: " + ", ".join(f"{k}={v:.4g}" for k, v in shown.items()))
+    if "comparison" in summary:
+        print("\nheld-out test frames, reward of the servoed robot (paper Eq. 7):")
+        print(comparison_table(summary["comparison"]))
     print(f"run folder: {summary['run_dir']} ({summary['seconds']:.1f} s)")
     if args.json:
         emit_json(summary)
