@@ -14,6 +14,12 @@ dm_control ``Physics.step(n)`` cannot do since it holds ``ctrl`` for all ``n`` s
 it the schedule in ``before_step``. It is built from the very ``MjModel`` the batched
 simulator uses (:meth:`Robot.mj_model`): :meth:`Robot.physics` goes through an XML round trip
 that rounds gains and limits (about 1e-6 relative), which would make the two drift apart.
+
+To watch a policy (here: hold the current pose) on a machine with a display::
+
+    from dm_control import viewer
+    env = make_dmc_env(robot, split.x, split.scene, split.frame)
+    viewer.launch(env, policy=lambda step: step.observation["q"])
 """
 
 from __future__ import annotations

@@ -147,6 +147,11 @@ def make_env(
     norm = None
     if normalize_obs:
         keys = [ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
+        if obs_norm_state is not None and sorted(obs_norm_state["keys"]) != sorted(keys):
+            raise ValueError(
+                f"obs_norm_state: statistics of {list(obs_norm_state['keys'])} do not fit "
+                f"critic={critic!r} (which normalises {keys})"
+            )
         norm = _obs_norm(keys, obs_norm_state, obs_norm_decay)
         chain.append(norm)
     if reward_scaling:
@@ -177,7 +182,7 @@ def make_eval_env(
     sim: str = "servo",
     reward_skeleton: str = "filtered",
     reward_lag: int = 0,
-    critic: str = "cyclic",
+    critic: str | None = None,
     command_filter: float | None = None,
     num_envs: int = 1,
     start_q: torch.Tensor | None = None,
@@ -188,7 +193,12 @@ def make_eval_env(
 
     The observation normalisation is on exactly when the training run had it
     (``obs_norm_state`` from :func:`obs_norm_state`, None without); the reward is unscaled.
+    ``critic=None`` takes the variant the statistics were gathered with (the critic's input
+    is not needed to evaluate the actor, but it is normalised with the others).
     """
+    if critic is None:
+        cyclic = obs_norm_state is not None and CYCLIC_KEY in obs_norm_state["keys"]
+        critic = "cyclic" if cyclic else "acyclic"
     return make_env(
         robot, models, frames, scenes, frame_index, num_envs=num_envs, sim=sim,
         reward_skeleton=reward_skeleton, reward_lag=reward_lag, critic=critic,

@@ -329,6 +329,8 @@ def test_evaluation_env_plays_the_frames_in_order_with_frozen_statistics(nao):
     )
     plain = make_eval_env(nao, models, frames, scenes, index)  # trained without normalisation
     assert obs_norm_state(plain) is None
+    with pytest.raises(ValueError, match="critic='acyclic'"):
+        make_env(nao, models, frames, scenes, critic="acyclic", obs_norm_state=state)
 
 
 def decoded_once(policy, td, t):
@@ -376,7 +378,6 @@ def test_factory_rejects_unknown_variants(nao):
 @pytest.fixture(scope="module")
 def phase1_run(tmp_path_factory) -> Path:
     """A phase-1 run folder from ``c3po train nao phases=[1] budget=smoke`` on tiny data."""
-    from c3po.dataset import save_npz
     from c3po.recipe import load_recipe
     from c3po.train import train
 
@@ -391,7 +392,7 @@ def phase1_run(tmp_path_factory) -> Path:
     arrays.update(scenes=np.array(["S001C001P001R001A022"]), classes=np.array(["cheer_up"]))
     arrays["meta"] = np.array(json.dumps({"source": "test"}))
     root = tmp_path_factory.mktemp("phase1")
-    save_npz(root / "tiny.npz", arrays)
+    np.savez(root / "tiny.npz", **arrays)  # the layout of a prepared dataset
     run_dir = root / "run"
     recipe = load_recipe(
         "nao", ["phases=[1]", "budget=smoke", f"data={root / 'tiny.npz'}", f"run_dir={run_dir}"]
