@@ -165,7 +165,7 @@ def make_env(
         warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
         env = TransformedEnv(base, Compose(*chain))
     if norm is not None and obs_norm_state is not None:
-        norm.load_state_dict(obs_norm_state["state_dict"])
+        norm.load_state_dict(_copied(obs_norm_state["state_dict"]))
     if frozen:
         set_frozen(env, True)
     return env
@@ -233,8 +233,17 @@ def obs_norm_state(env: TransformedEnv) -> dict | None:
     if not found:
         return None
     norm = found[0]
-    state = {k: v.clone() if torch.is_tensor(v) else v for k, v in norm.state_dict().items()}
+    state = _copied(norm.state_dict())  # a snapshot: the live statistics keep moving
     return {"keys": [str(k) for k in norm.in_keys], "decay": norm.decay, "state_dict": state}
+
+
+def _copied(tree: Any) -> Any:
+    """``tree`` with every tensor cloned (nested dicts of tensors, as in a state dict)."""
+    if torch.is_tensor(tree):
+        return tree.detach().clone()
+    if isinstance(tree, dict):
+        return type(tree)((k, _copied(v)) for k, v in tree.items())
+    return tree
 
 
 class RetargetPolicy(nn.Module):
@@ -300,7 +309,7 @@ def make_inference(
         running = _obs_norm([], obs_norm_state, OBS_NORM_DECAY)
         with warnings.catch_warnings():  # a standalone copy: nothing to share between workers
             warnings.filterwarnings("ignore", message="VecNorm wasn't initialized")
-            running.load_state_dict(obs_norm_state["state_dict"])
+            running.load_state_dict(_copied(obs_norm_state["state_dict"]))
         norm = ObservationNorm(
             loc=running.loc[ACTOR_KEY].clone(),
             scale=running.scale[ACTOR_KEY].clone(),

@@ -311,6 +311,17 @@ def test_inference_takes_the_path_of_the_environment(nao):
     )
     for key, value in obs_norm_state(env)["state_dict"]["_extra_state"].items():
         assert torch.equal(value, state["state_dict"]["_extra_state"][key])  # frozen
+    # the snapshot and the evaluation copy do not follow the training env's statistics
+    snapshot = {k: v.clone() for k, v in state["state_dict"]["_extra_state"].items()}
+    frozen_stats = {
+        k: v.clone() for k, v in obs_norm_state(env)["state_dict"]["_extra_state"].items()
+    }
+    train.rollout(5, break_when_any_done=False)
+    for key, value in state["state_dict"]["_extra_state"].items():
+        assert torch.equal(value, snapshot[key])
+        assert torch.equal(
+            obs_norm_state(env)["state_dict"]["_extra_state"][key], frozen_stats[key]
+        )
 
 
 def test_evaluation_env_plays_the_frames_in_order_with_frozen_statistics(nao):
