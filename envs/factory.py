@@ -148,6 +148,11 @@ def make_env(
     norm = None
     if normalize_obs:
         keys = [ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
+        if obs_norm_state is not None and sorted(obs_norm_state["keys"]) != sorted(keys):
+            raise ValueError(
+                f"obs_norm_state: statistics of {list(obs_norm_state['keys'])} do not fit "
+                f"critic={critic!r} (which normalises {keys})"
+            )
         norm = _obs_norm(keys, obs_norm_state, obs_norm_decay)
         chain.append(norm)
     checked = [SKELETON_KEY, Q_KEY, ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
@@ -163,7 +168,7 @@ def make_env(
         warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
         env = TransformedEnv(base, Compose(*chain))
     if norm is not None and obs_norm_state is not None:
-        norm.load_state_dict(obs_norm_state["state_dict"])
+        norm.load_state_dict(_copied(obs_norm_state["state_dict"]))
     if frozen:
         set_frozen(env, True)
     return env
@@ -180,7 +185,7 @@ def make_eval_env(
     sim: str = "servo",
     reward_skeleton: str = "filtered",
     reward_lag: int = 0,
-    critic: str = "cyclic",
+    critic: str | None = None,
     command_filter: float | None = None,
     num_envs: int = 1,
     start_q: torch.Tensor | None = None,
@@ -191,7 +196,12 @@ def make_eval_env(
 
     The observation normalisation is on exactly when the training run had it
     (``obs_norm_state`` from :func:`obs_norm_state`, None without); the reward is unscaled.
+    ``critic=None`` takes the variant the statistics were gathered with (the critic's input
+    is not needed to evaluate the actor, but it is normalised with the others).
     """
+    if critic is None:
+        cyclic = obs_norm_state is not None and CYCLIC_KEY in obs_norm_state["keys"]
+        critic = "cyclic" if cyclic else "acyclic"
     return make_env(
         robot, models, frames, scenes, frame_index, num_envs=num_envs, sim=sim,
         reward_skeleton=reward_skeleton, reward_lag=reward_lag, critic=critic,
@@ -226,8 +236,17 @@ def obs_norm_state(env: TransformedEnv) -> dict | None:
     if not found:
         return None
     norm = found[0]
-    state = {k: v.clone() if torch.is_tensor(v) else v for k, v in norm.state_dict().items()}
+    state = _copied(norm.state_dict())  # a snapshot: the live statistics keep moving
     return {"keys": [str(k) for k in norm.in_keys], "decay": norm.decay, "state_dict": state}
+
+
+def _copied(tree: Any) -> Any:
+    """``tree`` with every tensor cloned (nested dicts of tensors, as in a state dict)."""
+    if torch.is_tensor(tree):
+        return tree.detach().clone()
+    if isinstance(tree, dict):
+        return type(tree)((k, _copied(v)) for k, v in tree.items())
+    return tree
 
 
 class RetargetPolicy(nn.Module):
@@ -293,7 +312,7 @@ def make_inference(
         running = _obs_norm([], obs_norm_state, OBS_NORM_DECAY)
         with warnings.catch_warnings():  # a standalone copy: nothing to share between workers
             warnings.filterwarnings("ignore", message="VecNorm wasn't initialized")
-            running.load_state_dict(obs_norm_state["state_dict"])
+            running.load_state_dict(_copied(obs_norm_state["state_dict"]))
         norm = ObservationNorm(
             loc=running.loc[ACTOR_KEY].clone(),
             scale=running.scale[ACTOR_KEY].clone(),
