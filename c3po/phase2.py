@@ -232,8 +232,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     done_frames, evals, state = 0, [], None
     partial = ctx.load_partial(2)
     if partial is not None:
-        state, progress = partial
-        done_frames, evals = int(progress["frames"]), list(progress["evals"])
+        state, saved = partial
+        done_frames, evals = int(saved["frames"]), list(saved["evals"])
         print(f"phase 2: resuming after {done_frames:,} frames", flush=True)
     env = build_env(ctx, cfg, models, obs_norm=None if state is None else state["obs_norm"],
                     seed=ctx.seed + done_frames, device=device)  # fmt: skip
