@@ -84,7 +84,8 @@ def test_phase2_groups_hold_the_papers_values():
     assert (p2.ppo.frames_per_batch, p2.ppo.epochs, p2.ppo.minibatch_size) == (2048, 5, 64)
     assert (p2.ppo.actor_lr, p2.ppo.critic_lr) == (1e-4, 2e-4)
     assert (p2.model.hidden_size, p2.model.num_layers) == (512, 3)
-    assert p2.frames == 1_000_000 and p2.eval.frames == 5000
+    assert p2.frames == 200_000 and p2.eval.frames == 5000  # the recipes run budget=quick
+    assert load_recipe("nao", ["budget=paper"]).phase2.frames == 1_000_000
 
 
 @pytest.mark.parametrize(
