@@ -358,9 +358,8 @@ def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> di
     """The direct-gradient actor: minimise ``-reward`` of the decoded, clamped pose (kinematic,
     differentiable torch kinematics) over the training frames, with the same actor network and
     action scaling as PPO; its input is standardised with the training frames' statistics."""
-    from c3po.data.skeleton import ARM_KEYPOINTS
     from c3po.loggers import log_metrics, trim_scalars
-    from c3po.objectives import phase2_reward
+    from c3po.objectives import arm_keypoints, phase2_reward
     from c3po.progress import progress
 
     robot, d = ctx.robot, cfg.direct
@@ -368,7 +367,7 @@ def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> di
     with torch.no_grad():
         z = models.skeleton.latent(x.reshape(len(x), -1), sample=False)
         filtered = models.skeleton.decode(z).reshape(x.shape)
-    target = (filtered if cfg.env.reward_skeleton == "filtered" else x)[:, ARM_KEYPOINTS, :]
+    target = arm_keypoints(filtered if cfg.env.reward_skeleton == "filtered" else x)
     action_dim = int(models.robot_latent_mean.shape[-1])
     actor_net = make_actor_net(z.shape[-1], action_dim, cfg.model, standardize=True)
     actor_net[0].mean.copy_(z.mean(0))

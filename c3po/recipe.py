@@ -288,17 +288,9 @@ def find_recipe(name_or_path: str | Path) -> Path:
 
 
 def _read_yaml(path: Path) -> Any:
-    import yaml
+    from c3po.yamlio import read_yaml
 
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return yaml.safe_load(fh) or {}
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise InputFileError(path, problem, line=None if line is None else line + 1) from None
-    except OSError as exc:
-        raise InputFileError(path, exc.strerror or "cannot read") from None
+    return read_yaml(path) or {}
 
 
 def schema_keys(schema: type | None = None, prefix: str = "") -> Iterator[str]:

@@ -41,10 +41,10 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from c3po.data.skeleton import ARM_KEYPOINTS, KEYPOINT_NAMES, NUM_JOINTS  # the only skeleton import
+from c3po.data.skeleton import KEYPOINT_NAMES, NUM_JOINTS  # the only skeleton import
 from c3po.envs.kinematics import MujocoKeypoints
 from c3po.envs.stream import SkeletonStream
-from c3po.objectives.reward import phase2_reward
+from c3po.objectives.reward import skeleton_reward
 from c3po.robots.sim import SIM_MODES, RobotSim
 
 if TYPE_CHECKING:
@@ -59,14 +59,9 @@ REWARD_KEY = "reward"
 REWARD_LAGS = (0, 1)
 
 
-def skeleton_arm_keypoints(skeleton: torch.Tensor) -> torch.Tensor:
-    """The six arm joints ``[..., 6, 3]`` (LS, LE, LW, RS, RE, RW) of skeletons ``[..., 25, 3]``."""
-    return skeleton[..., list(ARM_KEYPOINTS), :]
-
-
 def arm_reward(skeleton: torch.Tensor, robot_keypoints: torch.Tensor) -> torch.Tensor:
     """Eq. 6-7 between skeletons ``[..., 25, 3]`` and robot keypoints ``[..., 6, 3]`` -> ``[...]``."""
-    return phase2_reward(skeleton_arm_keypoints(skeleton), robot_keypoints.to(skeleton.dtype))
+    return skeleton_reward(skeleton, robot_keypoints.to(skeleton.dtype))
 
 
 def split_seed(seed: int | None, count: int) -> list[int | None]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from c3po.envs.retarget import ARM_KEYPOINTS
+from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.networks import robot_vae, skeleton_vae
 from c3po.phase1 import Phase1Models
 

@@ -15,8 +15,7 @@ from typing import TYPE_CHECKING, Any
 import torch
 
 from c3po.baselines.base import Method
-from c3po.data.skeleton import ARM_KEYPOINTS
-from c3po.objectives import phase2_reward
+from c3po.objectives import arm_keypoints, phase2_reward
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
@@ -88,7 +87,7 @@ class LatentOracle(Method):
             return q[rows, best], reward[rows, best]
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
-        target = skeletons[:, ARM_KEYPOINTS, :]
+        target = arm_keypoints(skeletons)
         gen = torch.Generator().manual_seed(self.seed)
         out = []
         with torch_threads(1), torch.enable_grad():

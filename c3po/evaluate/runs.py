@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from c3po.errors import C3POError, InputFileError
+from c3po.errors import C3POError
 
 
 @dataclass
@@ -37,14 +37,9 @@ def read_run(path: str | Path) -> RunInfo:
     robot = data = None
     recipe = path / "recipe.yaml"
     if recipe.is_file():
-        import yaml
+        from c3po.yamlio import read_yaml
 
-        try:
-            cfg = yaml.safe_load(recipe.read_text()) or {}
-        except yaml.YAMLError as exc:
-            line = getattr(getattr(exc, "problem_mark", None), "line", None)
-            where = None if line is None else line + 1
-            raise InputFileError(recipe, "not valid YAML", where) from None
+        cfg = read_yaml(recipe) or {}
         if isinstance(cfg, dict):
             robot = cfg.get("robot") if isinstance(cfg.get("robot"), str) else None
             data = cfg.get("data") if isinstance(cfg.get("data"), str) else None

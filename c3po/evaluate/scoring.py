@@ -19,9 +19,9 @@ import torch
 
 from c3po import metrics
 from c3po.baselines.base import Method
-from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.evaluate.protocol import TARGETS, EvalStream, check_sim
+from c3po.objectives.reward import arm_keypoints, skeleton_reward
 
 
 def play(robot: Any, commands: torch.Tensor, sim: str = "servo") -> torch.Tensor:
@@ -96,7 +96,7 @@ def score(
         if skel is None:
             reward[target], angles[target] = None, None
             continue
-        target_kp = skel[:, ARM_KEYPOINTS, :]
+        target_kp = arm_keypoints(skel)
         reward[target] = metrics.reward_stats(metrics.frame_rewards(target_kp, kp))
         angles[target] = metrics.angle_error_summary(target_kp, kp)
     return {"reward": reward, "angle_err_deg": angles}
@@ -105,7 +105,7 @@ def score(
 def per_frame_reward(robot: Any, skeletons: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
     """Per-frame reward ``[T]`` of poses ``q [T, n]`` against skeletons ``[T, 25, 3]``."""
     with torch.no_grad():
-        return metrics.frame_rewards(skeletons[:, ARM_KEYPOINTS, :], robot.keypoints(q.float()))
+        return skeleton_reward(skeletons, robot.keypoints(q.float()))
 
 
 def evaluate(
