@@ -23,7 +23,7 @@ def reference_dir() -> Path:
     return REFERENCE
 
 
-# A two-arm toy robot written the way a user would write their own folder (SPEC 4.1).
+# A two-arm toy robot written the way a user would write their own folder (docs/robots.md).
 TOY_MJCF = """<mujoco model="toy">
   <compiler angle="radian" autolimits="true"/>
   <worldbody>

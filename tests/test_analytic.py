@@ -24,7 +24,8 @@ KEYPOINT_JOINTS = (
 
 
 class UrdfArms:
-    """Keypoints of a URDF compiled by MuJoCo (meshes stripped): the ground truth of SPEC 4.2."""
+    """Keypoints of a URDF compiled by MuJoCo (meshes stripped): the ground truth of the robot
+    models (docs/robot_models.md)."""
 
     def __init__(self, path) -> None:
         import mujoco

@@ -1,4 +1,4 @@
-"""Metrics of SPEC 8 on hand-made tensors with known answers."""
+"""The evaluation metrics (docs/baselines.md, "Metrics") on hand-made tensors with known answers."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
-"""The four robot models of the paper (``robots/{nao,pepper,baxter,c3po}``), checked against SPEC 4.2
-and, for NAO, Pepper and Baxter, against the public URDFs in ``../shared/reference``.
+"""The four robot models of the paper (``robots/{nao,pepper,baxter,c3po}``), checked against the
+joint tables of their ``robots/<name>/README.md`` (docs/robot_models.md) and, for NAO, Pepper and
+Baxter, against the public URDFs in ``../shared/reference``.
 
 The URDF checks compile the URDF with MuJoCo after stripping its meshes, set the same joint values
 by name in both models and compare the keypoints (joint anchors) in the torso frame.
@@ -32,14 +33,14 @@ _NAO_ORDER = [
 ]  # fmt: skip
 _BAXTER_ARM = ["s0", "s1", "e0", "e1", "w0", "w1", "w2"]
 _C3PO_ARM = ["ShoulderRoll", "ShoulderPitch", "ElbowYaw", "ElbowRoll", "WristYaw", "WristPitch"]
-SPEC_JOINTS = {
+EXPECTED_JOINTS = {
     "nao": _NAO_ORDER,
     "pepper": _NAO_ORDER,
     "baxter": [f"left_{j}" for j in _BAXTER_ARM] + [f"right_{j}" for j in _BAXTER_ARM],
     "c3po": ["HeadPitch", "HeadYaw"] + [f"L{j}" for j in _C3PO_ARM] + [f"R{j}" for j in _C3PO_ARM],
 }
 
-# SPEC 4.2 limits in radians (4 decimals there), C-3PO in degrees.
+# The documented limits (robots/<name>/README.md) in radians (4 decimals there), C-3PO in degrees.
 _NAO_LIMITS = {
     "HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.6720, 0.5149),
     "LShoulderPitch": (-2.0857, 2.0857), "RShoulderPitch": (-2.0857, 2.0857),
@@ -54,7 +55,7 @@ _PEPPER_LIMITS = {
     "LShoulderRoll": (0.0087, 1.5621), "RShoulderRoll": (-1.5621, -0.0087),
     "LElbowRoll": (-1.5621, -0.0087), "RElbowRoll": (0.0087, 1.5621),
     "HeadPitch": (-0.7069, 0.6370),
-    "LHand": (0.02, 0.98), "RHand": (0.02, 0.98),  # the URDF's; SPEC 4.2 is silent
+    "LHand": (0.02, 0.98), "RHand": (0.02, 0.98),  # the URDF's opening range
 }  # fmt: skip
 _BAXTER_ONE = {
     "s0": (-1.7017, 1.7017), "s1": (-2.147, 1.047), "e0": (-3.0542, 3.0542),
@@ -69,13 +70,13 @@ _C3PO_DEG = {
     "LWristYaw": (-180, 120), "RWristYaw": (-180, 120),
     "LWristPitch": (-90, 90), "RWristPitch": (-90, 90),
 }  # fmt: skip
-SPEC_LIMITS = {
+EXPECTED_LIMITS = {
     "nao": _NAO_LIMITS,
     "pepper": _PEPPER_LIMITS,
     "baxter": {f"{s}_{j}": v for s in ("left", "right") for j, v in _BAXTER_ONE.items()},
     "c3po": {k: (math.radians(a), math.radians(b)) for k, (a, b) in _C3PO_DEG.items()},
 }
-# The joints whose anchors are the keypoints LS, LE, LW, RS, RE, RW (SPEC 4.2).
+# The joints whose anchors are the keypoints LS, LE, LW, RS, RE, RW (docs/robot_models.md).
 KEYPOINT_JOINTS = {
     "nao": ["LShoulderPitch", "LElbowRoll", "LWristYaw", "RShoulderPitch", "RElbowRoll", "RWristYaw"],
     "baxter": ["left_s1", "left_e1", "left_w1", "right_s1", "right_e1", "right_w1"],
@@ -161,7 +162,7 @@ def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def random_q(name: str, count: int, seed: int = 0) -> np.ndarray:
-    limits = np.array([mjcf_model(name).joint(j).range for j in SPEC_JOINTS[name]])
+    limits = np.array([mjcf_model(name).joint(j).range for j in EXPECTED_JOINTS[name]])
     return np.random.default_rng(seed).uniform(limits[:, 0], limits[:, 1], (count, len(limits)))
 
 
@@ -174,11 +175,11 @@ def deg(q: dict[str, float]) -> dict[str, float]:
 def test_folder_contract(name: str) -> None:
     spec, model = robot_yaml(name), mjcf_model(name)
     assert spec["name"] == name
-    assert [j["name"] for j in spec["joints"]] == SPEC_JOINTS[name]
+    assert [j["name"] for j in spec["joints"]] == EXPECTED_JOINTS[name]
     assert model.nu == 0, "the MJCF carries no actuators"
     # Every hinge of the model is a limited command joint (nothing else moves).
-    assert sorted(model.joint(i).name for i in range(model.njnt)) == sorted(SPEC_JOINTS[name])
-    for joint in SPEC_JOINTS[name]:
+    assert sorted(model.joint(i).name for i in range(model.njnt)) == sorted(EXPECTED_JOINTS[name])
+    for joint in EXPECTED_JOINTS[name]:
         assert model.joint(joint).type[0] == mujoco.mjtJoint.mjJNT_HINGE
         assert model.jnt_limited[model.joint(joint).id]
     assert set(spec["keypoints"]) == set(KEYPOINT_NAMES)
@@ -191,7 +192,7 @@ def test_folder_contract(name: str) -> None:
     # Keypoint sites sit exactly on their joint anchors in any pose.
     data = mujoco.MjData(model)
     for q in random_q(name, 20, seed=1):
-        set_joints(model, data, dict(zip(SPEC_JOINTS[name], q, strict=True)))
+        set_joints(model, data, dict(zip(EXPECTED_JOINTS[name], q, strict=True)))
         sites = np.array(
             [data.site_xpos[model.site(spec["keypoints"][k]).id] for k in KEYPOINT_NAMES]
         )
@@ -210,7 +211,7 @@ def test_folder_contract(name: str) -> None:
 @pytest.mark.parametrize("name", ROBOTS)
 def test_limits_match_spec(name: str) -> None:
     model = mjcf_model(name)
-    for joint, (lo, hi) in SPEC_LIMITS[name].items():
+    for joint, (lo, hi) in EXPECTED_LIMITS[name].items():
         np.testing.assert_allclose(model.joint(joint).range, [lo, hi], atol=6e-5, err_msg=joint)
 
 
@@ -219,13 +220,13 @@ def test_limits_match_urdf(name: str, reference_dir: Path) -> None:
     root = ET.parse(reference_dir / f"{name}.urdf").getroot()
     urdf = {j.get("name"): j.find("limit") for j in root.findall("joint")}
     model = mjcf_model(name)
-    for joint in SPEC_JOINTS[name]:
+    for joint in EXPECTED_JOINTS[name]:
         limit = urdf[joint]
         expected = [float(limit.get("lower")), float(limit.get("upper"))]
         np.testing.assert_allclose(model.joint(joint).range, expected, atol=1e-5, err_msg=joint)
     if name == "baxter":
         velocity = {j["name"]: j["velocity"] for j in robot_yaml(name)["joints"]}
-        for joint in SPEC_JOINTS[name]:
+        for joint in EXPECTED_JOINTS[name]:
             assert velocity[joint] == pytest.approx(float(urdf[joint].get("velocity")))
 
 
@@ -235,7 +236,7 @@ def _urdf_keypoints(name: str, reference_dir: Path, qs: np.ndarray) -> np.ndarra
     data = mujoco.MjData(model)
     out = []
     for q in qs:
-        set_joints(model, data, dict(zip(SPEC_JOINTS[name], q, strict=True)))
+        set_joints(model, data, dict(zip(EXPECTED_JOINTS[name], q, strict=True)))
         out.append(anchors(model, data, "torso", KEYPOINT_JOINTS[name]))
     return np.array(out)
 
@@ -245,7 +246,9 @@ def test_arm_directions_match_urdf(name: str, reference_dir: Path) -> None:
     qs = random_q(name, N_RANDOM)
     qs[0] = 0.0
     expected = _urdf_keypoints(name, reference_dir, qs)
-    got = np.array([mjcf_keypoints(name, dict(zip(SPEC_JOINTS[name], q, strict=True))) for q in qs])
+    got = np.array(
+        [mjcf_keypoints(name, dict(zip(EXPECTED_JOINTS[name], q, strict=True))) for q in qs]
+    )
     assert angle_deg(segments(got), segments(expected)).max() < 1.0
     # The geometry is the URDF's, not just its directions.
     np.testing.assert_allclose(got, expected, atol=1e-5)
@@ -257,7 +260,7 @@ def test_load_robot_keypoints_match_urdf(name: str, reference_dir: Path) -> None
     from c3po.robots import load_robot
 
     robot = load_robot(name)
-    assert robot.joint_names == SPEC_JOINTS[name]
+    assert robot.joint_names == EXPECTED_JOINTS[name]
     qs = random_q(name, N_RANDOM, seed=2)
     expected = _urdf_keypoints(name, reference_dir, qs)
     got = robot.keypoints(torch.as_tensor(qs, dtype=torch.float64)).detach().double().numpy()
@@ -271,12 +274,12 @@ def test_load_robot_keypoints_c3po() -> None:
     qs = random_q("c3po", 200, seed=3)
     got = load_robot("c3po").keypoints(torch.as_tensor(qs)).detach().double().numpy()
     expected = np.array(
-        [mjcf_keypoints("c3po", dict(zip(SPEC_JOINTS["c3po"], q, strict=True))) for q in qs]
+        [mjcf_keypoints("c3po", dict(zip(EXPECTED_JOINTS["c3po"], q, strict=True))) for q in qs]
     )
     assert angle_deg(segments(got), segments(expected)).max() < 1.0
 
 
-# ---------------------------------------------------------------- SPEC 4.2 zero poses, signs
+# ---------------------------------------------------- documented zero poses, signs
 def test_nao_zero_pose_matches_spec() -> None:
     kp = mjcf_keypoints("nao", {})
     for side, s in (("L", 0), ("R", 3)):
@@ -366,7 +369,7 @@ def test_c3po_signs() -> None:
 @pytest.mark.parametrize("name", ROBOTS)
 def test_left_right_mirror(name: str) -> None:
     """A left-arm pose copied to the right with the robot's mirror signs mirrors the keypoints."""
-    names = SPEC_JOINTS[name]
+    names = EXPECTED_JOINTS[name]
     prefix = ("left_", "right_") if name == "baxter" else ("L", "R")
     rng = np.random.default_rng(4)
     for _ in range(20):
@@ -415,7 +418,7 @@ def test_only_meaningful_self_collisions(name: str) -> None:
 
     for q in random_q(name, 300, seed=5):
         data = mujoco.MjData(model)
-        set_joints(model, data, dict(zip(SPEC_JOINTS[name], q, strict=True)))
+        set_joints(model, data, dict(zip(EXPECTED_JOINTS[name], q, strict=True)))
         mujoco.mj_forward(model, data)
         for c in data.contact[: data.ncon]:
             sides = sorted(on_arm(model.geom_bodyid[g]) for g in (c.geom1, c.geom2))
@@ -427,7 +430,7 @@ def _keyframe_poses(name: str) -> tuple[dict, dict[str, list[np.ndarray]], float
     """Parsed motions, per class the keypoints of every keyframe target, and the arm length."""
     from c3po.robots.spec import parse_motions_yaml
 
-    motions = parse_motions_yaml(REPO / "robots" / name / "motions.yaml", SPEC_JOINTS[name])
+    motions = parse_motions_yaml(REPO / "robots" / name / "motions.yaml", EXPECTED_JOINTS[name])
     poses = {}
     for cls, frames in motions.classes.items():
         poses[cls] = [mjcf_keypoints(name, {**motions.rest, **f.q}) for f in frames]
@@ -448,7 +451,7 @@ def test_motions_cover_classes_within_limits(name: str) -> None:
             lo, hi = model.joint(joint).range
             assert lo + margin <= value <= hi - margin, (joint, value)
     # Omitted joints take the rest value, so the rest pose itself must be within limits.
-    for joint in SPEC_JOINTS[name]:
+    for joint in EXPECTED_JOINTS[name]:
         lo, hi = model.joint(joint).range
         assert lo <= motions.rest.get(joint, 0.0) <= hi, joint
     for cls, frames in motions.classes.items():
