@@ -2,7 +2,7 @@
 
     python benchmarks/phase1_beta.py                      # NAO, paper settings, default data
     python benchmarks/phase1_beta.py --betas 0 0.001 0.01
-    python benchmarks/phase1_beta.py robot=baxter budget=quick --betas 0 0.01 --json out.json
+    python benchmarks/phase1_beta.py robot=baxter phase1.epochs=5 --betas 0 0.01 --json out.json
 
 The benchmark itself is :func:`c3po.bench.phase1.beta_main` (shipped with the package).
 """

@@ -2,7 +2,7 @@
 
 The actor sees the skeleton code ``z_skel = rho_s(x)`` and outputs a robot latent (centred and
 scaled by the phase-1 statistics) that the frozen robot decoder turns into joint targets; the
-critic sees ``z_skel`` (acyclic) or ``[z_skel, rho_r(q)]`` (cyclic, paper Fig. 3). The
+critic sees ``z_skel`` (acyclic) or ``[z_skel, rho_r(q)]`` (cyclic, paper Fig. 4). The
 environment and its transform chain come from :mod:`c3po.envs.factory`, which also builds the
 inference path the evaluation uses, so training and evaluation cannot drift.
 
@@ -12,7 +12,7 @@ Two algorithms train the same actor network (``phase2.algorithm``):
   value estimator named by ``phase2.ppo.estimator`` (:mod:`c3po.objectives.value`);
 - ``direct``: the reward backpropagated through the frozen decoder and the differentiable
   kinematics (no servo), i.e. what the actor's input and action space allow when the optimiser
-  is exact; a yardstick for PPO and a warm start.
+  is exact; the yardstick PPO is measured against.
 
 The loop follows TorchRL's ``sota-implementations/ppo``: one collector, the advantage computed
 once per epoch on the whole rollout, minibatches drawn without replacement.
@@ -21,7 +21,9 @@ once per epoch on the whole rollout, minibatches drawn without replacement.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -46,7 +48,10 @@ TRAIN_METRICS = (
     "train/reward", "train/loss_objective", "train/loss_critic", "train/loss_entropy",
     "train/entropy", "train/kl_approx", "perf/fps_collect", "perf/fps_update",
 )  # fmt: skip
-EVAL_METRICS = ("eval/reward_filtered", "eval/reward_raw", "eval/reward_clean", "eval/reward_std")
+EVAL_METRICS = (
+    "eval/reward_filtered", "eval/reward_raw", "eval/reward_clean", "eval/reward_std",
+    "eval/commanded_raw",
+)  # fmt: skip
 
 
 def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
@@ -204,6 +209,12 @@ def run(ctx: RunContext) -> dict[str, Any]:
             "(run phases=[1,2], or phase 2 in a run folder that holds phase 1)"
         )
     models = load_phase1(ctx.checkpoint_path(1), ctx.robot)
+    if 1 not in ctx.results and ctx.phase1_fingerprint() != ctx.fingerprint(1):
+        print(
+            f"c3po: phase 2: {ctx.checkpoint_path(1)} was made with other phase-1 settings than "
+            "this recipe's; training on it as it is",
+            file=sys.stderr,
+        )
     with torch_threads(cfg.num_threads):
         if cfg.algorithm == "direct":
             return train_direct(ctx, cfg, models)
@@ -227,6 +238,7 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     from c3po.objectives.value import configure_estimator
     from c3po.progress import progress
 
+    logging.getLogger("torchrl").setLevel(logging.WARNING)  # no storage-initialised lines
     device = torch.device(ctx.recipe.device)
     ppo, robot = cfg.ppo, ctx.robot
     done_frames, evals, state = 0, [], None

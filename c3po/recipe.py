@@ -81,7 +81,7 @@ class EnvConfig:
 class ModelConfig:
     """Phase 2's actor and critic networks (paper Sec. V)."""
 
-    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 3)
+    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 4)
     hidden_size: int = 512
     num_layers: int = 3
     init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy

@@ -78,6 +78,16 @@ class RunContext:
             out[f"phase{p}"] = result_settings(p, cfg[f"phase{p}"])
         return out
 
+    def phase1_fingerprint(self) -> dict[str, Any] | None:
+        """The fingerprint stored in the run's ``phase1.pt`` (None when unreadable)."""
+        from c3po.checkpoint import load_checkpoint
+
+        try:
+            ckpt = load_checkpoint(self.checkpoint_path(1), kind="phase1")
+        except C3POError:
+            return None
+        return ckpt.extra.get("fingerprint")
+
     def _save(self, path: Path, kind: str, state: dict, extra: dict) -> Path:
         from c3po.checkpoint import save_checkpoint
         from c3po.recipe import to_dict

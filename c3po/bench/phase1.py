@@ -10,7 +10,7 @@ statistics for several KL weights, with or without input standardisation), the c
 ``benchmarks/phase1_beta.py``::
 
     python benchmarks/phase1_beta.py                      # NAO, paper settings, default data
-    python benchmarks/phase1_beta.py robot=baxter budget=quick --betas 0 0.01 --json out.json
+    python benchmarks/phase1_beta.py robot=baxter phase1.epochs=5 --betas 0 0.01 --json out.json
 
 Positional ``key=value`` arguments are recipe overrides (as for ``c3po train nao``).
 """
