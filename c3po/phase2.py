@@ -275,7 +275,9 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     trim_scalars(ctx.run_dir, TRAIN_METRICS + EVAL_METRICS, after_step=done_frames)
 
     stream = evaluation_stream(ctx, cfg.eval.frames)
-    remaining = max(cfg.frames - done_frames, 0)
+    # whole rollouts: the last one may run past phase2.frames by less than one rollout
+    remaining = math.ceil(max(cfg.frames - done_frames, 0) / ppo.frames_per_batch)
+    remaining *= ppo.frames_per_batch
     collector = Collector(
         env, policy, frames_per_batch=ppo.frames_per_batch, total_frames=remaining,
         device=device, auto_register_policy_transforms=False,

@@ -140,3 +140,23 @@ def test_direct_actor_is_the_gradient_yardstick(smoke_run, tmp_path):
     assert fig["commanded_raw"] > summary["phases"]["2"]["evals"][0]["eval/commanded_raw"] + 0.05
     method = phase2.policy_method(direct, load_robot("nao"))
     assert method(torch.zeros(3, 25, 3)).shape == (3, load_robot("nao").n)
+
+
+def test_wandb_offline_logs_the_phase2_metrics(smoke_run, tmp_path, monkeypatch):
+    """logger=wandb works without an account (offline) and carries the shared metric names."""
+    run_dir, _ = smoke_run
+    logged = tmp_path / "wandb_run"
+    logged.mkdir()
+    shutil.copy(run_dir / "phase1.pt", logged / "phase1.pt")
+    monkeypatch.setenv("WANDB_MODE", "offline")
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    recipe = _recipe(
+        logged, "resume=true", "logger=wandb", "phase2.frames=2048", "phase2.eval.frames=100",
+        "phase2.eval.compare=false",
+    )  # fmt: skip
+    train(recipe, progress=False, echo=False)
+    runs = list(logged.rglob("*.wandb"))
+    assert runs, "no offline wandb run written"
+    data = b"".join(p.read_bytes() for p in runs)
+    for name in (b"eval/reward_raw", b"train/reward", b"perf/fps_collect", b"train/loss_critic"):
+        assert name in data, name

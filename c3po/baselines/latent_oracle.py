@@ -102,3 +102,26 @@ class LatentOracle(Method):
             return {}
         reward = torch.cat(self._rewards)
         return {"fitted_reward": float(reward.mean())}
+
+
+class LatentPolicy(Method):
+    """The floor of the latent space: every frame decodes the mean robot latent (``mean``) or
+    a latent drawn from ``N(mean, std^2)`` of the robot training latents (``random``), without
+    looking at the skeleton. A learned policy must beat both by a clear margin."""
+
+    def __init__(self, robot: Robot, models: Phase1Models, kind: str = "mean", seed: int = 0):
+        super().__init__(robot)
+        if kind not in ("mean", "random"):
+            raise ValueError(f"kind: expected mean or random, got {kind!r}")
+        self.name = f"{kind}_latent"
+        self.kind, self.seed = kind, seed
+        self.decoder = models.robot.eval()
+        self.mean = models.robot_latent_mean.float()
+        self.std = models.robot_latent_std.float()
+
+    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
+        u = torch.zeros(len(skeletons), self.mean.shape[0])
+        if self.kind == "random":
+            u = torch.randn(u.shape, generator=torch.Generator().manual_seed(self.seed))
+        with torch.no_grad():
+            return self.robot.clamp(self.decoder.decode(self.mean + self.std * u))

@@ -223,6 +223,16 @@ def _policy(robot: Any, run: RunInfo | None) -> Method:
     return policy_method(run.path, robot)
 
 
+def _latent_policy(kind: str) -> Factory:
+    def factory(robot: Any, run: RunInfo | None) -> Method:
+        from c3po.baselines.latent_oracle import LatentPolicy
+        from c3po.phase1 import load_phase1
+
+        return LatentPolicy(robot, load_phase1(run.checkpoint(1), robot), kind)
+
+    return factory
+
+
 def _latent_oracle(robot: Any, run: RunInfo | None) -> Method:
     """The per-frame reward maximum through ``run``'s frozen robot decoder."""
     from c3po.baselines.latent_oracle import LatentOracle
@@ -247,4 +257,14 @@ register_method(
     "latent_oracle", _latent_oracle,
     "per-frame reward maximum over the run's robot latent (not causal: sees its target)",
     requires="phase1", default=False, sees_target=True, latency_frames=3,
+)  # fmt: skip
+register_method(
+    "mean_latent", _latent_policy("mean"),
+    "the run's mean robot latent, decoded, every frame (the floor a policy must beat)",
+    requires="phase1", default=False,
+)  # fmt: skip
+register_method(
+    "random_latent", _latent_policy("random"),
+    "a random robot latent per frame from the run's latent statistics, decoded",
+    requires="phase1", default=False,
 )  # fmt: skip
