@@ -10,15 +10,16 @@ from pathlib import Path
 import pytest
 import torch
 
-from c3po.bench import AREAS, available
+from c3po.bench import AREAS, EXTRA_AREAS, available
 from c3po.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def test_every_area_is_a_module_with_run() -> None:
+    assert list(available(extra=False)) == list(AREAS)
     benches = available()
-    assert list(benches) == list(AREAS)
+    assert list(benches) == [*AREAS, *EXTRA_AREAS]
     assert all(callable(run) for run in benches.values())
 
 
@@ -75,3 +76,109 @@ def test_benchmark_script_is_an_entry_point() -> None:
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
     assert "--betas" in res.stdout and "--normalize" in res.stdout
+
+
+# Phase-2 areas, run with tiny sizes: the figure names and their relations, never the speed.
+TINY_PPO = (
+    "phase2.ppo.frames_per_batch=32", "phase2.ppo.minibatch_size=16", "phase2.ppo.epochs=1",
+    "phase2.model.hidden_size=16", "phase2.model.num_layers=1", "phase2.env.num_envs=4",
+)  # fmt: skip
+
+
+def test_env_area_figures() -> None:
+    from c3po.bench import env
+
+    figures = env.run(steps=2, repeats=1)
+    assert sorted(figures) == sorted(
+        f"{kind}_frames_per_s_n{n}" for kind in ("env", "base_env") for n in (8, 32, 64)
+    )
+    assert all(v > 0 for v in figures.values())
+
+
+def test_env_sweep_prints_one_line_per_setting(capsys: pytest.CaptureFixture) -> None:
+    from c3po.bench.env import main as env_main
+
+    args = ["--num-envs", "2", "3", "--sim", "kinematic", "--steps", "2", "--repeats", "1"]
+    assert env_main(args) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith("robot nao, 2 steps") and len(lines) == 3
+    assert [line.split()[:2] for line in lines[1:]] == [["kinematic", "N=2"], ["kinematic", "N=3"]]
+    with pytest.raises(SystemExit) as exc:
+        env_main(["--sim", "nosuch"])
+    assert exc.value.code == 2
+
+
+def test_phase2_area_figures() -> None:
+    from c3po.bench import phase2
+
+    figures = phase2.run(rollouts=1, overrides=TINY_PPO)
+    assert sorted(figures) == [
+        "phase2_collect_frames_per_s", "phase2_frames_per_s", "phase2_recipe_frames_estimate_min",
+        "phase2_update_frames_per_s",
+    ]  # fmt: skip
+    collect, update = figures["phase2_collect_frames_per_s"], figures["phase2_update_frames_per_s"]
+    # one rollout: the total is the harmonic combination of its two parts
+    assert figures["phase2_frames_per_s"] == pytest.approx(1 / (1 / collect + 1 / update))
+    assert figures["phase2_recipe_frames_estimate_min"] == pytest.approx(
+        200_000 / figures["phase2_frames_per_s"] / 60  # the nao recipe's quick budget
+    )
+
+
+def test_phase2_trainer_is_the_recipe_setup() -> None:
+    from c3po.bench.env import load_bench_recipe
+    from c3po.bench.phase2 import make_trainer
+
+    trainer = make_trainer(load_bench_recipe("nao", TINY_PPO))
+    assert trainer.env.batch_size == torch.Size([4])
+    assert trainer.critic.in_keys == ["cyclic_state"]  # the paper's cyclic critic
+    assert type(trainer.loss.value_estimator).__name__ == "GAE"
+    assert trainer.optim.defaults["fused"] is True
+    ((data, seconds),) = trainer.batches(1)
+    assert data.numel() == 32 and seconds > 0
+    before = [p.clone() for p in trainer.policy.parameters()]
+    stats = trainer.update(data)
+    assert {"train/loss_objective", "train/loss_critic"} <= set(stats)
+    assert any(
+        not torch.equal(a, b) for a, b in zip(before, trainer.policy.parameters(), strict=True)
+    )
+
+
+def test_phase2_choices_figures() -> None:
+    from c3po.bench.phase2 import run_choices
+
+    figures = run_choices(repeats=1, rollouts=1, overrides=TINY_PPO, compile_nets=False)
+    variants = [  # (metric, the recipe's choice, the alternatives)
+        ("update_frames_per_s", "threads1", ["threads2"]),
+        ("update_frames_per_s", "fused", ["foreach", "forloop"]),
+        ("update_frames_per_s", "functional", ["nonfunctional"]),
+        ("update_frames_per_s", "torchrl", ["bare"]),
+        ("collect_frames_per_s", "n8", ["n32"]),
+    ]
+    expected = set()
+    for metric, base, others in variants:
+        expected |= {f"{metric}_{v}" for v in [base, *others]}
+        for other in others:
+            ratio = figures[f"{metric}_{other}_over_{base}"]
+            assert ratio == pytest.approx(
+                figures[f"{metric}_{other}"] / figures[f"{metric}_{base}"]
+            )
+            expected.add(f"{metric}_{other}_over_{base}")
+    assert set(figures) == expected | {"gae_pass_s", "update_gae_share"}
+    assert all(v > 0 for v in figures.values())
+
+
+def test_choices_run_only_when_named(monkeypatch: pytest.MonkeyPatch, capsys) -> None:
+    import c3po.bench as bench
+
+    calls: list[str] = []
+
+    def fake(area: str):
+        return lambda quick=False: calls.append(area) or {"x": 1.0}
+
+    names = [*AREAS, *EXTRA_AREAS]
+    monkeypatch.setattr(bench, "available", lambda extra=True: {a: fake(a) for a in names})
+    assert main(["bench", "--quick"]) == 0
+    assert calls == list(AREAS) and "phase2_choices" not in calls
+    calls.clear()
+    assert main(["bench", "--only", "phase2_choices"]) == 0
+    assert calls == ["phase2_choices"]
