@@ -10,17 +10,17 @@ from pathlib import Path
 import pytest
 import torch
 
-from c3po.bench import AREAS, EXTRA_AREAS, available
+from c3po.bench import AREAS, ON_REQUEST, available
 from c3po.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def test_every_area_is_a_module_with_run() -> None:
-    assert list(available(extra=False)) == list(AREAS)
     benches = available()
-    assert list(benches) == [*AREAS, *EXTRA_AREAS]
+    assert list(benches) == list(AREAS)
     assert all(callable(run) for run in benches.values())
+    assert set(ON_REQUEST) <= set(AREAS)
 
 
 def test_keypoint_figures_run_on_one_thread(capsys: pytest.CaptureFixture) -> None:
@@ -167,7 +167,7 @@ def test_phase2_choices_figures() -> None:
     assert all(v > 0 for v in figures.values())
 
 
-def test_choices_run_only_when_named(monkeypatch: pytest.MonkeyPatch, capsys) -> None:
+def test_choices_run_only_when_named(monkeypatch: pytest.MonkeyPatch) -> None:
     import c3po.bench as bench
 
     calls: list[str] = []
@@ -175,10 +175,9 @@ def test_choices_run_only_when_named(monkeypatch: pytest.MonkeyPatch, capsys) ->
     def fake(area: str):
         return lambda quick=False: calls.append(area) or {"x": 1.0}
 
-    names = [*AREAS, *EXTRA_AREAS]
-    monkeypatch.setattr(bench, "available", lambda extra=True: {a: fake(a) for a in names})
+    monkeypatch.setattr(bench, "available", lambda: {a: fake(a) for a in AREAS})
     assert main(["bench", "--quick"]) == 0
-    assert calls == list(AREAS) and "phase2_choices" not in calls
+    assert calls == [a for a in AREAS if a != "phase2_choices"]
     calls.clear()
     assert main(["bench", "--only", "phase2_choices"]) == 0
     assert calls == ["phase2_choices"]

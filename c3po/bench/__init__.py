@@ -11,17 +11,20 @@ import time
 from collections.abc import Callable
 
 # The benchmark areas, in the order ``c3po bench`` runs them; a new module is added here.
-AREAS: tuple[str, ...] = ("synth", "data", "robots", "phase1", "env", "phase2", "baselines")
-# Areas run only when named (``c3po bench --only AREA``), as area -> "module:function".
-EXTRA_AREAS: dict[str, str] = {"phase2_choices": "phase2:run_choices"}
+AREAS: tuple[str, ...] = (
+    "synth", "data", "robots", "phase1", "env", "phase2", "baselines", "phase2_choices",
+)  # fmt: skip
+# Areas that run only when named (``c3po bench --only AREA``): long measurements for the docs.
+ON_REQUEST: tuple[str, ...] = ("phase2_choices",)
+# Areas whose function is not ``c3po.bench.<area>.run``: area -> "module:function".
+_RUNNERS: dict[str, str] = {"phase2_choices": "phase2:run_choices"}
 
 
-def available(extra: bool = True) -> dict[str, Callable[..., dict[str, float]]]:
-    """The ``run`` function of every benchmark area, by area name (``extra``: with the
-    :data:`EXTRA_AREAS`, after the others)."""
-    found = {area: importlib.import_module(f"c3po.bench.{area}").run for area in AREAS}
-    for area, target in EXTRA_AREAS.items() if extra else ():
-        module, function = target.split(":")
+def available() -> dict[str, Callable[..., dict[str, float]]]:
+    """The ``run`` function of every benchmark area, by area name."""
+    found = {}
+    for area in AREAS:
+        module, function = _RUNNERS.get(area, f"{area}:run").split(":")
         found[area] = getattr(importlib.import_module(f"c3po.bench.{module}"), function)
     return found
 

@@ -16,14 +16,14 @@ DESCRIPTION = (
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``c3po bench`` to the subcommand parsers."""
-    from c3po.bench import AREAS, EXTRA_AREAS
+    from c3po.bench import AREAS, ON_REQUEST
 
     p = subparsers.add_parser(
         "bench", help="measure the performance figures", description=DESCRIPTION
     )
-    p.add_argument("--only", action="append", default=None, choices=(*AREAS, *EXTRA_AREAS),
-                   metavar="AREA", help=f"run only this area (repeatable): {', '.join(AREAS)}; "
-                   f"only when named: {', '.join(EXTRA_AREAS)}")  # fmt: skip
+    p.add_argument("--only", action="append", default=None, choices=AREAS, metavar="AREA",
+                   help=f"run only this area (repeatable): {', '.join(AREAS)} "
+                        f"({', '.join(ON_REQUEST)}: only when named)")  # fmt: skip
     p.add_argument("--quick", action="store_true", help="fewer repeats, smaller sizes")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
@@ -31,12 +31,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``c3po bench``: run the areas asked for, print each figure, then the JSON object."""
-    from c3po.bench import AREAS, available
+    from c3po.bench import ON_REQUEST, available
     from c3po.errors import C3POError
     from c3po.output import emit_json
 
     benches = available()
-    wanted = args.only or [a for a in AREAS if a in benches]
+    wanted = args.only or [a for a in benches if a not in ON_REQUEST]
     missing = [a for a in wanted if a not in benches]
     if missing:
         raise C3POError(
