@@ -11,12 +11,22 @@ import time
 from collections.abc import Callable
 
 # The benchmark areas, in the order ``c3po bench`` runs them; a new module is added here.
-AREAS: tuple[str, ...] = ("synth", "data", "robots", "phase1", "baselines")
+AREAS: tuple[str, ...] = (
+    "synth", "data", "robots", "phase1", "env", "phase2", "baselines", "phase2_choices",
+)  # fmt: skip
+# Areas that run only when named (``c3po bench --only AREA``): long measurements for the docs.
+ON_REQUEST: tuple[str, ...] = ("phase2_choices",)
+# Areas whose function is not ``c3po.bench.<area>.run``: area -> "module:function".
+_RUNNERS: dict[str, str] = {"phase2_choices": "phase2:run_choices"}
 
 
 def available() -> dict[str, Callable[..., dict[str, float]]]:
     """The ``run`` function of every benchmark area, by area name."""
-    return {area: importlib.import_module(f"c3po.bench.{area}").run for area in AREAS}
+    found = {}
+    for area in AREAS:
+        module, function = _RUNNERS.get(area, f"{area}:run").split(":")
+        found[area] = getattr(importlib.import_module(f"c3po.bench.{module}"), function)
+    return found
 
 
 def median_rate(fn: Callable[[], int], repeats: int = 5, warmup: int = 1) -> float:
