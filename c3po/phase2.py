@@ -221,6 +221,27 @@ def run(ctx: RunContext) -> dict[str, Any]:
         return train_ppo(ctx, cfg, models)
 
 
+def make_loss(
+    policy: Any, critic: Any, ppo: Any, functional: bool = False, **estimator: Any
+) -> Any:
+    """``ClipPPOLoss`` with the recipe's PPO settings and value estimator (``estimator``: extra
+    arguments of the estimator). ``functional=False``: PPO has no target networks, so the
+    loss need not swap parameters in and out at every call (5-25 % faster, docs/bench.md)."""
+    from torchrl.objectives import ClipPPOLoss
+
+    from c3po.objectives.value import configure_estimator
+
+    loss = ClipPPOLoss(
+        policy, critic, clip_epsilon=ppo.clip_epsilon, entropy_coeff=ppo.entropy_coeff,
+        critic_coeff=ppo.critic_coeff, normalize_advantage=ppo.normalize_advantage,
+        loss_critic_type="l2", functional=functional,
+    )  # fmt: skip
+    configure_estimator(
+        loss, ppo.estimator, gamma=ppo.gamma, lmbda=ppo.lmbda, n_steps=ppo.n_steps, **estimator
+    )
+    return loss
+
+
 def _optimizer(groups: list[dict], eps: float, device: torch.device) -> torch.optim.Adam:
     # The fused kernel updates all parameters in one call (CPU and CUDA, torch >= 2.4).
     return torch.optim.Adam(groups, eps=eps, fused=True)
@@ -231,11 +252,9 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     from torchrl.collectors import Collector
     from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
     from torchrl.envs.utils import ExplorationType, set_exploration_type
-    from torchrl.objectives import ClipPPOLoss
 
     from c3po.envs.factory import make_inference, obs_norm_state
     from c3po.loggers import log_metrics, trim_scalars
-    from c3po.objectives.value import configure_estimator
     from c3po.progress import progress
 
     logging.getLogger("torchrl").setLevel(logging.WARNING)  # no storage-initialised lines
@@ -256,12 +275,7 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     actor_net = make_actor_net(actor_in, action_dim, cfg.model)
     policy = make_policy(actor_net, action_dim, cfg.model).to(device)
     critic = make_critic(critic_in, critic_key, cfg.model).to(device)
-    loss = ClipPPOLoss(
-        policy, critic, clip_epsilon=ppo.clip_epsilon, entropy_coeff=ppo.entropy_coeff,
-        critic_coeff=ppo.critic_coeff, normalize_advantage=ppo.normalize_advantage,
-        loss_critic_type="l2",
-    )  # fmt: skip
-    configure_estimator(loss, ppo.estimator, gamma=ppo.gamma, lmbda=ppo.lmbda, n_steps=ppo.n_steps)
+    loss = make_loss(policy, critic, ppo)
     optim = _optimizer(
         [{"params": policy.parameters(), "lr": ppo.actor_lr},
          {"params": critic.parameters(), "lr": ppo.critic_lr}],

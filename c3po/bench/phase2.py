@@ -97,24 +97,11 @@ def make_optimizer(trainer: Trainer, kind: str) -> torch.optim.Adam:
     raise ValueError(f"optimizer: expected one of {OPTIMIZERS}, got {kind!r}")
 
 
-def make_loss(trainer: Trainer, functional: bool = True, **estimator: Any) -> Any:
-    """``ClipPPOLoss`` with the recipe's settings and value estimator, as in training
-    (``estimator``: extra arguments of the estimator, e.g. GAE's ``deactivate_vmap``)."""
-    from torchrl.objectives import ClipPPOLoss
+def make_loss(trainer: Trainer, functional: bool = False, **estimator: Any) -> Any:
+    """The training loss (:func:`c3po.phase2.make_loss`) of the trainer's networks."""
+    from c3po.phase2 import make_loss as phase2_loss
 
-    from c3po.objectives.value import configure_estimator
-
-    ppo = trainer.cfg.ppo
-    loss = ClipPPOLoss(
-        trainer.policy, trainer.critic, clip_epsilon=ppo.clip_epsilon,
-        entropy_coeff=ppo.entropy_coeff, critic_coeff=ppo.critic_coeff,
-        normalize_advantage=ppo.normalize_advantage, loss_critic_type="l2",
-        functional=functional,
-    )  # fmt: skip
-    configure_estimator(
-        loss, ppo.estimator, gamma=ppo.gamma, lmbda=ppo.lmbda, n_steps=ppo.n_steps, **estimator
-    )
-    return loss
+    return phase2_loss(trainer.policy, trainer.critic, trainer.cfg.ppo, functional, **estimator)
 
 
 def make_trainer(
@@ -123,7 +110,7 @@ def make_trainer(
     *,
     num_envs: int | None = None,
     optimizer: str = "fused",
-    functional: bool = True,
+    functional: bool = False,
     compile_nets: bool = False,
     seed: int = 0,
 ) -> Trainer:
@@ -343,9 +330,9 @@ def run_choices(
         data, _ = next(iter(trainer.batches(1)))
         trainer.update(data)  # warm-up: Adam's state, the first minibatches
         optims = {"fused": trainer.optim, **{k: make_optimizer(trainer, k) for k in OPTIMIZERS[1:]}}
-        losses = {"functional": trainer.loss, "nonfunctional": make_loss(trainer, False)}
+        losses = {"nonfunctional": trainer.loss, "functional": make_loss(trainer, True)}
 
-        def variant(n_threads: int = threads, optim: str = "fused", loss: str = "functional"):
+        def variant(n_threads: int = threads, optim: str = "fused", loss: str = "nonfunctional"):
             def fn() -> float:
                 trainer.optim, trainer.loss = optims[optim], losses[loss]
                 return update_rate(trainer, data, n_threads)
@@ -357,13 +344,13 @@ def run_choices(
         r = compare({k: variant(optim=k) for k in OPTIMIZERS}, repeats)
         figures |= ratio_figures("update_frames_per_s", r, "fused")
         r = compare({k: variant(loss=k) for k in losses}, repeats)
-        figures |= ratio_figures("update_frames_per_s", r, "functional")
+        figures |= ratio_figures("update_frames_per_s", r, "nonfunctional")
         r = compare(
             {"torchrl": variant(), "bare": lambda: bare_update_rate(trainer, data)}, repeats
         )
         figures |= ratio_figures("update_frames_per_s", r, "torchrl")
         figures |= gae_figures(trainer, data, repeats, r["torchrl"])
-        trainer.optim, trainer.loss = optims["fused"], losses["functional"]
+        trainer.optim, trainer.loss = optims["fused"], losses["nonfunctional"]
         r = {f"n{n}": collect_rate(make_trainer(rec, num_envs=n), rollouts) for n in (8, 32)}
         figures |= ratio_figures("collect_frames_per_s", r, "n8")
         if compile_nets:
