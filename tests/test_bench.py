@@ -150,7 +150,7 @@ def test_phase2_choices_figures() -> None:
     variants = [  # (metric, the recipe's choice, the alternatives)
         ("update_frames_per_s", "threads1", ["threads2"]),
         ("update_frames_per_s", "fused", ["foreach", "forloop"]),
-        ("update_frames_per_s", "functional", ["nonfunctional"]),
+        ("update_frames_per_s", "nonfunctional", ["functional"]),
         ("update_frames_per_s", "torchrl", ["bare"]),
         ("collect_frames_per_s", "n8", ["n32"]),
     ]
