@@ -221,6 +221,12 @@ def run(ctx: RunContext) -> dict[str, Any]:
         return train_ppo(ctx, cfg, models)
 
 
+def quiet_torchrl() -> None:
+    """TorchRL's logger (set up when torchrl is imported) to warnings only: no
+    storage-initialised lines in the middle of the progress display."""
+    logging.getLogger("torchrl").setLevel(logging.WARNING)
+
+
 def make_loss(
     policy: Any, critic: Any, ppo: Any, functional: bool = False, **estimator: Any
 ) -> Any:
@@ -257,7 +263,7 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.progress import progress
 
-    logging.getLogger("torchrl").setLevel(logging.WARNING)  # no storage-initialised lines
+    quiet_torchrl()
     device = torch.device(ctx.recipe.device)
     ppo, robot = cfg.ppo, ctx.robot
     done_frames, evals, state = 0, [], None

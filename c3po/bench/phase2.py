@@ -126,9 +126,11 @@ def make_trainer(
         make_actor_net,
         make_critic,
         make_policy,
+        quiet_torchrl,
     )
     from c3po.recipe import phase_config
 
+    quiet_torchrl()
     cfg = phase_config(recipe, 2)
     ctx = bench_context(recipe)
     models = models if models is not None else phase1_models(ctx.robot, seed=seed)
