@@ -401,6 +401,18 @@ def run(ctx: RunContext) -> dict[str, Any]:
     return figures
 
 
+def untrained_models(robot: Robot, seed: int = 0, sample: bool = False) -> Phase1Models:
+    """Untrained phase-1 networks of the right shapes for ``robot`` (seeded, the global RNG
+    untouched), with the robot latent's statistics over random in-limit poses: for tests and
+    benchmarks, whose results do not depend on the weights."""
+    with torch.random.fork_rng():
+        torch.manual_seed(seed)
+        skel, rob = skeleton_vae(), robot_vae(robot.n)
+    with torch.no_grad():
+        z = rob.latent(robot.random_q(256, generator=torch.Generator().manual_seed(seed)))
+    return Phase1Models(skel, rob, sample, z.mean(0), z.std(0))
+
+
 def load_phase1(path: str | Path, robot: Robot | None = None) -> Phase1Models:
     """The networks of a ``phase1.pt`` (or of a run folder), checked against ``robot`` if given."""
     from c3po.checkpoint import load_checkpoint

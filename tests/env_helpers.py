@@ -5,8 +5,7 @@ from __future__ import annotations
 import torch
 
 from c3po.data.skeleton import ARM_KEYPOINTS
-from c3po.networks import robot_vae, skeleton_vae
-from c3po.phase1 import Phase1Models
+from c3po.phase1 import Phase1Models, untrained_models
 
 
 def toy_frames(
@@ -32,12 +31,7 @@ def toy_frames(
 
 def toy_models(robot, seed: int = 0, sample: bool = False) -> Phase1Models:
     """Untrained phase-1 networks of the right shapes (seeded), with latent statistics."""
-    with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        skel, rob = skeleton_vae(), robot_vae(robot.n)
-    with torch.no_grad():
-        z = rob.latent(robot.random_q(256, generator=torch.Generator().manual_seed(seed)))
-    return Phase1Models(skel, rob, sample, z.mean(0), z.std(0))
+    return untrained_models(robot, seed, sample)
 
 
 def skeleton_with_arms(arm_points: torch.Tensor) -> torch.Tensor:

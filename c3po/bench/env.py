@@ -23,8 +23,6 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
-import torch
-
 from c3po.bench import median_rate
 from c3po.threads import torch_threads
 
@@ -39,17 +37,11 @@ NUM_ENVS: tuple[int, ...] = (8, 32, 64)
 def phase1_models(robot: Robot, run_dir: str | Path | None = None, seed: int = 0) -> Phase1Models:
     """The phase-1 networks of ``run_dir`` (its ``phase1.pt``), or untrained ones of the right
     shapes with the robot latent's statistics taken over random in-limit poses."""
-    from c3po.networks import robot_vae, skeleton_vae
-    from c3po.phase1 import Phase1Models, load_phase1
+    from c3po.phase1 import load_phase1, untrained_models
 
     if run_dir is not None:
         return load_phase1(Path(run_dir) / "phase1.pt", robot)
-    with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        skeleton, rob = skeleton_vae(), robot_vae(robot.n)
-    with torch.no_grad():
-        z = rob.latent(robot.random_q(256, generator=torch.Generator().manual_seed(seed)))
-    return Phase1Models(skeleton, rob, False, z.mean(0), z.std(0))
+    return untrained_models(robot, seed)
 
 
 def bench_context(recipe: Any) -> Any:
