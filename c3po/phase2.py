@@ -148,18 +148,6 @@ def build_env(
     )  # fmt: skip
 
 
-def check_finite(td: Any, keys: tuple) -> None:
-    """Stop with one line naming the first entry of ``td`` that holds NaN or inf."""
-    for key in keys:
-        value = td.get(key, None)
-        if value is not None and not torch.isfinite(value).all():
-            name = "/".join(key) if isinstance(key, tuple) else key
-            raise C3POError(
-                f"phase 2: non-finite values (NaN or inf) in {name!r} of the collected batch; "
-                "training stopped (check the data, or lower phase2.ppo.actor_lr)"
-            )
-
-
 def evaluation_stream(ctx: RunContext, frames: int) -> Any:
     """The held-out protocol frames (paper Table II) with the run's filtered skeleton."""
     from c3po.evaluate import protocol_stream, with_filtered
@@ -316,7 +304,6 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
 
     if done_frames == 0:  # the initial policy: the curves start at frame 0
         log_metrics(ctx.logger, evaluate_now(), step=0)
-    finite_keys = (ACTOR_KEY, critic_key, "action", ("next", "reward"))
     bar = progress(total=cfg.frames, desc="phase 2", unit="frame", enabled=ctx.progress)
     bar.update(done_frames)
     next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
@@ -324,7 +311,6 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     try:
         for data in collector if remaining else ():
             collect_s = time.perf_counter() - t_collect
-            check_finite(data, finite_keys)
             frames = data.numel()
             t_update = time.perf_counter()
             stats = _ppo_update(data, loss, optim, buffer, policy, critic, ppo)

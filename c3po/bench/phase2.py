@@ -44,7 +44,6 @@ class Trainer:
     loss: Any
     optim: torch.optim.Optimizer
     buffer: Any
-    finite_keys: tuple
 
     def update(self, data: Any) -> dict[str, float]:
         """One PPO update on a rollout (:func:`c3po.phase2._ppo_update`)."""
@@ -58,8 +57,6 @@ class Trainer:
         """``count`` rollouts of the collector, each with the seconds it took."""
         from torchrl.collectors import Collector
 
-        from c3po.phase2 import check_finite
-
         frames = self.cfg.ppo.frames_per_batch
         collector = Collector(
             self.env, self.policy, frames_per_batch=frames, total_frames=count * frames,
@@ -69,7 +66,6 @@ class Trainer:
             start = time.perf_counter()
             for data in collector:
                 seconds = time.perf_counter() - start
-                check_finite(data, self.finite_keys)
                 yield data, seconds
                 collector.update_policy_weights_()
                 start = time.perf_counter()
@@ -151,8 +147,7 @@ def make_trainer(
         storage=LazyTensorStorage(cfg.ppo.frames_per_batch),
         sampler=SamplerWithoutReplacement(), batch_size=cfg.ppo.minibatch_size,
     )  # fmt: skip
-    finite = (ACTOR_KEY, critic_key, "action", ("next", "reward"))
-    trainer = Trainer(cfg, env, policy, critic, None, None, buffer, finite)  # type: ignore[arg-type]
+    trainer = Trainer(cfg, env, policy, critic, None, None, buffer)  # type: ignore[arg-type]
     trainer.loss = make_loss(trainer, functional)
     trainer.optim = make_optimizer(trainer, optimizer)
     return trainer
