@@ -97,20 +97,26 @@ def run(args: argparse.Namespace) -> int:
         if not names:
             raise C3POError(f"--methods: no method named in {args.methods!r}")
         check_names(names)
+    if sweep and args.input != "raw":
+        raise C3POError(
+            f"--input {args.input}: the noise sweep adds its noise to the raw skeleton; "
+            "run it without --input"
+        )
     session = open_session(
-        args.robot, args.run, args.data, args.frames, names or (), args.oracle_target
+        args.robot, args.run, args.data, args.frames, names or (), args.oracle_target, args.input
     )
     if names is None:
         names = default_methods(session.robot, session.run)
-        session.add(names, args.oracle_target)
+        session.add(names, args.oracle_target, args.input)
     message = frames_note(len(session.stream), session.stream.requested)
     if message:
         note(message)
     progress = not args.no_progress
     options = {"sim": args.sim, "low_pass": args.low_pass}
     results = compare_methods(
-        names, session, **options, contacts=not args.no_contacts, progress=progress
-    )
+        names, session, **options, contacts=not args.no_contacts, progress=progress,
+        method_input=args.input,
+    )  # fmt: skip
     table = compare_table(results)
     print(table)
     print()
@@ -121,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         "frames_requested": session.stream.requested,
         "sim": args.sim,
         "low_pass": args.low_pass,
+        "input": args.input,
         "data": session.stream.source,
         "methods": results,
         "table": table,

@@ -14,7 +14,8 @@ DESCRIPTION = (
     "report gives the phase-2 reward (mean ± population std) of the reached and of the "
     "commanded poses against the filtered (with a phase-1 run), raw and clean (synthetic data) "
     "skeletons, per-segment angle errors, joint-limit violations, self-collisions, smoothness, "
-    "throughput and latency. Methods and what they need are listed under --method; "
+    "how often the commands outrun the joints' velocity limits, throughput and latency. A "
+    "closed-loop method is played frame by frame, fed the simulated robot's joint state. Methods and what they need are listed under --method; "
     "docs/baselines.md explains each one and every figure."
 )
 
@@ -35,6 +36,10 @@ def add_protocol_arguments(p: argparse.ArgumentParser) -> None:
                    "velocity limits; default); kinematic: perfect tracking")  # fmt: skip
     p.add_argument("--oracle-target", choices=("raw", "clean", "filtered"), default="raw",
                    help="the skeleton an oracle maximises the reward against (default raw)")  # fmt: skip
+    p.add_argument("--input", choices=("raw", "clean"), default="raw",
+                   help="the skeleton every non-oracle method is fed: raw (the noisy aligned "
+                   "skeleton, as live; default) or clean (the noise-free one, synthetic data "
+                   "only: the upper reference a causal method should approach)")  # fmt: skip
     p.add_argument("--no-contacts", action="store_true", help="skip the self-collision count")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress display on stderr")  # fmt: skip
@@ -71,7 +76,9 @@ def run(args: argparse.Namespace) -> int:
     name = args.method or ("policy" if args.run else None)
     if name is None:
         raise C3POError(f"give --run DIR (a trained policy) or --method {'|'.join(method_names())}")
-    session = open_session(args.robot, args.run, args.data, args.frames, [name], args.oracle_target)
+    session = open_session(
+        args.robot, args.run, args.data, args.frames, [name], args.oracle_target, args.input
+    )
     message = frames_note(len(session.stream), session.stream.requested)
     if message:
         note(message)

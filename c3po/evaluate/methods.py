@@ -6,6 +6,8 @@ it), what the method needs (nothing, a run folder, a run with a phase-1 or a pha
 checkpoint), the robots it applies to, and whether ``c3po compare`` runs it by default.
 
 Built in: ``analytic``, ``ik`` and ``oracle`` (:mod:`c3po.baselines`, docs/baselines.md),
+``analytic_1e`` and ``ik_1e`` (the same fed the One Euro-filtered skeleton, parameters tuned
+per robot on the training scenes: :mod:`c3po.baselines.one_euro`),
 ``policy`` (a run's phase-2 policy, :func:`c3po.phase2.policy_method`) and ``latent_oracle``
 (the per-frame reward maximum over a run's robot latent,
 :class:`c3po.baselines.latent_oracle.LatentOracle`).
@@ -210,6 +212,16 @@ def _baseline(name: str) -> Factory:
     return factory
 
 
+def _one_euro(name: str) -> Factory:
+    def factory(robot: Any, run: RunInfo | None) -> Method:
+        from c3po.baselines import make_method as make_baseline
+        from c3po.baselines.one_euro import filtered_method
+
+        return filtered_method(make_baseline(name, robot), robot.name, name)
+
+    return factory
+
+
 def _has_closed_form(robot: Any) -> bool:
     from c3po.baselines.analytic import has_closed_form
 
@@ -252,6 +264,17 @@ register_method(
     "oracle", _baseline("oracle"),
     "per-frame reward maximum over the joint limits (not causal: sees its target)",
     sees_target=True, latency_frames=3,
+)  # fmt: skip
+register_method(
+    "analytic_1e", _one_euro("analytic"),
+    "analytic fed the One Euro-filtered skeleton (parameters tuned per robot on training "
+    "scenes)",
+    applies=_has_closed_form, default=False,
+)  # fmt: skip
+register_method(
+    "ik_1e", _one_euro("ik"),
+    "ik fed the One Euro-filtered skeleton (parameters tuned per robot on training scenes)",
+    default=False,
 )  # fmt: skip
 register_method(
     "latent_oracle", _latent_oracle,

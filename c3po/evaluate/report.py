@@ -38,7 +38,12 @@ def eval_report(result: dict[str, Any]) -> str:
     """Human-readable summary of one :func:`c3po.evaluate.evaluate` result."""
     lp = "off" if result["low_pass"] is None else f"alpha {result['low_pass']}"
     frames = frames_text(result["frames"], result.get("frames_requested"))
-    lines = [f"{result['method']} on {result['robot']}: {frames}, {result['sim']}, low-pass {lp}"]
+    head = f"{result['method']} on {result['robot']}: {frames}, {result['sim']}, low-pass {lp}"
+    if result.get("method_input", "raw") != "raw":
+        head += f", input {result['method_input']}"
+    if result.get("closed_loop"):
+        head += ", closed loop"
+    lines = [head]
     for label, block in (("reached", result), ("commanded", result["commanded"])):
         parts = [f"{t} {format_stat(block['reward'][t])}" for t in ("filtered", "raw", "clean")]
         lines.append(f"  reward ({label}):  " + "   ".join(parts))
@@ -52,6 +57,14 @@ def eval_report(result: dict[str, Any]) -> str:
     lines.append(
         f"  limit violations: {v['frames_frac']:.1%} of frames (max {v['max_rad']:.3g} rad)"
     )
+    ov = result["commanded"].get("over_velocity")
+    if ov is not None:
+        tr = result.get("tracking_over_velocity")
+        track = "" if tr is None else f"; command beyond reach of the pose: {tr['steps_frac']:.1%}"
+        lines.append(
+            f"  over velocity limit x 50 ms: command change {ov['steps_frac']:.1%} of steps "
+            f"(max {ov['max_ratio']:.2f}x){track}"
+        )
     c = result["self_collision"]
     if c is not None:
         lines.append(
@@ -74,26 +87,29 @@ def eval_report(result: dict[str, Any]) -> str:
 
 def compare_table(results: dict[str, dict[str, Any]]) -> str:
     """One Markdown row per method: rewards of the reached and of the commanded poses, angle
-    error, limit violations, self-collisions, smoothness, throughput and latency."""
+    error, limit violations, over-velocity steps (the command change exceeds a joint's
+    velocity limit x 50 ms), self-collisions, smoothness, throughput and latency."""
     head = (
         "| method | raw | clean | filtered | commanded raw | commanded clean "
-        f"| angle err clean (deg) | limit viol. | self-coll. | acc rms (rad/s²) "
+        f"| angle err clean (deg) | limit viol. | over vel. | self-coll. | acc rms (rad/s²) "
         f"| {THROUGHPUT} | {LATENCY} |"
     )
 
     def _pm(entry: dict[str, float] | None) -> str:
         return format_stat(entry, absent="-")
 
-    rule = "|" + "|".join(["---"] + ["---:"] * 11) + "|"
+    rule = "|" + "|".join(["---"] + ["---:"] * 12) + "|"
     rows = [head, rule]
     for name, r in results.items():
         ang = r["angle_err_deg"].get("clean") or r["angle_err_deg"].get("raw")
         coll = r["self_collision"]
         cmd = r["commanded"]["reward"]
+        ov = r["commanded"].get("over_velocity")
         rows.append(
             f"| {name} | {_pm(r['reward']['raw'])} | {_pm(r['reward']['clean'])} "
             f"| {_pm(r['reward']['filtered'])} | {_pm(cmd['raw'])} | {_pm(cmd['clean'])} "
             f"| {ang['mean']:.1f} | {r['limit_violations']['frames_frac']:.1%} "
+            f"| {'-' if ov is None else format(ov['steps_frac'], '.1%')} "
             f"| {'-' if coll is None else format(coll['frames_frac'], '.1%')} "
             f"| {r['smoothness']['acc_rms']:.1f} | {r['fps']:,.0f} | {r['latency_ms']:.2f} |"
         )

@@ -6,7 +6,14 @@
 default, as the paper's evaluation in V-REP did; kinematic on request) and scores the reached
 poses, and the commanded poses themselves, with the metrics of docs/baselines.md: the
 phase-2 reward (paper Eq. 6-7) against each skeleton, per-segment angle errors, joint-limit
-violations, self-collisions, smoothness and speed.
+violations, self-collisions, smoothness and speed, and how often the commands ask more than
+the joints' velocity limits allow in one 50 ms step (:func:`over_velocity`).
+
+A closed-loop method (``closed_loop = True``, :meth:`~c3po.baselines.base.Method.act`) is played
+frame by frame instead, fed the simulated robot's joint state (:func:`closed_loop_rollout`); the
+start convention is that of :func:`play` (docs in :mod:`c3po.baselines.base`). The test frames
+are one continuous stream for every method: methods and simulator are reset once, before the
+first frame, and carry their state over scene boundaries.
 """
 
 from __future__ import annotations
@@ -19,9 +26,22 @@ import torch
 
 from c3po import metrics
 from c3po.baselines.base import Method
+from c3po.data.skeleton import CONTROL_DT
 from c3po.errors import C3POError
 from c3po.evaluate.protocol import TARGETS, EvalStream, check_sim
 from c3po.objectives.reward import arm_keypoints, skeleton_reward
+
+
+def missing_skeleton(target: str, option: str) -> str:
+    """The one-line error for a method input ``target`` the frames lack (``option``: the
+    command-line option that asked for it)."""
+    if target == "filtered":
+        why = "needs a phase-1 model (--run DIR)"
+    elif target == "clean":
+        why = "is absent: only synthetic data has one (c3po data synth)"
+    else:
+        why = "is absent"
+    return f"{option} {target}: the {target} skeleton {why}"
 
 
 def play(robot: Any, commands: torch.Tensor, sim: str = "servo") -> torch.Tensor:
@@ -55,6 +75,11 @@ def run_method(
     first (skipped with ``latency_frames=0``). The figures are ``method.info()`` after the full
     sequence (taken before the timing calls).
     """
+    if getattr(method, "closed_loop", False):
+        raise C3POError(
+            f"{method.name}: a closed-loop method needs the robot's state: play it with "
+            "c3po.evaluate.scoring.rollout"
+        )
     if latency_frames > 0 and len(skeletons):
         with torch.no_grad():
             method(skeletons[:1])  # warm-up: lazy imports and first-call allocations
@@ -78,6 +103,134 @@ def run_method(
         speed["latency_ms"] = 1e3 * float(np.median(times))
         method.reset()
     return commands.float(), speed, info
+
+
+def closed_loop_rollout(
+    method: Method,
+    robot: Any,
+    skeletons: torch.Tensor,
+    sim: str = "servo",
+    low_pass: float | None = None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict[str, float], dict[str, Any]]:
+    """Play a closed-loop ``method`` frame by frame: ``(commands, sent, reached, speed, info)``.
+
+    At frame ``t`` the method gets ``skeletons[t]`` and the measured joint state ``q`` (the
+    pose reached at ``t - 1``; the rest pose ``robot.rest`` at ``t = 0``) and returns the
+    command; ``sent`` is the command after the optional low-pass ``alpha`` (as
+    :func:`c3po.metrics.low_pass`), what the robot receives. The simulated robot starts at
+    rest at the first sent command, as in :func:`play`. ``speed``: ``fps`` (frames per second
+    of ``act`` calls alone) and ``latency_ms`` (mean time of one call); ``info``: the method's
+    figures after the sequence. The method is warmed up with one call, then reset.
+    """
+    check_sim(sim)
+    skeletons = torch.as_tensor(skeletons, dtype=torch.float32)
+    steps = len(skeletons)
+    n = robot.n
+    commands = torch.empty(steps, n)
+    sent = torch.empty(steps, n)
+    reached = torch.empty(steps, n)
+    rest = robot.rest.float().clone()
+    simulator = robot.simulator(1, sim, 0)  # batch, simulation mode, seed
+    with torch.no_grad():
+        if steps:
+            method.act(skeletons[0], rest.clone())  # warm-up: lazy imports, first allocations
+        method.reset()
+        q, elapsed = rest, 0.0
+        for t in range(steps):
+            tic = time.perf_counter()
+            command = torch.as_tensor(method.act(skeletons[t], q.clone()), dtype=torch.float32)
+            elapsed += time.perf_counter() - tic
+            if command.shape != (n,):
+                raise C3POError(
+                    f"{method.name}: act() returned shape {list(command.shape)}, expected [{n}]"
+                )
+            commands[t] = command
+            if low_pass is None or t == 0:
+                sent[t] = command
+            else:
+                sent[t] = low_pass * sent[t - 1] + (1.0 - low_pass) * command
+            if t == 0:
+                simulator.reset(q=sent[:1])
+            q = simulator.step(sent[t : t + 1])[0]
+            reached[t] = q
+    speed = {
+        "fps": steps / max(elapsed, 1e-12),
+        "seconds": elapsed,
+        "latency_ms": 1e3 * elapsed / max(steps, 1),
+    }
+    return commands, sent, reached, speed, method.info()
+
+
+def rollout(
+    method: Method,
+    robot: Any,
+    skeletons: torch.Tensor,
+    sim: str = "servo",
+    low_pass: float | None = None,
+    latency_frames: int = 20,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict[str, float], dict[str, Any]]:
+    """Any method on ``skeletons [T, 25, 3]``: ``(commands, sent, reached, speed, info)``.
+
+    An open-loop method: :func:`run_method`, the optional command low-pass, then :func:`play`;
+    a closed-loop one: :func:`closed_loop_rollout`. ``sent`` is what the robot receives.
+    """
+    if getattr(method, "closed_loop", False):
+        return closed_loop_rollout(method, robot, skeletons, sim, low_pass)
+    commands, speed, info = run_method(method, skeletons, latency_frames)
+    sent = metrics.low_pass(commands, low_pass) if low_pass is not None else commands
+    return commands, sent, play(robot, sent, sim), speed, info
+
+
+def over_velocity(
+    change: torch.Tensor,
+    velocity_limits: torch.Tensor,
+    valid: torch.Tensor | None = None,
+    dt: float = CONTROL_DT,
+) -> dict[str, float]:
+    """How often a per-step joint change ``change [S, n]`` exceeds ``velocity_limit * dt``.
+
+    ``valid [S]`` masks the steps that count (e.g. not across a scene boundary). Returns
+    ``steps_frac`` (steps with any joint over its limit), ``joint_steps_frac`` (over all
+    (step, joint) pairs), ``max_ratio`` (the largest ``|change| / (limit * dt)``) and
+    ``steps`` (steps counted). A servo cannot follow a change above 1.0 within the step.
+    """
+    if valid is not None:
+        change = change[valid]
+    ratio = change.abs().double() / (velocity_limits.double() * dt)
+    over = ratio > 1.0
+    steps = int(ratio.shape[0])
+    return {
+        "steps_frac": float(over.any(-1).double().mean()) if steps else 0.0,
+        "joint_steps_frac": float(over.double().mean()) if steps else 0.0,
+        "max_ratio": float(ratio.max()) if ratio.numel() else 0.0,
+        "steps": steps,
+    }
+
+
+def same_scene(scene: torch.Tensor) -> torch.Tensor:
+    """``[T - 1]`` True where steps ``t - 1 -> t`` lie inside one scene."""
+    s = torch.as_tensor(scene)
+    return s[1:] == s[:-1]
+
+
+def command_over_velocity(
+    robot: Any, sent: torch.Tensor, scene: torch.Tensor | None = None
+) -> dict[str, float]:
+    """:func:`over_velocity` of the command-to-command change of ``sent [T, n]`` (clamped to
+    the limits, as the servo receives it), steps across a scene change left out."""
+    q = robot.clamp(sent.float())
+    valid = None if scene is None else same_scene(scene)
+    return over_velocity(q[1:] - q[:-1], robot.velocity_limits, valid)
+
+
+def tracking_over_velocity(
+    robot: Any, sent: torch.Tensor, reached: torch.Tensor, scene: torch.Tensor | None = None
+) -> dict[str, float]:
+    """:func:`over_velocity` of what tracking asks at each step: the distance from the pose
+    reached at ``t - 1`` to the (clamped) command at ``t``; scene changes left out."""
+    q = robot.clamp(sent.float())
+    valid = None if scene is None else same_scene(scene)
+    return over_velocity(q[1:] - reached[:-1].float(), robot.velocity_limits, valid)
 
 
 def score(
@@ -128,7 +281,8 @@ def evaluate(
         sim: ``servo`` (commands played through the servo simulator, scored on the reached
             pose) or ``kinematic`` (the commanded pose is the reached pose).
         low_pass: ``alpha`` of the command filter ``y = alpha y + (1 - alpha) q`` (None: off).
-        method_input: the skeleton the method sees: ``raw`` for every causal method; an
+        method_input: the skeleton the method sees: ``raw`` for every causal method (or
+            ``clean``, synthetic data, the noise-free reference of ``--input clean``); an
             oracle is given the skeleton it should match.
         contacts: count self-collisions (MuJoCo contacts) at the reached poses.
         latency_frames: single-frame calls timed for the latency of batched methods.
@@ -136,7 +290,10 @@ def evaluate(
 
     Returns:
         A JSON-ready dict: ``reward`` / ``angle_err_deg`` per skeleton on the reached poses,
-        ``commanded`` (the same on the commands), ``limit_violations`` of the commands,
+        ``commanded`` (the same on the commands, plus ``over_velocity``: steps whose
+        command-to-command change exceeds a joint's velocity limit x 50 ms),
+        ``tracking_over_velocity`` (steps whose command is farther from the pose reached at
+        the step's start than that), ``limit_violations`` of the commands, ``closed_loop``,
         ``self_collision``, ``smoothness`` (reached) and ``smoothness_commanded``, ``fps``,
         ``latency_ms``, ``info`` (the method's own figures, e.g. the oracle's convergence),
         ``frames`` (used) and ``frames_requested``.
@@ -148,17 +305,23 @@ def evaluate(
         raise C3POError(f"--low-pass: alpha must be in [0, 1), got {low_pass}")
     inputs = stream.skeleton(method_input)
     if inputs is None:
-        why = "needs a phase-1 model (--run DIR)" if method_input == "filtered" else "is absent"
-        raise C3POError(f"--oracle-target {method_input}: the {method_input} skeleton {why}")
+        raise C3POError(missing_skeleton(method_input, "--oracle-target"))
     with progress_display(
         total=3, desc=f"{method.name}: commands", unit="stage", enabled=progress, lines=3
     ) as bar:
-        commands, speed, info = run_method(method, inputs, latency_frames)
+        if getattr(method, "closed_loop", False):
+            bar.set_description(f"{method.name}: closed loop, {sim} simulation")
+            commands, sent, reached, speed, info = closed_loop_rollout(
+                method, robot, inputs, sim, low_pass
+            )
+            bar.update(1)
+        else:
+            commands, speed, info = run_method(method, inputs, latency_frames)
+            sent = metrics.low_pass(commands, low_pass) if low_pass is not None else commands
+            bar.set_description(f"{method.name}: {sim} simulation")
+            bar.update(1)
+            reached = play(robot, sent, sim)
         violations = metrics.limit_violations(commands, robot.limits)
-        sent = metrics.low_pass(commands, low_pass) if low_pass is not None else commands
-        bar.set_description(f"{method.name}: {sim} simulation")
-        bar.update(1)
-        reached = play(robot, sent, sim)
         bar.set_description(f"{method.name}: metrics")
         bar.update(1)
         result: dict[str, Any] = {
@@ -169,10 +332,15 @@ def evaluate(
             "sim": sim,
             "low_pass": low_pass,
             "method_input": method_input,
+            "closed_loop": bool(getattr(method, "closed_loop", False)),
             "data": stream.source,
         }
         result.update(score(robot, stream, reached))
         result["commanded"] = score(robot, stream, robot.clamp(sent))
+        result["commanded"]["over_velocity"] = command_over_velocity(robot, sent, stream.scene)
+        result["tracking_over_velocity"] = tracking_over_velocity(
+            robot, sent, reached, stream.scene
+        )
         result["limit_violations"] = violations
         if contacts:
             counter = metrics.ContactCounter(robot.mj_model(), robot.qpos_index)

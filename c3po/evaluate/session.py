@@ -25,7 +25,11 @@ from c3po.evaluate.protocol import (
     with_filtered,
 )
 from c3po.evaluate.runs import RunInfo, read_run
-from c3po.evaluate.scoring import evaluate
+from c3po.evaluate.scoring import evaluate, missing_skeleton
+
+#: The skeletons ``--input`` may feed a (non-oracle) method: the raw one, as live, or the clean
+#: one (synthetic data), the noise-free reference a causal method should approach.
+METHOD_INPUTS: tuple[str, ...] = ("raw", "clean")
 
 if TYPE_CHECKING:
     from c3po.baselines.base import Method
@@ -42,20 +46,35 @@ class Session:
     methods: dict[str, Method] = field(default_factory=dict)
     inputs: dict[str, str] = field(default_factory=dict)
 
-    def add(self, names: Sequence[str], oracle_target: str = "raw") -> None:
+    def add(
+        self, names: Sequence[str], oracle_target: str = "raw", method_input: str = "raw"
+    ) -> None:
         """Build the methods ``names`` (one-line errors for what they lack).
 
         A method that sees its target (an oracle) is given the ``oracle_target`` skeleton,
-        every other the raw one; an absent skeleton is an error here, not after a long run.
+        every other the ``method_input`` one (``raw``, or ``clean`` on synthetic data: the
+        noise-free upper reference of ``--input clean``); an absent skeleton is an error here,
+        not after a long run.
         """
+        check_input(method_input)
         for name in names:
             spec = get_method(name)
-            target = oracle_target if spec.sees_target else "raw"
+            target, option = (
+                (oracle_target, "--oracle-target")
+                if spec.sees_target
+                else (method_input, "--input")
+            )
             if self.stream.skeleton(target) is None:
-                why = "needs a phase-1 model (--run DIR)" if target == "filtered" else "is absent"
-                raise C3POError(f"--oracle-target {target}: the {target} skeleton {why}")
+                raise C3POError(missing_skeleton(target, option))
             self.methods[name] = build_method(name, self.robot, self.run)
             self.inputs[name] = target
+
+
+def check_input(method_input: str) -> str:
+    """``method_input`` if it is one of :data:`METHOD_INPUTS`, else a one-line error."""
+    if method_input not in METHOD_INPUTS:
+        raise C3POError(f"--input: expected {' or '.join(METHOD_INPUTS)}, got {method_input!r}")
+    return method_input
 
 
 def open_session(
@@ -65,6 +84,7 @@ def open_session(
     frames: int | None = DEFAULT_FRAMES,
     methods: Sequence[str] = (),
     oracle_target: str = "raw",
+    method_input: str = "raw",
 ) -> Session:
     """The robot (default: the run's), the protocol frames of ``data`` (default: the run's
     dataset, else the embedded synthetic set), the filtered skeleton when the run has a
@@ -75,6 +95,7 @@ def open_session(
     """
     from c3po.robots import load_robot
 
+    check_input(method_input)
     info = read_run(run) if run is not None else None
     for name in methods:
         get_method(name).check(info)
@@ -86,7 +107,7 @@ def open_session(
     if info is not None and info.phase1 is not None:
         stream = with_filtered(stream, info.phase1, loaded)
     session = Session(loaded, stream, info)
-    session.add(methods, oracle_target)
+    session.add(methods, oracle_target, method_input)
     return session
 
 
@@ -98,14 +119,15 @@ def evaluate_method(
     oracle_target: str = "raw",
     contacts: bool = True,
     progress: bool = False,
+    method_input: str = "raw",
 ) -> dict[str, Any]:
     """The metrics of the registered method ``name`` (see :func:`c3po.evaluate.evaluate`).
 
-    Uses the method built by :meth:`Session.add` (``oracle_target`` is then the one given
-    there); builds it first if the session does not hold it yet.
+    Uses the method built by :meth:`Session.add` (``oracle_target`` and ``method_input`` are
+    then the ones given there); builds it first if the session does not hold it yet.
     """
     if name not in session.methods:
-        session.add([name], oracle_target)
+        session.add([name], oracle_target, method_input)
     return evaluate(
         session.methods[name],
         session.robot,
@@ -127,13 +149,16 @@ def compare_methods(
     oracle_target: str = "raw",
     contacts: bool = True,
     progress: bool = False,
+    method_input: str = "raw",
 ) -> dict[str, dict[str, Any]]:
     """:func:`evaluate_method` of each of ``names`` on the same frames, in order, with one
     progress line per method away from a terminal."""
     from c3po.progress import progress as progress_display
 
     check_sim(sim)
-    session.add([name for name in names if name not in session.methods], oracle_target)
+    session.add(
+        [name for name in names if name not in session.methods], oracle_target, method_input
+    )
     results = {}
     upcoming = [*names[1:], None]
     with progress_display(
