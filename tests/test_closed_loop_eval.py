@@ -179,3 +179,28 @@ def test_compare_refuses_input_clean_with_the_noise_sweep(capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--input clean" in err
+
+
+def test_a_registered_closed_loop_method_runs_through_c3po_eval(monkeypatch, capsys):
+    from c3po.evaluate import methods
+
+    monkeypatch.setattr(methods, "_REGISTRY", dict(methods._REGISTRY))
+    methods.register_method("step_feedback", lambda robot, run: StepFeedback(robot), "test law")
+    code = main(
+        ["eval", "--method", "step_feedback", "--robot", "nao", "--frames", "25", "--sim",
+         "servo", "--no-contacts", "--no-progress", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    out = capsys.readouterr().out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result["closed_loop"] is True and "closed loop" in out.splitlines()[0]
+    robot = load_robot("nao")
+    expected = expected_feedback(robot, StepFeedback(robot), 25, "servo")
+    reward = per_frame_reward(robot, protocol_stream(None, 25).clean, expected).double().mean()
+    assert result["reward"]["clean"]["mean"] == pytest.approx(float(reward), abs=1e-5)
+    # the law asks 0.3 rad from the reached pose (twice what 50 ms allow) until the joint limit
+    law = StepFeedback(robot)
+    commands = robot.clamp(torch.cat([robot.rest[None], expected[:-1]]) + law.delta)
+    track = tracking_over_velocity(robot, commands, expected, protocol_stream(None, 25).scene)
+    assert result["tracking_over_velocity"]["steps_frac"] == pytest.approx(track["steps_frac"])
+    assert 0.2 < track["steps_frac"] < 1.0
