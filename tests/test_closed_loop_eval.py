@@ -102,6 +102,19 @@ def test_evaluate_scores_a_closed_loop_method_on_its_reached_poses():
         run_method(StepFeedback(robot), stream.raw)
 
 
+def test_a_non_finite_closed_loop_command_is_a_one_line_error():
+    robot = load_robot("nao")
+
+    class Broken(StepFeedback):
+        def act(self, skeleton, q):
+            return (
+                torch.full((self.robot.n,), float("nan")) if self.seen else super().act(skeleton, q)
+            )
+
+    with pytest.raises(C3POError, match="non-finite command at frame 1"):
+        closed_loop_rollout(Broken(robot), robot, protocol_stream(None, 5).raw)
+
+
 def test_over_velocity_counts_steps_beyond_limit_times_50_ms():
     limits = torch.tensor([3.0, 1.0])  # rad/s: 0.15 and 0.05 rad per 50 ms step
     change = torch.tensor([[0.10, 0.00], [0.20, 0.00], [0.00, 0.06], [0.16, 0.07], [0.0, 0.0]])

@@ -9,7 +9,8 @@ errors, limit violations, self-collisions, smoothness and speed. One concern per
   :func:`with_filtered`) and the protocol's defaults;
 - :mod:`~c3po.evaluate.runs`: what a run folder provides (:class:`RunInfo`, :func:`read_run`);
 - :mod:`~c3po.evaluate.scoring`: one method on the frames (:func:`evaluate`, :func:`play`,
-  :func:`run_method`, :func:`score`, :func:`per_frame_reward`);
+  :func:`run_method`, :func:`rollout`, :func:`closed_loop_rollout`, :func:`over_velocity`,
+  :func:`score`, :func:`per_frame_reward`);
 - :mod:`~c3po.evaluate.methods`: the method registry (:func:`register_method`,
   :func:`build_method`, :func:`default_methods`, ...);
 - :mod:`~c3po.evaluate.session`: robot + frames + run, methods by name
@@ -33,7 +34,10 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "check_sim", "EvalStream", "protocol_stream", "with_filtered",
     ),
     "runs": ("RunInfo", "read_run"),
-    "scoring": ("play", "run_method", "score", "per_frame_reward", "evaluate"),
+    "scoring": (
+        "play", "run_method", "closed_loop_rollout", "rollout", "over_velocity", "score",
+        "per_frame_reward", "evaluate",
+    ),
     "methods": (
         "MethodSpec", "register_method", "registry", "method_names",
         "get_method", "build_method", "check_names", "default_methods", "help_text",

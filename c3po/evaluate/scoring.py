@@ -144,6 +144,8 @@ def closed_loop_rollout(
                 raise C3POError(
                     f"{method.name}: act() returned shape {list(command.shape)}, expected [{n}]"
                 )
+            if not bool(torch.isfinite(command).all()):
+                raise C3POError(f"{method.name}: act() returned a non-finite command at frame {t}")
             commands[t] = command
             if low_pass is None or t == 0:
                 sent[t] = command
