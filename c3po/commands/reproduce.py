@@ -1,0 +1,76 @@
+"""``c3po reproduce fig5|table2``: train the paper's ablation grid and write its figure/table."""
+
+from __future__ import annotations
+
+import argparse
+
+from c3po.grid import LAUNCHERS
+from c3po.reproduce import EXPERIMENTS, METRICS, PAPER_ROBOTS, ROBOTS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "reproduce",
+        help="train and report the paper's Fig. 5 (ablation curves) or Table II (estimators)",
+        description="fig5: the four network variants (raw/filtered reward skeleton x "
+        "acyclic/cyclic critic, paper Sec. V-A) per robot, a PNG of the evaluation reward "
+        "against the training frames, mean over seeds with a one-std band. table2: the value "
+        "estimators td0, gae, mc1, mc3, mc5 on the filtered, cyclic variant (Sec. V-B), a "
+        "Markdown table of mean reward and population std beside the paper's. Runs use the "
+        "<robot>-paper recipes and train through `c3po grid` under --root: finished runs are "
+        "skipped, so running again (or --no-train) only rebuilds the figure or table. "
+        "Trailing key=value overrides apply to every run (and name its folder).",
+    )
+    p.add_argument("experiment", choices=EXPERIMENTS, help="fig5 or table2")
+    p.add_argument(
+        "overrides", nargs="*", default=[], metavar="key=value",
+        help="recipe overrides for every run (e.g. phase2.frames=50000)",
+    )  # fmt: skip
+    p.add_argument(
+        "--robot", action="append", choices=ROBOTS, metavar="NAME",
+        help=f"a robot (repeat for several; default the paper's: {', '.join(PAPER_ROBOTS)})",
+    )  # fmt: skip
+    p.add_argument(
+        "--budget", default="quick", choices=("smoke", "quick", "paper"),
+        help="training length: smoke (seconds), quick (200k phase-2 frames, default), "
+        "paper (the paper's 1M)",
+    )  # fmt: skip
+    p.add_argument("--seeds", type=int, default=3, help="seeds per run, 0..K-1 (default 3)")
+    p.add_argument(
+        "--metric", default="filtered", choices=METRICS,
+        help="the skeleton the reward is scored against (default filtered, the paper's Eq. 6)",
+    )  # fmt: skip
+    p.add_argument("--out", default="runs/reproduce", help="output folder (default runs/reproduce)")
+    p.add_argument("--root", help="the runs' grid folder (default <out>/runs)")
+    p.add_argument(
+        "--no-train", action="store_true",
+        help="train nothing: build the figure or table from the finished runs under --root",
+    )  # fmt: skip
+    p.add_argument("--launcher", choices=LAUNCHERS, default="basic", help="as in c3po grid")
+    p.add_argument("--jobs", type=int, help="parallel processes of --launcher joblib")
+    p.add_argument("--json", action="store_true", help="print what was written as one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from c3po.output import emit_json, note
+    from c3po.reproduce import reproduce
+
+    result = reproduce(
+        args.experiment, args.robot or PAPER_ROBOTS, budget=args.budget, seeds=args.seeds,
+        out=args.out, root=args.root, train=not args.no_train, launcher=args.launcher,
+        jobs=args.jobs, metric=args.metric, extra=args.overrides,
+    )  # fmt: skip
+    missing = result["runs"] - result["finished"]
+    if missing:
+        note(f"{missing} of the {result['runs']} runs are not finished; left out")
+    if args.experiment == "table2":
+        print(result["markdown"])
+        print(f"table: {result['table']}")
+    else:
+        print(f"figure: {result['png']}")
+    print(f"data: {result['data']} (runs under {result['root']})")
+    if args.json:
+        shown = {k: v for k, v in result.items() if k != "markdown"}
+        emit_json(shown)
+    return 1 if result["failed"] else 0

@@ -1,0 +1,1 @@
+"""Launcher configs of ``c3po grid --launcher NAME`` (data only)."""

@@ -1,0 +1,5 @@
+# baxter with the paper's configuration, fixed (recipes/_paper.yaml); `c3po reproduce` trains it.
+name: baxter-paper
+description: Baxter (two 7-joint arms) with the paper's settings, fixed for reproduction (c3po reproduce); budget=paper (1M phase-2 frames) unless budget= is given
+base: _paper
+robot: baxter
