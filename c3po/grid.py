@@ -118,9 +118,9 @@ def run_name(overrides: Sequence[str]) -> str:
             continue
         kept.append(re.sub(r"[^A-Za-z0-9._=,+\-\[\]]", "_", item))
     name = ",".join(sorted(kept)) or "default"
-    if len(name) > 180:  # under the 255 bytes of a file name; the hash keeps them distinct
+    if len(name) > 230:  # under the 255 bytes of a file name; the hash keeps them distinct
         digest = hashlib.sha1(name.encode()).hexdigest()[:10]
-        name = f"{name[:160]}-{digest}"
+        name = f"{name[:210]}-{digest}"
     return name
 
 

@@ -208,7 +208,10 @@ def plot_fig5(data: dict[str, dict[str, dict[str, Any]]], path: Path, metric: st
     import numpy as np
 
     robots = list(data)
-    fig, axes = plt.subplots(1, len(robots), figsize=(4.2 * len(robots), 3.4), squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(robots), figsize=(max(5.5, 4.2 * len(robots)), 3.8), squeeze=False,
+        layout="constrained",
+    )  # fmt: skip
     for ax, robot in zip(axes[0], robots, strict=True):
         for ablation in ABLATIONS:
             if ablation not in data[robot]:
@@ -221,10 +224,9 @@ def plot_fig5(data: dict[str, dict[str, dict[str, Any]]], path: Path, metric: st
         ax.set_title(robot)
         ax.set_xlabel("training frames")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"evaluation reward ({metric} skeleton, Eq. 6-7)")
+    axes[0][0].set_ylabel(f"evaluation reward, Eq. 6-7 ({metric})")
     axes[0][-1].legend(fontsize=8, loc="lower right")
-    fig.suptitle("Network-architecture ablation (paper Fig. 5): mean over seeds, band = 1 std")
-    fig.tight_layout()
+    fig.suptitle("Paper Fig. 5 ablation: mean over seeds, band = 1 std", fontsize=10)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -40,8 +40,8 @@ def test_run_name_keeps_result_keys_sorted_and_drops_seed_and_evaluation_options
                      "phase2.num_threads=2", "logger=wandb", "data=/a b/c.npz"])  # fmt: skip
     assert name == "ablation=raw_acyclic,data=_a_b_c.npz,value=mc3"
     assert run_name([]) == "default"
-    long = run_name([f"phase2.ppo.gamma=0.{'9' * 200}"])
-    assert len(long) == 171 and long != run_name([f"phase2.ppo.gamma=0.{'9' * 199}"])
+    long = run_name([f"phase2.ppo.gamma=0.{'9' * 250}"])
+    assert len(long) == 221 and long != run_name([f"phase2.ppo.gamma=0.{'9' * 249}"])
     assert run_folder("r", "nao-paper", ["seed=2", "budget=smoke"], 2) == Path(
         "r/nao-paper/budget=smoke-s2"
     )
