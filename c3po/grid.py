@@ -299,15 +299,29 @@ def _hydra_main() -> None:
 # A whole grid
 
 
+def check_launcher(launcher: str, config_dir: str | Path | None = None) -> None:
+    """A packaged launcher config, or ``launcher/<name>.yaml`` in ``config_dir``."""
+    if launcher in LAUNCHERS:
+        return
+    if config_dir is not None:
+        path = Path(config_dir) / "launcher" / f"{launcher}.yaml"
+        if path.is_file():
+            return
+        raise C3POError(
+            f"--launcher: {launcher!r} is not one of {', '.join(LAUNCHERS)} and {path} "
+            "does not exist"
+        )
+    raise C3POError(f"--launcher: {launcher!r} is not one of {', '.join(LAUNCHERS)}")
+
+
 def hydra_overrides(
     recipes: Sequence[str], overrides: Sequence[str], root: str | Path, launcher: str,
-    jobs: int | None = None, share_phase1: bool = True,
+    jobs: int | None = None, share_phase1: bool = True, config_dir: str | Path | None = None,
 ) -> list[str]:  # fmt: skip
     """The Hydra command-line overrides of a grid: recipe overrides go under ``train.`` (the
     sweep syntax of Hydra's basic sweeper, ``a,b`` / ``range(0,3)``, passes through), keys
     starting with ``hydra`` go to Hydra as they are."""
-    if launcher not in LAUNCHERS:
-        raise C3POError(f"--launcher: {launcher!r} is not one of {', '.join(LAUNCHERS)}")
+    check_launcher(launcher, config_dir)
     if not recipes:
         raise C3POError("RECIPE: at least one recipe name is needed")
     out = [f"recipe={','.join(recipes)}", f"root={Path(root).absolute()}", f"launcher={launcher}"]
@@ -372,7 +386,7 @@ def run_grid(
 ) -> list[JobResult]:  # fmt: skip
     """Check, then run a grid through Hydra's multirun; returns each job's :class:`JobResult`
     (read from the jobs' ``job.json``), in job order."""
-    args = hydra_overrides(recipes, overrides, root, launcher, jobs, share_phase1)
+    args = hydra_overrides(recipes, overrides, root, launcher, jobs, share_phase1, config_dir)
     check_grid(expand(recipes, overrides))
     stamp = time.strftime("%Y-%m-%d_%H-%M-%S") + f"_{time.time_ns() % 1_000_000:06d}"
     sweep_dir = Path(root).absolute() / "multirun" / stamp

@@ -11,6 +11,8 @@ import pytest
 from c3po.cli import main
 from c3po.errors import C3POError
 from c3po.grid import (
+    CONFIG_DIR,
+    check_launcher,
     expand,
     format_value,
     hydra_overrides,
@@ -133,11 +135,30 @@ def test_smoke_grid_trains_then_skips_finished_runs(tmp_path, capsys):
 
 
 def test_failed_job_is_reported_and_the_grid_exits_1(tmp_path, capsys):
-    rc = main(["grid", "nao-paper", "data=/nonexistent/set.npz", *TINY, "--root",
-               str(tmp_path), "--json"])  # fmt: skip
+    # through a launcher config of the user's own (--config-dir), a copy of the basic one
+    conf = tmp_path / "conf" / "launcher"
+    conf.mkdir(parents=True)
+    (conf / "mine.yaml").write_text((CONFIG_DIR / "launcher" / "basic.yaml").read_text())
+    rc = main(["grid", "nao-paper", "data=/nonexistent/set.npz,/nonexistent/other.npz", *TINY,
+               "--root", str(tmp_path / "g"), "--config-dir", str(tmp_path / "conf"),
+               "--launcher", "mine", "--json"])  # fmt: skip
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert rc == 1 and report["failed"] == 1
+    assert rc == 1 and report["failed"] == 2  # the second job ran after the first failed
     assert "/nonexistent/set.npz" in report["jobs"][0]["error"]
+    assert "/nonexistent/other.npz" in report["jobs"][1]["error"]
+    sweep = next((tmp_path / "g" / "multirun").iterdir())
+    assert "launcher: mine" in (sweep / "0" / ".hydra" / "hydra.yaml").read_text()  # chosen
+
+
+def test_launcher_names_are_checked(tmp_path):
+    check_launcher("joblib")
+    with pytest.raises(C3POError, match="'mine' is not one of basic, joblib, slurm$"):
+        check_launcher("mine")
+    with pytest.raises(C3POError, match="launcher/mine.yaml does not exist"):
+        check_launcher("mine", tmp_path)
+    (tmp_path / "launcher").mkdir()
+    (tmp_path / "launcher" / "mine.yaml").write_text("# @package _global_\n")
+    check_launcher("mine", tmp_path)
 
 
 @pytest.mark.parametrize(

@@ -30,9 +30,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument("--root", default="runs/grid", help="the grid's folder (default runs/grid)")
     p.add_argument(
-        "--launcher", choices=LAUNCHERS, default="basic",
+        "--launcher", default="basic", metavar="|".join(LAUNCHERS),
         help="basic: one job after the other here; joblib: parallel local processes; "
-        "slurm: a SLURM job array (pip install 'c3po[slurm]')",
+        "slurm: a SLURM job array (pip install 'c3po[slurm]'); or the name of your own "
+        "launcher/<name>.yaml in --config-dir",
     )  # fmt: skip
     p.add_argument("--jobs", type=int, help="parallel processes of --launcher joblib (default 2)")
     p.add_argument(
@@ -58,7 +59,9 @@ def run(args: argparse.Namespace) -> int:
     recipes = [name for name in args.recipe.split(",") if name]
     share = not args.no_share_phase1
     if args.dry_run:
-        hydra_overrides(recipes, args.overrides, args.root, args.launcher, args.jobs, share)
+        hydra_overrides(
+            recipes, args.overrides, args.root, args.launcher, args.jobs, share, args.config_dir
+        )
         jobs = expand(recipes, args.overrides)
         check_grid(jobs)
         rows = [
