@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from c3po.cli import main
-from c3po.reproduce import PAPER_TABLE2, plan
+from c3po.reproduce import ABLATIONS, PAPER_TABLE2, plan
 from tests.test_grid import TINY
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -103,6 +103,12 @@ def test_plan_names_the_runs_of_each_experiment(tmp_path):
     assert (first.robot, first.variant, first.seed) == ("nao", "td0", 0)
     assert first.run_dir == (tmp_path / "nao-paper/ablation=filtered_cyclic,budget=quick,"
                              "value=td0-s0").absolute()  # fmt: skip
+    # Hydra's own keys reach the launcher and leave the run folders alone
+    slurm = plan("fig5", ["c3po"], "paper", 1, tmp_path, ["hydra.launcher.partition=cpu"])
+    assert "hydra.launcher.partition=cpu" in slurm.overrides
+    assert [r.run_dir.name for r in slurm.runs] == [
+        f"ablation={a},budget=paper,value=gae-s0" for a in ABLATIONS
+    ]
 
 
 @pytest.mark.parametrize(
