@@ -12,8 +12,8 @@ Layout under the grid's ``root``:
 - ``phase1/<robot>-s<seed>-<hash>/``: phase 1, trained once for the runs that share its
   settings (robot, data, seed and the phase-1 options; ``hash`` is theirs) and copied into each
   run folder, whose phase 2 then runs alone (``phases=[2]``);
-- ``multirun/<time>/<job>/``: Hydra's job folders (``.hydra/`` configs, the job's log) and
-  ``job.json``, the job's outcome.
+- ``multirun/<time>/<job>/``: Hydra's job folders (``.hydra/``: the job's config and
+  overrides) and ``job.json``, the job's outcome.
 
 A job whose run folder holds a ``summary.json`` and a final checkpoint valid for the recipe of
 every phase it runs is skipped (``skipped, finished``) without training or evaluating again.
@@ -179,20 +179,22 @@ def check_overrides(overrides: Sequence[str]) -> None:
 
 @contextlib.contextmanager
 def _locked(folder: Path) -> Iterator[None]:
-    """An exclusive lock on ``folder`` (a lock file; ``flock``), so that parallel jobs of the
-    same robot and seed train their shared phase 1 once."""
+    """An exclusive lock on ``folder`` (``flock`` on a lock file), so that parallel jobs of the
+    same robot and seed train their shared phase 1 once. Without ``fcntl`` (Windows) there is
+    no lock: jobs sharing a phase-1 folder should then not run at the same time."""
+    try:
+        import fcntl
+    except ImportError:
+        fcntl = None
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / ".lock", "w") as handle:
-        try:
-            import fcntl
-        except ImportError:  # no flock (Windows): jobs of one phase-1 folder should not overlap
-            yield
-            return
-        fcntl.flock(handle, fcntl.LOCK_EX)
+        if fcntl is not None:
+            fcntl.flock(handle, fcntl.LOCK_EX)
         try:
             yield
         finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+            if fcntl is not None:
+                fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def finished(recipe: Any) -> bool:
@@ -271,6 +273,9 @@ def run_job(cfg: Any) -> dict[str, Any]:
 
     train_overrides = flatten(OmegaConf.to_container(cfg.train, resolve=True) or {})
     root = to_absolute_path(str(cfg.root))
+    with contextlib.suppress(ValueError):  # HydraConfig is set inside a Hydra job only
+        number = HydraConfig.get().job.num
+        print(f"c3po grid: job {number}: {cfg.recipe} {' '.join(train_overrides)}", flush=True)
     try:
         result = train_job(str(cfg.recipe), train_overrides, root, share_phase1=cfg.share_phase1)
     except C3POError as exc:

@@ -5,6 +5,10 @@
 # docs/reproduce.md has the details.
 defaults:
   - launcher: basic
+  # Hydra leaves Python's logging as it is (its default would send every library's INFO
+  # records to stdout); each job prints one line of its own, then c3po train's report
+  - override hydra/hydra_logging: none
+  - override hydra/job_logging: none
   - _self_
 
 recipe: nao          # a recipe name (c3po recipes) or a .yaml path
