@@ -52,6 +52,10 @@ phase2:
     entropy_coeff: 5.0e-3
     max_grad_norm: 0.5
     normalize_advantage: true
+  direct:                      # phase2.algorithm=direct only (a yardstick, not the paper's)
+    epochs: 20
+    batch_size: 256
+    lr: 3.0e-4
   eval:
     frames: 5000               # Table II: 5k held-out frames
     every: 100000
@@ -64,3 +68,4 @@ phase3:
   frames_per_batch: 256
   actor_lr: 2.0e-4
   critic_lr: 2.0e-4
+  data: null                   # the built-in simulated teacher
