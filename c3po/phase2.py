@@ -148,12 +148,19 @@ def build_env(
     )  # fmt: skip
 
 
-def evaluation_stream(ctx: RunContext, frames: int) -> Any:
-    """The held-out protocol frames (paper Table II) with the run's filtered skeleton."""
+def evaluation_stream(ctx: RunContext, frames: int, models: Phase1Models | None = None) -> Any:
+    """The held-out protocol frames (paper Table II) with the run's filtered skeleton
+    ``psi_s(rho_s(x))`` (encoder mean), from ``models`` when given (no second read of
+    ``phase1.pt``), else from the run's phase-1 checkpoint (:func:`c3po.evaluate.with_filtered`)."""
     from c3po.evaluate import protocol_stream, with_filtered
 
     stream = protocol_stream(ctx.recipe.data, frames)
-    return with_filtered(stream, ctx.checkpoint_path(1), ctx.robot)
+    if models is None:
+        return with_filtered(stream, ctx.checkpoint_path(1), ctx.robot)
+    with torch.no_grad():  # as with_filtered does
+        flat = stream.raw.reshape(len(stream), -1)
+        filtered = models.skeleton.reconstruct(flat, sample=False).reshape(stream.raw.shape)
+    return dataclasses.replace(stream, filtered=filtered.float().contiguous())
 
 
 def evaluate_policy(method: Method, ctx: RunContext, stream: Any, cfg: Phase2Config) -> dict:
@@ -241,10 +248,132 @@ def _optimizer(groups: list[dict], eps: float, device: torch.device) -> torch.op
     return torch.optim.Adam(groups, eps=eps, fused=True)
 
 
+def make_buffer(ppo: Any, device: torch.device | str = "cpu") -> Any:
+    """The rollout buffer of the update: TorchRL's ``ReplayBuffer`` over a ``LazyTensorStorage``
+    of one rollout, minibatches of ``ppo.minibatch_size`` drawn without replacement."""
+    from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
+
+    return ReplayBuffer(
+        storage=LazyTensorStorage(ppo.frames_per_batch, device=device),
+        sampler=SamplerWithoutReplacement(), batch_size=ppo.minibatch_size,
+    )  # fmt: skip
+
+
+@dataclasses.dataclass
+class PPOParts:
+    """What one PPO run trains with (:func:`make_ppo_parts`)."""
+
+    env: Any  # the training environment (with multi-process collectors: the statistics' home)
+    policy: Any
+    critic: Any
+    loss: Any
+    optim: torch.optim.Optimizer
+    buffer: Any
+
+
+def make_ppo_parts(
+    ctx: Any, cfg: Phase2Config, models: Phase1Models, *, obs_norm: dict | None = None,
+    seed: int = 0, device: torch.device | str = "cpu", num_envs: int | None = None,
+) -> PPOParts:  # fmt: skip
+    """Environment, policy, critic, ``ClipPPOLoss``, fused Adam and rollout buffer of a PPO run
+    (:func:`train_ppo` and the phase-2 bench). ``ctx`` needs ``recipe`` and ``robot``."""
+    device = torch.device(device)
+    env = build_env(ctx, cfg, models, obs_norm=obs_norm, seed=seed, device=device,
+                    num_envs=num_envs)  # fmt: skip
+    # the networks (inputs and action size from the environment's specs)
+    action_dim = int(env.action_spec.shape[-1])
+    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
+    critic_key = CRITIC_KEYS[cfg.model.critic]
+    critic_in = int(env.observation_spec[critic_key].shape[-1])
+    actor_net = make_actor_net(actor_in, action_dim, cfg.model)
+    policy = make_policy(actor_net, action_dim, cfg.model).to(device)
+    critic = make_critic(critic_in, critic_key, cfg.model).to(device)
+
+    ppo = cfg.ppo
+    loss = make_loss(policy, critic, ppo)
+    optim = _optimizer(
+        [{"params": policy.parameters(), "lr": ppo.actor_lr},
+         {"params": critic.parameters(), "lr": ppo.critic_lr}],
+        ppo.adam_eps, device,
+    )  # fmt: skip
+    return PPOParts(env, policy, critic, loss, optim, make_buffer(ppo, device))
+
+
+class WorkerEnv:
+    """Builds the training environment in a collector worker process (picklable): the
+    recipe's environment with ``num_envs`` streams, normalising with the shared statistics
+    ``shared_norm`` of the training process (:func:`c3po.envs.factory.share_obs_norm`).
+
+    The statistics come as a keyword argument (the collectors' ``create_env_kwargs``), which
+    TorchRL hands to the worker through torch's multiprocessing pickler, so their shared memory
+    stays shared; the factory itself goes through cloudpickle, which would copy them."""
+
+    def __init__(
+        self, ctx: Any, cfg: Phase2Config, models: Phase1Models, *, seed: int, num_envs: int,
+        device: torch.device,
+    ) -> None:  # fmt: skip
+        from types import SimpleNamespace
+
+        self.ctx = SimpleNamespace(recipe=ctx.recipe, robot=ctx.robot)
+        self.cfg, self.models, self.seed, self.num_envs = cfg, models, seed, num_envs
+        self.device = device
+
+    def __call__(self, shared_norm: dict | None = None) -> Any:
+        from c3po.envs.factory import attach_obs_norm
+
+        torch.set_num_threads(self.cfg.num_threads)
+        env = build_env(self.ctx, self.cfg, self.models, seed=self.seed, device=self.device,
+                        num_envs=self.num_envs)  # fmt: skip
+        if shared_norm is not None:
+            attach_obs_norm(env, shared_norm)
+        return env
+
+
+def make_collector(
+    ctx: Any, cfg: Phase2Config, models: Phase1Models, parts: PPOParts, *, total_frames: int,
+    seed: int = 0, device: torch.device | str = "cpu",
+) -> Any:  # fmt: skip
+    """The rollout collector of ``phase2.collector`` (TorchRL): ``single`` -> ``Collector`` on
+    ``parts.env`` in this process; ``multi_sync`` -> ``MultiSyncCollector``, ``workers``
+    processes stepping ``num_envs / workers`` environments each, rollouts joined along the
+    environments ([num_envs, T] as ``single``); ``async`` -> ``AsyncCollector`` (one worker)
+    or ``MultiAsyncCollector``, workers that keep collecting while this process updates.
+    Workers' environments share ``parts.env``'s observation statistics."""
+    from torchrl.collectors import (
+        AsyncCollector,
+        Collector,
+        MultiAsyncCollector,
+        MultiSyncCollector,
+    )
+
+    from c3po.envs.factory import share_obs_norm
+
+    col, fpb = cfg.collector, cfg.ppo.frames_per_batch
+    common = {"frames_per_batch": fpb, "total_frames": total_frames, "device": device}
+    if col.kind == "single":
+        return Collector(parts.env, parts.policy, auto_register_policy_transforms=False, **common)
+    split = col.workers if col.kind == "multi_sync" else 1
+    envs = [
+        WorkerEnv(ctx, cfg, models, seed=seed + 100_003 * (i + 1), device=torch.device(device),
+                  num_envs=cfg.env.num_envs // split)
+        for i in range(col.workers)
+    ]  # fmt: skip
+    shared = share_obs_norm(parts.env)
+    common |= {
+        "create_env_kwargs": [{"shared_norm": shared}] * col.workers,
+        "num_threads": torch.get_num_threads(),
+        "num_sub_threads": cfg.num_threads,
+    }
+    if col.kind == "multi_sync":
+        return MultiSyncCollector(envs, parts.policy, cat_results=0, **common)
+    if col.workers == 1:
+        common["create_env_kwargs"] = common["create_env_kwargs"][0]
+        return AsyncCollector(envs[0], parts.policy, **common)
+    return MultiAsyncCollector(envs, parts.policy, **common)
+
+
 def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
     """PPO on the batched servo environment (paper Sec. V); see the module docstring."""
-    from torchrl.collectors import Collector
-    from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from c3po.envs.factory import make_inference, obs_norm_state
@@ -260,21 +389,9 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
         state, saved = partial
         done_frames, evals = int(saved["frames"]), list(saved["evals"])
         print(f"phase 2: resuming after {done_frames:,} frames", flush=True)
-    env = build_env(ctx, cfg, models, obs_norm=None if state is None else state["obs_norm"],
-                    seed=ctx.seed + done_frames, device=device)  # fmt: skip
-    action_dim = int(env.action_spec.shape[-1])
-    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
-    critic_key = CRITIC_KEYS[cfg.model.critic]
-    critic_in = int(env.observation_spec[critic_key].shape[-1])
-    actor_net = make_actor_net(actor_in, action_dim, cfg.model)
-    policy = make_policy(actor_net, action_dim, cfg.model).to(device)
-    critic = make_critic(critic_in, critic_key, cfg.model).to(device)
-    loss = make_loss(policy, critic, ppo)
-    optim = _optimizer(
-        [{"params": policy.parameters(), "lr": ppo.actor_lr},
-         {"params": critic.parameters(), "lr": ppo.critic_lr}],
-        ppo.adam_eps, device,
-    )  # fmt: skip
+    parts = make_ppo_parts(ctx, cfg, models, obs_norm=None if state is None else state["obs_norm"],
+                           seed=ctx.seed + done_frames, device=device)  # fmt: skip
+    env, policy, critic, optim = parts.env, parts.policy, parts.critic, parts.optim
     if state is not None:
         policy.load_state_dict(state["policy"])
         critic.load_state_dict(state["critic"])
@@ -282,18 +399,10 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
         torch.set_rng_state(state["rng"])
     trim_scalars(ctx.run_dir, TRAIN_METRICS + EVAL_METRICS, after_step=done_frames)
 
-    stream = evaluation_stream(ctx, cfg.eval.frames)
+    stream = evaluation_stream(ctx, cfg.eval.frames, models)
     # whole rollouts: the last one may run past phase2.frames by less than one rollout
     remaining = math.ceil(max(cfg.frames - done_frames, 0) / ppo.frames_per_batch)
     remaining *= ppo.frames_per_batch
-    collector = Collector(
-        env, policy, frames_per_batch=ppo.frames_per_batch, total_frames=remaining,
-        device=device, auto_register_policy_transforms=False,
-    )  # fmt: skip
-    buffer = ReplayBuffer(
-        storage=LazyTensorStorage(ppo.frames_per_batch, device=device),
-        sampler=SamplerWithoutReplacement(), batch_size=ppo.minibatch_size,
-    )  # fmt: skip
 
     def evaluate_now() -> dict[str, float]:
         method = PolicyMethod(robot, make_inference(models, robot, policy, obs_norm_state(env)))
@@ -302,18 +411,23 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
         evals.append({"frames": done_frames, **scalars})
         return scalars
 
-    if done_frames == 0:  # the initial policy: the curves start at frame 0
-        log_metrics(ctx.logger, evaluate_now(), step=0)
-    bar = progress(total=cfg.frames, desc="phase 2", unit="frame", enabled=ctx.progress)
-    bar.update(done_frames)
-    next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
-    t_collect = time.perf_counter()
+    collector = None  # made first: its first reset initialises the observation statistics
+    if remaining:
+        collector = make_collector(ctx, cfg, models, parts, total_frames=remaining,
+                                   seed=ctx.seed + done_frames, device=device)  # fmt: skip
+    bar = None
     try:
-        for data in collector if remaining else ():
+        if done_frames == 0:  # the initial policy: the curves start at frame 0
+            log_metrics(ctx.logger, evaluate_now(), step=0)
+        bar = progress(total=cfg.frames, desc="phase 2", unit="frame", enabled=ctx.progress)
+        bar.update(done_frames)
+        next_eval = (done_frames // cfg.eval.every + 1) * cfg.eval.every
+        t_collect = time.perf_counter()
+        for data in collector if collector is not None else ():
             collect_s = time.perf_counter() - t_collect
             frames = data.numel()
             t_update = time.perf_counter()
-            stats = _ppo_update(data, loss, optim, buffer, policy, critic, ppo)
+            stats = _ppo_update(data, parts.loss, optim, parts.buffer, policy, critic, ppo)
             update_s = time.perf_counter() - t_update
             collector.update_policy_weights_()
             done_frames += frames
@@ -333,8 +447,10 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
             log_metrics(ctx.logger, row, step=done_frames)
             t_collect = time.perf_counter()
     finally:
-        bar.close()
-        collector.shutdown()
+        if bar is not None:
+            bar.close()
+        if collector is not None:
+            collector.shutdown()
     return _finish(ctx, cfg, models, policy, obs_norm_state(env), stream, evals,
                    algorithm="ppo", extra={"critic": critic.state_dict()})  # fmt: skip
 
@@ -349,17 +465,23 @@ def _ppo_state(policy, critic, optim, env) -> dict[str, Any]:
     }  # fmt: skip
 
 
+# what ClipPPOLoss reads of a rollout besides its networks' inputs (set by the value estimator)
+_LOSS_EXTRA_KEYS = ("advantage", "value_target")
+_STAT_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx")
+
+
 def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str, float]:
     """``ppo.epochs`` passes of minibatches over one rollout; the advantage is recomputed on
-    the whole rollout (time dimension intact) before each pass."""
+    the whole rollout (time dimension intact) before each pass. Only the entries the loss
+    reads go into the buffer (fewer tensors to index and copy per minibatch)."""
     params = list(policy.parameters()) + list(critic.parameters())
-    sums: dict[str, float] = {}
-    count = 0
+    keys = [*loss.in_keys, *_LOSS_EXTRA_KEYS]
+    sums, count = None, 0
     for _ in range(ppo.epochs):
         with torch.no_grad():
             loss.value_estimator(data)
         buffer.empty()
-        buffer.extend(data.reshape(-1))
+        buffer.extend(data.select(*keys, strict=False).reshape(-1))
         for batch in buffer:
             out = loss(batch)
             total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
@@ -367,11 +489,13 @@ def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str
             total.backward()
             torch.nn.utils.clip_grad_norm_(params, ppo.max_grad_norm)
             optim.step()
-            for key in ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx"):
-                if key in out.keys():
-                    sums[key] = sums.get(key, 0.0) + float(out[key].detach().mean())
+            with torch.no_grad():  # on the loss's device: no synchronisation per minibatch
+                row = torch.stack([out[k].detach().mean() for k in _STAT_KEYS]).double()
+                sums = row if sums is None else sums + row
             count += 1
-    return {f"train/{k}": v / max(count, 1) for k, v in sums.items()}
+    if sums is None:
+        return {}
+    return {f"train/{k}": v / count for k, v in zip(_STAT_KEYS, sums.tolist(), strict=True)}
 
 
 def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
@@ -402,7 +526,7 @@ def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> di
     optim = torch.optim.Adam(actor_net.parameters(), lr=d.lr)
     gen = torch.Generator().manual_seed(ctx.seed)
     trim_scalars(ctx.run_dir, ("train/reward",) + EVAL_METRICS, after_step=0)
-    stream = evaluation_stream(ctx, cfg.eval.frames)
+    stream = evaluation_stream(ctx, cfg.eval.frames, models)
     steps = d.epochs * math.ceil(len(x) / d.batch_size)
     bar = progress(total=steps, desc="phase 2 (direct)", unit="batch", enabled=ctx.progress)
     try:

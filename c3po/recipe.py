@@ -129,6 +129,20 @@ class DirectConfig:
 
 
 @dataclass
+class CollectorConfig:
+    """How Phase 2 collects its rollouts (TorchRL collectors; docs/phase2.md, "Collectors").
+
+    An execution choice, like ``num_threads``: left out of the phase's fingerprint, so a resumed
+    run may switch it. ``async`` trains on rollouts collected with the weights of up to one
+    update before (PPO's ratio uses the stored behaviour log-probabilities)."""
+
+    kind: str = "single"  # single (in process) | multi_sync | async (worker processes)
+    # worker processes: multi_sync splits phase2.env.num_envs over them; async gives each a full
+    # set of num_envs environments and trains on whichever rollout is ready first
+    workers: int = 1
+
+
+@dataclass
 class Phase2Config:
     """Phase 2, the latent mapping learned in simulation (paper Sec. IV-C)."""
 
@@ -140,6 +154,7 @@ class Phase2Config:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     direct: DirectConfig = field(default_factory=DirectConfig)
     eval: EvalConfig = field(default_factory=EvalConfig, metadata=NOT_RESULT)
+    collector: CollectorConfig = field(default_factory=CollectorConfig, metadata=NOT_RESULT)
 
 
 @dataclass
@@ -206,6 +221,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase2.algorithm": ("ppo", "direct"),
     "phase2.env.reward_skeleton": ("raw", "filtered"),
     "phase2.model.critic": ("acyclic", "cyclic"),
+    "phase2.collector.kind": ("single", "multi_sync", "async"),
     "phase3.reward": ("latent", "joint"),
 }
 
@@ -464,9 +480,29 @@ def _validate_phase2(cfg) -> None:
             "phase2.ppo.minibatch_size",
             f"{ppo.minibatch_size} exceeds phase2.ppo.frames_per_batch={ppo.frames_per_batch}",
         )
+    _validate_collector(cfg)
     lowpass = cfg.phase2.eval.lowpass
     if lowpass is not None and not 0.0 <= lowpass < 1.0:
         raise _fail("phase2.eval.lowpass", f"must lie in [0, 1) (or null), got {lowpass}")
+
+
+def _validate_collector(cfg) -> None:
+    col, env, ppo = cfg.phase2.collector, cfg.phase2.env, cfg.phase2.ppo
+    _check_positive(cfg, ("phase2.collector.workers",))
+    if col.kind == "single" and col.workers != 1:
+        raise _fail(
+            "phase2.collector.workers",
+            f"{col.workers} workers need phase2.collector.kind=multi_sync or async (kind=single)",
+        )
+    if col.kind == "multi_sync":
+        for key, value in (("phase2.env.num_envs", env.num_envs),
+                           ("phase2.ppo.frames_per_batch", ppo.frames_per_batch)):  # fmt: skip
+            if value % col.workers:
+                raise _fail(
+                    key,
+                    f"{value} is not a multiple of phase2.collector.workers={col.workers} "
+                    "(multi_sync splits the environments and the rollout over the workers)",
+                )
 
 
 SHORTCUTS = ("budget", "ablation", "value")

@@ -28,6 +28,7 @@ phase-1 latent std around the latent mean.
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import TYPE_CHECKING, Any
 
@@ -82,13 +83,52 @@ def _check(name: str, value: Any, allowed: tuple) -> None:
         raise ValueError(f"{name}: expected one of {allowed}, got {value!r}")
 
 
+class LeanVecNorm(VecNormV2):
+    """``VecNormV2`` (``reduce_batch_dims=True``, in place) with a leaner step: the same
+    running statistics, update and normalisation, computed key by key on plain tensors instead
+    of through TensorDict operations (a third of the cost of an environment step at N = 8,
+    docs/bench.md). Its state, ``freeze``, sharing between processes and checkpoints are
+    VecNormV2's; it falls back to VecNormV2's own step before the statistics exist (the first
+    reset initialises them), on missing keys and across devices."""
+
+    def _step(self, tensordict, next_tensordict):
+        loc_td = self._loc
+        if loc_td is None or not self.reduce_batch_dims or self.out_keys != self.in_keys:
+            return super()._step(tensordict, next_tensordict)
+        values = [next_tensordict.get(k, None) for k in self.in_keys]
+        if any(
+            v is None or v.device != loc_td.get(k).device or not v.dtype.is_floating_point
+            for k, v in zip(self.in_keys, values, strict=True)
+        ):
+            return super()._step(tensordict, next_tensordict)
+        dims = tuple(range(next_tensordict.ndim))
+        n = next_tensordict.batch_size.numel()
+        with self.lock:
+            for key, x in zip(self.in_keys, values, strict=True):
+                loc, var, count = loc_td.get(key), self._var.get(key), self._count.get(key)
+                if not self.frozen:  # VecNormV2._stateful_update with reduce_batch_dims
+                    count += n
+                    weight = 1 - self.decay**n if self.decay != 1.0 else n / count
+                    var.lerp_(end=x.pow(2).mean(dim=dims), weight=weight)
+                    loc.lerp_(end=x.mean(dim=dims), weight=weight)
+                # VecNormV2._norm
+                if self.decay < 1.0:
+                    correction = (1 - (count * math.log(self.decay)).exp()).to(x.dtype)
+                else:
+                    correction = 1
+                centred_var = (var - loc.pow(2)) / correction
+                scale = centred_var.sqrt().clamp_min(self.eps)
+                next_tensordict.set(key, (x - loc / correction) / scale)
+        return next_tensordict
+
+
 def _obs_norm(keys: list[str], state: dict | None, decay: float) -> VecNormV2:
     if state is not None:
         keys = list(state["keys"])
         decay = float(state["decay"])
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
-        return VecNormV2(in_keys=keys, decay=decay, eps=OBS_NORM_EPS, reduce_batch_dims=True)
+        return LeanVecNorm(in_keys=keys, decay=decay, eps=OBS_NORM_EPS, reduce_batch_dims=True)
 
 
 def make_env(
@@ -238,6 +278,39 @@ def obs_norm_state(env: TransformedEnv) -> dict | None:
     norm = found[0]
     state = _copied(norm.state_dict())  # a snapshot: the live statistics keep moving
     return {"keys": [str(k) for k in norm.in_keys], "decay": norm.decay, "state_dict": state}
+
+
+def share_obs_norm(env: TransformedEnv) -> dict | None:
+    """The running statistics of a :func:`make_env` env moved to shared memory, for the
+    environments of collector worker processes (:func:`attach_obs_norm`): one set of
+    statistics that every worker updates and the training process reads (checkpoints,
+    evaluation). None without normalisation.
+
+    Returns ``{"data": TensorDict(loc=..., var=..., count=...), "lock": ...}``, VecNormV2's
+    ``shared_data`` and its lock. Statistics not yet initialised are initialised by one reset
+    of ``env``, as a single-process collector's first reset does.
+    """
+    found = _find(env, VecNormV2)
+    if not found:
+        return None
+    norm = found[0]
+    if norm._loc is None:
+        env.reset()
+    data = TensorDict(loc=norm._loc, var=norm._var, count=norm._count).share_memory_()
+    norm._loc, norm._var, norm._count = data["loc"], data["var"], data["count"]
+    # a lock of the start method TorchRL's collectors use for their workers (spawn)
+    norm.lock = torch.multiprocessing.get_context("spawn").Lock()
+    return {"data": data, "lock": norm.lock}
+
+
+def attach_obs_norm(env: TransformedEnv, shared: dict) -> None:
+    """Make a :func:`make_env` env normalise with, and update, the shared statistics of
+    :func:`share_obs_norm` (VecNormV2's ``shared_data``) under their lock."""
+    norm = _find(env, VecNormV2)[0]
+    data = shared["data"]
+    norm._loc, norm._var, norm._count = data["loc"], data["var"], data["count"]
+    norm.initialized.fill_(True)
+    norm.lock = shared["lock"]
 
 
 def _copied(tree: Any) -> Any:

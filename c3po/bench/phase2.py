@@ -35,7 +35,7 @@ OPTIMIZERS = ("fused", "foreach", "forloop")
 
 @dataclasses.dataclass
 class Trainer:
-    """The parts of one PPO run, as :func:`c3po.phase2.train_ppo` builds them."""
+    """The parts of one PPO run (:func:`c3po.phase2.make_ppo_parts`) with its settings."""
 
     cfg: Any  # Phase2Config
     env: Any
@@ -44,6 +44,8 @@ class Trainer:
     loss: Any
     optim: torch.optim.Optimizer
     buffer: Any
+    ctx: Any = None  # what the collector's worker environments are built from
+    models: Any = None
 
     def update(self, data: Any) -> dict[str, float]:
         """One PPO update on a rollout (:func:`c3po.phase2._ppo_update`)."""
@@ -53,15 +55,17 @@ class Trainer:
             data, self.loss, self.optim, self.buffer, self.policy, self.critic, self.cfg.ppo
         )
 
-    def batches(self, count: int) -> Iterator[tuple[Any, float]]:
-        """``count`` rollouts of the collector, each with the seconds it took."""
-        from torchrl.collectors import Collector
+    def collector(self, count: int) -> Any:
+        """The recipe's collector (:func:`c3po.phase2.make_collector`) for ``count`` rollouts."""
+        from c3po.phase2 import make_collector
 
         frames = self.cfg.ppo.frames_per_batch
-        collector = Collector(
-            self.env, self.policy, frames_per_batch=frames, total_frames=count * frames,
-            auto_register_policy_transforms=False,
-        )  # fmt: skip
+        return make_collector(self.ctx, self.cfg, self.models, self, total_frames=count * frames)
+
+    def batches(self, count: int) -> Iterator[tuple[Any, float]]:
+        """``count`` rollouts of the collector, each with the seconds this process waited for
+        it (with ``async`` collectors the workers collect during the caller's update)."""
+        collector = self.collector(count)
         try:
             start = time.perf_counter()
             for data in collector:
@@ -110,46 +114,30 @@ def make_trainer(
     compile_nets: bool = False,
     seed: int = 0,
 ) -> Trainer:
-    """Environment, policy, critic, loss, optimiser and buffer of a PPO run of ``recipe`` (CPU),
-    with untrained phase-1 networks unless ``models`` are given. ``compile_nets`` wraps the
-    actor and critic MLPs in ``torch.compile``."""
-    from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
-
-    from c3po.phase2 import (
-        ACTOR_KEY,
-        CRITIC_KEYS,
-        build_env,
-        make_actor_net,
-        make_critic,
-        make_policy,
-        quiet_torchrl,
-    )
+    """The PPO parts of a run of ``recipe`` (:func:`c3po.phase2.make_ppo_parts`, CPU), with
+    untrained phase-1 networks unless ``models`` are given; networks initialised from ``seed``.
+    ``optimizer`` and ``functional`` as :func:`make_optimizer` and :func:`make_loss`;
+    ``compile_nets`` wraps the actor and critic MLPs in ``torch.compile``."""
+    from c3po.phase2 import make_ppo_parts, quiet_torchrl
     from c3po.recipe import phase_config
 
     quiet_torchrl()
     cfg = phase_config(recipe, 2)
     ctx = bench_context(recipe)
     models = models if models is not None else phase1_models(ctx.robot, seed=seed)
-    env = build_env(ctx, cfg, models, seed=seed, num_envs=num_envs)
-    action_dim = int(env.action_spec.shape[-1])
-    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
-    critic_key = CRITIC_KEYS[cfg.model.critic]
-    critic_in = int(env.observation_spec[critic_key].shape[-1])
     with torch.random.fork_rng():
         torch.manual_seed(seed)
-        actor_net = make_actor_net(actor_in, action_dim, cfg.model)
-        critic = make_critic(critic_in, critic_key, cfg.model)
+        parts = make_ppo_parts(ctx, cfg, models, seed=seed, num_envs=num_envs)
+    fields = {f.name: getattr(parts, f.name) for f in dataclasses.fields(parts)}
+    trainer = Trainer(cfg, **fields, ctx=ctx, models=models)
     if compile_nets:
-        actor_net = torch.compile(actor_net)
-        critic.module = torch.compile(critic.module)
-    policy = make_policy(actor_net, action_dim, cfg.model)
-    buffer = ReplayBuffer(
-        storage=LazyTensorStorage(cfg.ppo.frames_per_batch),
-        sampler=SamplerWithoutReplacement(), batch_size=cfg.ppo.minibatch_size,
-    )  # fmt: skip
-    trainer = Trainer(cfg, env, policy, critic, None, None, buffer)  # type: ignore[arg-type]
-    trainer.loss = make_loss(trainer, functional)
-    trainer.optim = make_optimizer(trainer, optimizer)
+        head = trainer.policy.module[0].module  # Sequential(actor MLP, log-std scale)
+        head[0] = torch.compile(head[0])
+        trainer.critic.module = torch.compile(trainer.critic.module)
+    if functional or compile_nets:  # a loss on the compiled networks
+        trainer.loss = make_loss(trainer, functional)
+    if optimizer != "fused":
+        trainer.optim = make_optimizer(trainer, optimizer)
     return trainer
 
 
@@ -175,29 +163,63 @@ def train_rates(trainer: Trainer, rollouts: int, warmup: int = 1) -> dict[str, l
     return rates
 
 
+# the multi-process collectors the phase2 area measures against the recipe's (kind, workers)
+COLLECTORS: tuple[tuple[str, int], ...] = (("multi_sync", 2), ("async", 1))
+
+
 def run(
     quick: bool = False,
     *,
     rollouts: int | None = None,
+    rounds: int = 1,
     recipe: str = RECIPE,
     overrides: Sequence[str] = (),
+    collectors: Sequence[tuple[str, int]] = COLLECTORS,
 ) -> dict[str, float]:
     """``phase2_collect_frames_per_s``, ``phase2_update_frames_per_s`` and
-    ``phase2_frames_per_s`` (medians over ``rollouts`` rollouts + updates), and the hours the
-    recipe's phase-2 frames would take at that rate (evaluation not counted)."""
+    ``phase2_frames_per_s`` of the recipe's collector (medians over ``rollouts`` rollouts +
+    updates in each of ``rounds`` rounds), the minutes the recipe's phase-2 frames would take
+    at that rate (evaluation not counted), and the same three rates of each multi-process
+    collector of ``collectors`` (``phase2_{kind}_*``; collection = rollout frames over the
+    seconds the training process waited for the rollout) with its end-to-end ratio to the
+    recipe's (``phase2_{kind}_over_{recipe's kind}``). Each round runs every collector in turn
+    (a fresh one, after one warm-up rollout + update, so that the workers' start is not
+    counted), so that a change of the machine's load hits them alike."""
+    from c3po.recipe import phase_config
+
     rec = load_bench_recipe(recipe, overrides)
     rollouts = rollouts or (1 if quick else 3)
-    trainer = make_trainer(rec)
-    with torch_threads(trainer.cfg.num_threads):
-        torch.manual_seed(0)
-        rates = train_rates(trainer, rollouts)
-    total = median(rates["total"])
-    return {
-        "phase2_collect_frames_per_s": median(rates["collect"]),
-        "phase2_update_frames_per_s": median(rates["update"]),
+    base = phase_config(rec, 2).collector
+    kinds = [(base.kind, base.workers)] + [c for c in collectors if c[0] != base.kind]
+    rates: dict[str, dict[str, list[float]]] = {}
+    cfg = None
+    for _ in range(rounds):
+        for kind, workers in kinds:
+            setting = [f"phase2.collector.kind={kind}", f"phase2.collector.workers={workers}"]
+            trainer = make_trainer(load_bench_recipe(recipe, [*overrides, *setting]))
+            cfg = trainer.cfg
+            with torch_threads(trainer.cfg.num_threads):
+                torch.manual_seed(0)
+                got = train_rates(trainer, rollouts)
+            for name, values in got.items():
+                rates.setdefault(kind, {}).setdefault(name, []).extend(values)
+    mine = rates[base.kind]
+    total = median(mine["total"])
+    figures = {
+        "phase2_collect_frames_per_s": median(mine["collect"]),
+        "phase2_update_frames_per_s": median(mine["update"]),
         "phase2_frames_per_s": total,
-        "phase2_recipe_frames_estimate_min": trainer.cfg.frames / total / 60,
+        "phase2_recipe_frames_estimate_min": cfg.frames / total / 60,
     }
+    for kind, _ in kinds[1:]:
+        other = median(rates[kind]["total"])
+        figures |= {
+            f"phase2_{kind}_collect_frames_per_s": median(rates[kind]["collect"]),
+            f"phase2_{kind}_update_frames_per_s": median(rates[kind]["update"]),
+            f"phase2_{kind}_frames_per_s": other,
+            f"phase2_{kind}_over_{base.kind}": other / total,
+        }
+    return figures
 
 
 # --------------------------------------------------------------------------------------------
