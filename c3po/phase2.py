@@ -322,6 +322,7 @@ class WorkerEnv:
         from c3po.envs.factory import attach_obs_norm
 
         torch.set_num_threads(self.cfg.num_threads)
+        torch.manual_seed(self.seed)  # the worker's action sampling, from the run's seed
         env = build_env(self.ctx, self.cfg, self.models, seed=self.seed, device=self.device,
                         num_envs=self.num_envs)  # fmt: skip
         if shared_norm is not None:

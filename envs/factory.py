@@ -287,14 +287,14 @@ def share_obs_norm(env: TransformedEnv) -> dict | None:
     evaluation). None without normalisation.
 
     Returns ``{"data": TensorDict(loc=..., var=..., count=...), "lock": ...}``, VecNormV2's
-    ``shared_data`` and its lock. Statistics not yet initialised are initialised by one reset
-    of ``env``, as a single-process collector's first reset does.
+    ``shared_data`` and its lock. Statistics of no frame yet start from one reset of ``env``,
+    as with a single-process collector, whose first reset does the same.
     """
     found = _find(env, VecNormV2)
     if not found:
         return None
     norm = found[0]
-    if norm._loc is None:
+    if norm._count is None or not any(int(c) for c in norm._count.values()):
         env.reset()
     data = TensorDict(loc=norm._loc, var=norm._var, count=norm._count).share_memory_()
     norm._loc, norm._var, norm._count = data["loc"], data["var"], data["count"]

@@ -111,14 +111,23 @@ def test_env_sweep_prints_one_line_per_setting(capsys: pytest.CaptureFixture) ->
 def test_phase2_area_figures() -> None:
     from c3po.bench import phase2
 
-    figures = phase2.run(rollouts=1, overrides=TINY_PPO)
+    figures = phase2.run(rollouts=1, overrides=TINY_PPO, collectors=[("async", 1)])
     assert sorted(figures) == [
+        "phase2_async_collect_frames_per_s", "phase2_async_frames_per_s",
+        "phase2_async_over_single", "phase2_async_update_frames_per_s",
         "phase2_collect_frames_per_s", "phase2_frames_per_s", "phase2_recipe_frames_estimate_min",
         "phase2_update_frames_per_s",
     ]  # fmt: skip
-    collect, update = figures["phase2_collect_frames_per_s"], figures["phase2_update_frames_per_s"]
-    # one rollout: the total is the harmonic combination of its two parts
-    assert figures["phase2_frames_per_s"] == pytest.approx(1 / (1 / collect + 1 / update))
+    for kind in ("", "async_"):
+        collect = figures[f"phase2_{kind}collect_frames_per_s"]
+        update = figures[f"phase2_{kind}update_frames_per_s"]
+        # one rollout: the total is the harmonic combination of its two parts
+        assert figures[f"phase2_{kind}frames_per_s"] == pytest.approx(
+            1 / (1 / collect + 1 / update)
+        )
+    assert figures["phase2_async_over_single"] == pytest.approx(
+        figures["phase2_async_frames_per_s"] / figures["phase2_frames_per_s"]
+    )
     assert figures["phase2_recipe_frames_estimate_min"] == pytest.approx(
         200_000 / figures["phase2_frames_per_s"] / 60  # the nao recipe's quick budget
     )

@@ -160,3 +160,38 @@ def test_wandb_offline_logs_the_phase2_metrics(smoke_run, tmp_path, monkeypatch)
     data = b"".join(p.read_bytes() for p in runs)
     for name in (b"eval/reward_raw", b"train/reward", b"perf/fps_collect", b"train/loss_critic"):
         assert name in data, name
+
+
+def test_async_collector_learns_and_resumes(smoke_run, tmp_path, monkeypatch):
+    """``phase2.collector.kind=async``: a worker process collects the next rollout during the
+    update. PPO still learns, the worker's steps reach the run's observation statistics, and
+    an interrupted run resumes on the same evaluation schedule."""
+    from c3po.checkpoint import load_checkpoint
+
+    run_dir, summary = smoke_run
+    lagged = tmp_path / "async"
+    lagged.mkdir()
+    shutil.copy(run_dir / "phase1.pt", lagged / "phase1.pt")
+    recipe = _recipe(lagged, "resume=true", "phase2.collector.kind=async")
+    calls = {"n": 0}
+    real = phase2.evaluate_policy
+
+    def interrupt_on_third(*args, **kwargs):  # initial, first periodic (saved), then stop
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(phase2, "evaluate_policy", interrupt_on_third)
+    with pytest.raises(KeyboardInterrupt):
+        train(recipe, progress=False, echo=False)
+    monkeypatch.undo()
+    fig = train(recipe, progress=False, echo=False)["phases"]["2"]
+    evals = fig["evals"]
+    assert [e["frames"] for e in evals] == [e["frames"] for e in summary["phases"]["2"]["evals"]]
+    assert evals[-1]["eval/reward_raw"] > evals[0]["eval/reward_raw"] + 0.02, evals
+    robot = load_robot("nao")
+    state = load_checkpoint(lagged / "phase2.pt", kind="phase2", robot="nao").state
+    count = state["obs_norm"]["state_dict"]["_extra_state"]["count.-|-.z_skel"]
+    assert int(count) >= 8192  # every training frame went through the shared statistics
+    assert phase2.policy_method(lagged, robot)(torch.zeros(2, 25, 3)).shape == (2, robot.n)
