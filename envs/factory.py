@@ -64,6 +64,8 @@ ACTOR_KEY = Z_SKEL_KEY
 CRITIC_KEYS: dict[str, str] = {"acyclic": Z_SKEL_KEY, "cyclic": CYCLIC_KEY}
 OBS_NORM_DECAY = 0.9999
 OBS_NORM_EPS = 1e-4
+# VecNormV2's (and its subclass's) note that batched environments are experimental
+_BATCHED_NORM_WARNING = "Support of (VecNormV2|LeanVecNorm) for containers"
 
 
 def critic_key(critic: str) -> str:
@@ -127,7 +129,7 @@ def _obs_norm(keys: list[str], state: dict | None, decay: float) -> VecNormV2:
         keys = list(state["keys"])
         decay = float(state["decay"])
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
+        warnings.filterwarnings("ignore", message=_BATCHED_NORM_WARNING, category=UserWarning)
         return LeanVecNorm(in_keys=keys, decay=decay, eps=OBS_NORM_EPS, reduce_batch_dims=True)
 
 
@@ -205,7 +207,7 @@ def make_env(
         LatentActionDecoding(models.robot, models.robot_latent_mean, models.robot_latent_std, robot)
     )
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
+        warnings.filterwarnings("ignore", message=_BATCHED_NORM_WARNING, category=UserWarning)
         env = TransformedEnv(base, Compose(*chain))
     if norm is not None and obs_norm_state is not None:
         norm.load_state_dict(_copied(obs_norm_state["state_dict"]))
