@@ -15,7 +15,9 @@ Two algorithms train the same actor network (``phase2.algorithm``):
   is exact; the yardstick PPO is measured against.
 
 The loop follows TorchRL's ``sota-implementations/ppo``: one collector, the advantage computed
-once per epoch on the whole rollout, minibatches drawn without replacement.
+once per epoch on the whole rollout, minibatches drawn without replacement. Its parts come from
+:func:`make_ppo_parts` (also the phase-2 bench's) and :func:`make_collector`, which builds
+TorchRL's in-process or multi-process collector of ``phase2.collector`` (docs/phase2.md).
 """
 
 from __future__ import annotations

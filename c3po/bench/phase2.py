@@ -6,7 +6,9 @@ of 64, GAE, cyclic critic, filtered reward, 8 environments), split into collecti
 (the collector stepping the training environment with the policy) and update frames/s (the
 rollout's frames over the time of :func:`c3po.phase2._ppo_update`), and the total; medians
 over the timed rollouts, after one warm-up rollout and update. The periodic evaluation is not
-counted. Targets: 1,000 frames/s end to end (aim 1,700).
+counted. The same figures follow for the multi-process collectors (``multi_sync`` with 2
+workers, ``async`` with 1; ``phase2.collector``), each with its ratio to the recipe's.
+Targets: 1,000 frames/s end to end (aim 1,700).
 
 :func:`run_choices` (``c3po bench --only phase2_choices``): the settings that decide the speed,
 each as a ratio of two variants measured in the same run (rates alone swing on a shared
@@ -14,8 +16,8 @@ machine): torch threads for the update, fused against foreach Adam, ``ClipPPOLos
 ``functional``, 8 against 32 environments for the collection, and ``torch.compile`` of the
 actor and critic MLPs.
 
-The pieces are those of :func:`c3po.phase2.train_ppo` (``make_actor_net``, ``make_policy``,
-``make_critic``, ``build_env``, ``configure_estimator``, ``_ppo_update``), assembled as it does.
+The pieces are :func:`c3po.phase2.train_ppo`'s own: :func:`c3po.phase2.make_ppo_parts`,
+:func:`c3po.phase2.make_collector` and :func:`c3po.phase2._ppo_update`.
 """
 
 from __future__ import annotations
