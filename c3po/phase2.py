@@ -221,6 +221,8 @@ def run(ctx: RunContext) -> dict[str, Any]:
 def quiet_torchrl() -> None:
     """TorchRL's logger (set up when torchrl is imported) to warnings only: no
     storage-initialised lines in the middle of the progress display."""
+    import torchrl  # noqa: F401  (its import sets the logger's level: first)
+
     logging.getLogger("torchrl").setLevel(logging.WARNING)
 
 
