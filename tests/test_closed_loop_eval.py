@@ -217,3 +217,19 @@ def test_a_registered_closed_loop_method_runs_through_c3po_eval(monkeypatch, cap
     track = tracking_over_velocity(robot, commands, expected, protocol_stream(None, 25).scene)
     assert result["tracking_over_velocity"]["steps_frac"] == pytest.approx(track["steps_frac"])
     assert 0.2 < track["steps_frac"] < 1.0
+
+
+def test_noise_sweep_plays_a_closed_loop_method_on_its_measured_state(monkeypatch):
+    from c3po.evaluate import methods
+    from c3po.evaluate.noise import noise_sweep
+    from c3po.evaluate.session import open_session
+
+    monkeypatch.setattr(methods, "_REGISTRY", dict(methods._REGISTRY))
+    methods.register_method("step_feedback", lambda robot, run: StepFeedback(robot), "test law")
+    session = open_session(robot="nao", frames=25, methods=["step_feedback"])
+    result = noise_sweep(["step_feedback"], session, sigmas_m=(0.0, 0.02), frames=25)
+    # the law ignores the skeleton: every noise level reaches the same poses
+    robot = session.robot
+    expected = expected_feedback(robot, StepFeedback(robot), 25, "servo")
+    reward = per_frame_reward(robot, session.stream.head(25).clean, expected).double().mean()
+    assert result["reward_clean"]["step_feedback"] == pytest.approx([float(reward)] * 2, abs=1e-5)

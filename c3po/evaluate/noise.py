@@ -15,7 +15,7 @@ from c3po.data.skeleton import JOINT
 from c3po.errors import C3POError
 from c3po.evaluate.methods import build_method, get_method
 from c3po.evaluate.protocol import DEFAULT_NOISE_FRAMES, DEFAULT_SIGMAS_M, check_sim
-from c3po.evaluate.scoring import per_frame_reward, play, run_method
+from c3po.evaluate.scoring import per_frame_reward, rollout
 from c3po.evaluate.session import Session
 
 NOISE_MODEL = "Gaussian per joint in the torso frame; 1.5x at elbows, 2x wrists/hands"
@@ -64,7 +64,6 @@ def noise_sweep(
     dict: ``sigmas_m``, ``frames`` (used), ``frames_requested``, ``sim``, ``reward_clean`` and
     ``reward_clean_std`` (per method, one value per level) and ``noise_model``.
     """
-    from c3po.metrics import low_pass as low_pass_filter
     from c3po.progress import progress as progress_display
 
     check_sim(sim)
@@ -87,10 +86,8 @@ def noise_sweep(
         for i, (k, sigma, name) in enumerate(steps):
             noisy = kinect_noise(base.raw, sigma, seed=1000 + k)
             method = build_method(name, robot, session.run)
-            commands, _, _ = run_method(method, noisy, latency_frames=0)
-            if low_pass is not None:
-                commands = low_pass_filter(commands, low_pass)
-            reward = per_frame_reward(robot, base.clean, play(robot, commands, sim)).double()
+            _, _, reached, _, _ = rollout(method, robot, noisy, sim, low_pass, latency_frames=0)
+            reward = per_frame_reward(robot, base.clean, reached).double()
             curves[name].append(float(reward.mean()))
             stds[name].append(float(reward.std(correction=0)))
             bar.set_description(labels[i + 1])
