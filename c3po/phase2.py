@@ -32,6 +32,7 @@ import torch
 from torch import nn
 
 from c3po.baselines.base import Method
+from c3po.envs.actor_io import PolicyIO
 from c3po.errors import C3POError
 from c3po.threads import torch_threads
 
@@ -88,15 +89,16 @@ def make_actor_net(
 
 
 def make_policy(actor_net: nn.Module, action_dim: int, cfg: ModelConfig):
-    """The Gaussian policy of PPO: ``N(actor_net(z_skel), exp(log_std))`` with a
-    state-independent log-std initialised at ``cfg.init_log_std``. Under deterministic
-    exploration (evaluation, inference) it outputs the mean."""
+    """The Gaussian policy of PPO: ``N(actor_net(obs), exp(log_std))`` with a
+    state-independent log-std initialised at ``cfg.init_log_std``; ``obs`` is the key of the
+    model's actor input (``z_skel`` for the paper's actor, see :class:`PolicyIO`). Under
+    deterministic exploration (evaluation, inference) it outputs the mean."""
     from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
     from torchrl.modules import IndependentNormal, ProbabilisticActor
 
     scale = AddStateIndependentNormalScale(action_dim, init_value=cfg.init_log_std)
     module = TensorDictModule(
-        nn.Sequential(actor_net, scale), in_keys=[ACTOR_KEY], out_keys=["loc", "scale"]
+        nn.Sequential(actor_net, scale), in_keys=[PolicyIO.of(cfg).key], out_keys=["loc", "scale"]
     )
     return ProbabilisticActor(
         module,
@@ -145,6 +147,7 @@ def build_env(
         reward_lag=env.reward_lag, critic=critic or cfg.model.critic,
         normalize_obs=env.normalize_obs, obs_norm_state=obs_norm,
         reward_scaling=env.reward_scaling, gamma=cfg.ppo.gamma, seed=seed, device=device,
+        io=PolicyIO.of(cfg.model), normalize_actor=cfg.warm_start == "none",
     )  # fmt: skip
 
 
@@ -247,13 +250,13 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from c3po.envs.factory import make_inference, obs_norm_state
+    from c3po.envs.factory import obs_norm_state
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.progress import progress
 
     quiet_torchrl()
     device = torch.device(ctx.recipe.device)
-    ppo, robot = cfg.ppo, ctx.robot
+    ppo = cfg.ppo
     done_frames, evals, state = 0, [], None
     partial = ctx.load_partial(2)
     if partial is not None:
@@ -262,13 +265,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
         print(f"phase 2: resuming after {done_frames:,} frames", flush=True)
     env = build_env(ctx, cfg, models, obs_norm=None if state is None else state["obs_norm"],
                     seed=ctx.seed + done_frames, device=device)  # fmt: skip
-    action_dim = int(env.action_spec.shape[-1])
-    actor_in = int(env.observation_spec[ACTOR_KEY].shape[-1])
-    critic_key = CRITIC_KEYS[cfg.model.critic]
-    critic_in = int(env.observation_spec[critic_key].shape[-1])
-    actor_net = make_actor_net(actor_in, action_dim, cfg.model)
-    policy = make_policy(actor_net, action_dim, cfg.model).to(device)
-    critic = make_critic(critic_in, critic_key, cfg.model).to(device)
+    policy, critic = build_networks(ctx, cfg, models, env, warm=state is None)
+    policy, critic = policy.to(device), critic.to(device)
     loss = make_loss(policy, critic, ppo)
     optim = _optimizer(
         [{"params": policy.parameters(), "lr": ppo.actor_lr},
@@ -296,7 +294,7 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     )  # fmt: skip
 
     def evaluate_now() -> dict[str, float]:
-        method = PolicyMethod(robot, make_inference(models, robot, policy, obs_norm_state(env)))
+        method = policy_as_method(ctx, cfg, models, policy, obs_norm_state(env))
         with set_exploration_type(ExplorationType.DETERMINISTIC):
             scalars = eval_scalars(evaluate_policy(method, ctx, stream, cfg))
         evals.append({"frames": done_frames, **scalars})
@@ -375,54 +373,54 @@ def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str
 
 
 def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
-    """The direct-gradient actor: minimise ``-reward`` of the decoded, clamped pose (kinematic,
-    differentiable torch kinematics) over the training frames, with the same actor network and
-    action scaling as PPO; its input is standardised with the training frames' statistics."""
-    from c3po.loggers import log_metrics, trim_scalars
-    from c3po.objectives import arm_keypoints, phase2_reward
-    from c3po.progress import progress
+    """The direct-gradient actor (:mod:`c3po.phase2_direct`): the reward backpropagated through
+    the action decoding and the differentiable kinematics (and, with ``phase2.direct.window``,
+    a differentiable servo model), with the same actor network, input and action as PPO."""
+    from c3po.loggers import trim_scalars
+    from c3po.phase2_direct import fit_direct
 
-    robot, d = ctx.robot, cfg.direct
-    x = training_frames(ctx.recipe)["skeleton"]
-    with torch.no_grad():
-        z = models.skeleton.latent(x.reshape(len(x), -1), sample=False)
-        filtered = models.skeleton.decode(z).reshape(x.shape)
-    target = arm_keypoints(filtered if cfg.env.reward_skeleton == "filtered" else x)
-    action_dim = int(models.robot_latent_mean.shape[-1])
-    actor_net = make_actor_net(z.shape[-1], action_dim, cfg.model, standardize=True)
-    actor_net[0].mean.copy_(z.mean(0))
-    actor_net[0].std.copy_(z.std(0).clamp_min(1e-4))
-    mean, std = models.robot_latent_mean.float(), models.robot_latent_std.float()
-
-    def act(zb: torch.Tensor) -> torch.Tensor:
-        return robot.clamp(models.robot.decode(mean + std * actor_net(zb)))
-
-    for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
-        p.requires_grad_(False)
-    optim = torch.optim.Adam(actor_net.parameters(), lr=d.lr)
-    gen = torch.Generator().manual_seed(ctx.seed)
     trim_scalars(ctx.run_dir, ("train/reward",) + EVAL_METRICS, after_step=0)
     stream = evaluation_stream(ctx, cfg.eval.frames)
-    steps = d.epochs * math.ceil(len(x) / d.batch_size)
-    bar = progress(total=steps, desc="phase 2 (direct)", unit="batch", enabled=ctx.progress)
-    try:
-        for epoch in range(d.epochs):
-            perm = torch.randperm(len(x), generator=gen)
-            total = 0.0
-            for start in range(0, len(x), d.batch_size):
-                rows = perm[start : start + d.batch_size]
-                reward = phase2_reward(target[rows], robot.keypoints(act(z[rows])))
-                optim.zero_grad(set_to_none=True)
-                (-reward.mean()).backward()
-                optim.step()
-                total += float(reward.detach().sum())
-                bar.update(1)
-            log_metrics(ctx.logger, {"train/reward": total / len(x)}, step=epoch + 1)
-    finally:
-        bar.close()
+    actor_net = fit_direct(ctx, cfg, models)
+    io = PolicyIO.of(cfg.model)
+    action_dim = io.action_dim(int(models.robot_latent_mean.shape[-1]), ctx.robot.n)
     policy = make_policy(actor_net, action_dim, cfg.model)
-    return _finish(ctx, cfg, models, policy, None, stream, [], algorithm="direct",
-                   extra={"standardize": True})  # fmt: skip
+    return _finish(ctx, cfg, models, policy, None, stream, [], algorithm="direct")
+
+
+def build_networks(
+    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, env: Any, *, warm: bool = True
+) -> tuple[Any, Any]:
+    """PPO's policy and critic for the training ``env``. With ``phase2.warm_start=direct`` the
+    actor network is the direct-gradient actor's, trained first (``warm``; False when a
+    resumed checkpoint brings the weights), input standardisation included."""
+    io = PolicyIO.of(cfg.model)
+    action_dim = int(env.action_spec.shape[-1])
+    actor_in = int(env.observation_spec[io.key].shape[-1])
+    critic_key = CRITIC_KEYS[cfg.model.critic]
+    critic_in = int(env.observation_spec[critic_key].shape[-1])
+    if cfg.warm_start == "direct" and warm:
+        from c3po.phase2_direct import fit_direct
+
+        print("phase 2: warm start, training the direct-gradient actor first", flush=True)
+        actor_net = fit_direct(ctx, cfg, models, log=False)
+    else:
+        standardize = cfg.warm_start == "direct"
+        actor_net = make_actor_net(actor_in, action_dim, cfg.model, standardize=standardize)
+    policy = make_policy(actor_net, action_dim, cfg.model)
+    critic = make_critic(critic_in, critic_key, cfg.model)
+    return policy, critic
+
+
+def policy_as_method(
+    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, policy: Any, obs_norm: dict | None
+) -> PolicyMethod:
+    """The policy under training as the evaluation's method (the deployed inference path)."""
+    from c3po.envs.factory import make_inference
+
+    io = PolicyIO.of(cfg.model)
+    inference = make_inference(models, ctx.robot, policy, obs_norm, io=io)
+    return make_policy_method(ctx.robot, inference, sim=cfg.env.sim)
 
 
 def _finish(
@@ -432,22 +430,22 @@ def _finish(
 ) -> dict[str, Any]:  # fmt: skip
     """Final evaluation (the last periodic one when it was at the end), ``phase2.pt``, and the
     summary figures."""
-    from c3po.envs.factory import make_inference
-
     if evals and evals[-1].get("frames", 0) >= cfg.frames and algorithm == "ppo":
         last_scalars = {k: v for k, v in evals[-1].items() if k.startswith("eval/")}
     else:
-        method = PolicyMethod(ctx.robot, make_inference(models, ctx.robot, policy, obs_norm))
+        method = policy_as_method(ctx, cfg, models, policy, obs_norm)
         last_scalars = eval_scalars(evaluate_policy(method, ctx, stream, cfg))
         evals.append({"frames": cfg.frames if algorithm == "ppo" else 0, **last_scalars})
         log_metrics_final(ctx, last_scalars, algorithm, cfg)
+    io, latent_dim = PolicyIO.of(cfg.model), int(models.robot_latent_mean.shape[-1])
     state = {
         "policy": policy.state_dict(),
-        "actor_in": int(models.skeleton.latent_dim),
-        "action_dim": int(models.robot_latent_mean.shape[-1]),
+        "actor_in": io.input_dim(int(models.skeleton.latent_dim), ctx.robot.n),
+        "action_dim": io.action_dim(latent_dim, ctx.robot.n),
         "model": dataclasses.asdict(cfg.model),
         "obs_norm": obs_norm,
-        "standardize": False,
+        "standardize": algorithm == "direct" or cfg.warm_start == "direct",
+        "sim": cfg.env.sim,
         **(extra or {}),
     }
     figures = {
@@ -473,26 +471,89 @@ def log_metrics_final(ctx: RunContext, scalars: dict, algorithm: str, cfg: Phase
 
 class PolicyMethod(Method):
     """A trained phase-2 policy as a :class:`~c3po.baselines.base.Method`: aligned skeletons
-    ``[T, 25, 3]`` -> joint targets ``[T, n]`` through the deterministic inference path (a
-    per-frame mapping: batched)."""
+    ``[T, 25, 3]`` -> joint targets ``[T, n]`` through the deterministic inference path.
+
+    A per-frame actor is batched over the frames; one with a history
+    (``phase2.model.history``) runs frame by frame in temporal order, its buffer kept between
+    calls until :meth:`reset`. Closed-loop actors are :class:`ClosedLoopPolicyMethod`.
+    """
 
     name = "policy"
+    closed_loop = False
 
-    def __init__(self, robot: Robot, inference: nn.Module) -> None:
+    def __init__(self, robot: Robot, inference: nn.Module, sim: str = "servo") -> None:
         super().__init__(robot)
         self.inference = inference
+        self.io: PolicyIO = getattr(inference, "io", PolicyIO())
+        self.sequential = self.io.history > 0 or self.io.closed_loop
+        self.sim = sim
 
     def reset(self) -> None:
         self.inference.reset()
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
-            return self.inference(skeletons)
+            if not self.sequential:
+                return self.inference(skeletons)
+            with torch_threads(1):  # one frame at a time: threads only spin (c3po.threads)
+                return torch.cat(
+                    [self.inference(skeletons[t : t + 1]) for t in range(len(skeletons))]
+                )
+
+
+class ClosedLoopPolicyMethod(PolicyMethod):
+    """A closed-loop policy (``phase2.model.closed_loop``): each frame's command depends on the
+    measured joint state of the robot when the frame arrives.
+
+    :meth:`act` is the closed-loop interface (one frame and the measured ``q``, the evaluation
+    feeding the simulator's state back frame by frame). :meth:`solve` (skeletons only) plays
+    its own copy of the simulator (``sim``, the training run's mode): the robot sees the rest
+    pose at the first frame and starts at rest at its first command, as the evaluation's
+    playback does, so the evaluation of its commands scores the same closed loop (without an
+    evaluation low-pass filter, which it cannot see).
+    """
+
+    closed_loop = True
+
+    def act(self, skeleton: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
+        """The command ``[n]`` for one aligned skeleton ``[25, 3]`` and the measured joint
+        state ``q [n]`` (consecutive calls are consecutive frames until :meth:`reset`)."""
+        x = torch.as_tensor(skeleton, dtype=torch.float32)
+        if x.shape != (25, 3):
+            raise ValueError(f"skeleton must be [25, 3], got {list(x.shape)}")
+        q = torch.as_tensor(q, dtype=torch.float32).reshape(1, -1)
+        if q.shape[-1] != self.robot.n:
+            raise ValueError(f"q must hold {self.robot.n} joint values, got {q.shape[-1]}")
+        with torch.no_grad():
+            return self.inference(x[None], q)[0]
+
+    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
+        out = torch.empty(len(skeletons), self.robot.n)
+        if len(skeletons) == 0:
+            return out
+        sim = self.robot.simulator(1, self.sim, 0)
+        q = self.robot.rest.float()
+        with torch_threads(1):
+            for t in range(len(skeletons)):
+                out[t] = self.act(skeletons[t], q)
+                if t == 0:
+                    sim.reset(q=out[:1])
+                q = sim.step(out[t : t + 1])[0]
+        return out
+
+
+def make_policy_method(robot: Robot, inference: nn.Module, sim: str = "servo") -> PolicyMethod:
+    """:class:`PolicyMethod` or, for a closed-loop actor, :class:`ClosedLoopPolicyMethod`."""
+    io: PolicyIO = getattr(inference, "io", PolicyIO())
+    cls = ClosedLoopPolicyMethod if io.closed_loop else PolicyMethod
+    return cls(robot, inference, sim=sim)
 
 
 def load_policy(run_dir: str | Path, robot: Robot) -> PolicyMethod:
-    """The phase-2 policy of a run folder (its ``phase1.pt`` and ``phase2.pt``)."""
+    """The phase-2 policy of a run folder (its ``phase1.pt`` and ``phase2.pt``), with the
+    actor input and action it was trained with (``phase2.model``)."""
     from c3po.checkpoint import load_checkpoint
+    from c3po.envs.factory import make_inference
     from c3po.phase1 import load_phase1
     from c3po.recipe import ModelConfig
 
@@ -501,13 +562,12 @@ def load_policy(run_dir: str | Path, robot: Robot) -> PolicyMethod:
         run_dir / "phase2.pt", kind="phase2", robot=robot.name, joint_names=robot.joint_names
     )
     models = load_phase1(run_dir / "phase1.pt", robot)
-    from c3po.envs.factory import make_inference
-
     s, cfg = ckpt.state, ModelConfig(**ckpt.state["model"])
     net = make_actor_net(s["actor_in"], s["action_dim"], cfg, standardize=s["standardize"])
     policy = make_policy(net, s["action_dim"], cfg)
     policy.load_state_dict(s["policy"])
-    return PolicyMethod(robot, make_inference(models, robot, policy, s["obs_norm"]))
+    inference = make_inference(models, robot, policy, s["obs_norm"], io=PolicyIO.of(cfg))
+    return make_policy_method(robot, inference, sim=s.get("sim", "servo"))
 
 
 def policy_method(run_dir: str | Path, robot: Robot) -> Method:

@@ -85,6 +85,11 @@ class ModelConfig:
     hidden_size: int = 512
     num_layers: int = 3
     init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
+    # What the actor sees and what its action means (docs/phase2.md, "Actor options"):
+    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints
+    action: str = "latent"  # latent (paper) | joints | residual
+    history: int = 0  # past frames' inputs the actor sees too (paper: 0)
+    closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
 
 
 @dataclass
@@ -126,6 +131,9 @@ class DirectConfig:
     epochs: int = 20  # passes over the training frames
     batch_size: int = 256
     lr: float = 3e-4
+    # 0: per frame, kinematic; W > 1: windows of W consecutive frames played through a
+    # differentiable model of the servo, backpropagated through time (needed by closed_loop)
+    window: int = 0
 
 
 @dataclass
@@ -133,6 +141,7 @@ class Phase2Config:
     """Phase 2, the latent mapping learned in simulation (paper Sec. IV-C)."""
 
     algorithm: str = "ppo"  # ppo (the paper) | direct (gradient yardstick, see DirectConfig)
+    warm_start: str = "none"  # none (paper) | direct: PPO starts from the direct actor's weights
     frames: int = 1_000_000  # PPO training frames (environment steps over all streams)
     num_threads: int = field(default=1, metadata=NOT_RESULT)
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -206,6 +215,9 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase2.algorithm": ("ppo", "direct"),
     "phase2.env.reward_skeleton": ("raw", "filtered"),
     "phase2.model.critic": ("acyclic", "cyclic"),
+    "phase2.model.actor_input": ("z_skel", "keypoints", "filtered_keypoints"),
+    "phase2.model.action": ("latent", "joints", "residual"),
+    "phase2.warm_start": ("none", "direct"),
     "phase3.reward": ("latent", "joint"),
 }
 
@@ -463,6 +475,18 @@ def _validate_phase2(cfg) -> None:
         raise _fail(
             "phase2.ppo.minibatch_size",
             f"{ppo.minibatch_size} exceeds phase2.ppo.frames_per_batch={ppo.frames_per_batch}",
+        )
+    model, direct = cfg.phase2.model, cfg.phase2.direct
+    if model.history < 0:
+        raise _fail("phase2.model.history", f"must be >= 0, got {model.history}")
+    if direct.window < 0 or direct.window == 1:
+        raise _fail("phase2.direct.window", f"must be 0 or >= 2, got {direct.window}")
+    direct_used = cfg.phase2.algorithm == "direct" or cfg.phase2.warm_start == "direct"
+    if model.closed_loop and direct_used and direct.window == 0:
+        raise _fail(
+            "phase2.model.closed_loop",
+            "a closed-loop direct-gradient actor trains on trajectories: set phase2.direct.window "
+            "(e.g. 16)",
         )
     lowpass = cfg.phase2.eval.lowpass
     if lowpass is not None and not 0.0 <= lowpass < 1.0:

@@ -9,18 +9,21 @@ cannot drift apart. The chain, in order:
 2. :class:`SkeletonReward` (``reward_skeleton="filtered"``): the reward of Eq. 6-7 against
    psi_s(rho_s(x)) instead of the raw skeleton (paper Sec. IV-C, the filtering path);
 3. :class:`CyclicState` (``critic="cyclic"``) -> ``"cyclic_state"``;
-4. ``VecNormV2`` (``normalize_obs``): running normalisation, in place, of the actor input and
+4. :class:`~c3po.envs.actor_io.ActorObservation` (any actor other than the paper's, see
+   :class:`~c3po.envs.actor_io.PolicyIO`) -> ``"actor_obs"``: keypoints, history, ``q``;
+5. ``VecNormV2`` (``normalize_obs``): running normalisation, in place, of the actor input and
    the critic input, statistics pooled over the N environments;
-5. :class:`DiscountedReturnScaling` (``reward_scaling``);
-6. :class:`CommandSmoothing` (``command_filter``): low-pass filter on the joint commands;
-7. :class:`LatentActionDecoding`: the policy's action (a normalised robot latent) -> joints.
+6. :class:`DiscountedReturnScaling` (``reward_scaling``);
+7. :class:`CommandSmoothing` (``command_filter``): low-pass filter on the joint commands;
+8. the action decoding of ``io.action``: :class:`LatentActionDecoding` (the paper: a
+   normalised robot latent -> joints), ``JointActionDecoding`` or ``ResidualActionDecoding``.
 
 :func:`make_eval_env` is :func:`make_env` with the evaluation settings (paper Table II): one
 stream in the order given (pass the test frames class-interleaved), frozen statistics, no
 reward scaling.
 
-Keys for the networks (see :func:`policy_keys`): the actor reads :data:`ACTOR_KEY`
-(``"z_skel"`` ``[N, 7]``) in every variant; the critic reads ``"z_skel"`` (``acyclic``) or
+Keys for the networks (see :func:`policy_keys`): the paper's actor reads :data:`ACTOR_KEY`
+(``"z_skel"`` ``[N, 7]``), every other ``"actor_obs"`` (``PolicyIO.key``); the critic reads ``"z_skel"`` (``acyclic``) or
 ``"cyclic_state"`` ``[N, 14]`` (``cyclic``); the action is ``"action"`` ``[N, 7]``,
 ``Unbounded`` (for a Gaussian PPO policy, paper Sec. III and V); one unit of it is one
 phase-1 latent std around the latent mean.
@@ -39,6 +42,7 @@ from torch import nn
 from torchrl.envs import Compose, ObservationNorm, TransformedEnv, VecNormV2
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from c3po.envs.actor_io import ActorObservation, PolicyIO, make_action_decoding
 from c3po.envs.retarget import ACTION_KEY, Q_KEY, REWARD_KEY, SKELETON_KEY, RetargetEnv
 from c3po.envs.transforms import (
     CYCLIC_KEY,
@@ -48,7 +52,6 @@ from c3po.envs.transforms import (
     CyclicState,
     DiscountedReturnScaling,
     FiniteCheck,
-    LatentActionDecoding,
     SkeletonEncoding,
     SkeletonReward,
 )
@@ -72,9 +75,10 @@ def critic_key(critic: str) -> str:
     return CRITIC_KEYS[critic]
 
 
-def policy_keys(critic: str) -> dict[str, str]:
+def policy_keys(critic: str, io: PolicyIO | None = None) -> dict[str, str]:
     """``{"actor": ..., "critic": ..., "action": ...}``: the keys the networks read and write."""
-    return {"actor": ACTOR_KEY, "critic": critic_key(critic), "action": ACTION_KEY}
+    actor = (io or PolicyIO()).key
+    return {"actor": actor, "critic": critic_key(critic), "action": ACTION_KEY}
 
 
 def _check(name: str, value: Any, allowed: tuple) -> None:
@@ -114,6 +118,8 @@ def make_env(
     start_q: torch.Tensor | None = None,
     seed: int | None = None,
     device: torch.device | str = "cpu",
+    io: PolicyIO | None = None,
+    normalize_actor: bool = True,
 ) -> TransformedEnv:
     """The phase-2 environment with its transform chain (see the module docstring).
 
@@ -133,7 +139,13 @@ def make_env(
             (discount ``gamma``); leave it off to report rewards.
         command_filter: weight of the previous joint command in a low-pass filter of the
             commands (None: no filter).
+        io: the actor's input and action (:class:`~c3po.envs.actor_io.PolicyIO`; None: the
+            paper's ``z_skel`` -> robot latent).
+        normalize_actor: with ``normalize_obs``, normalise the actor's input too (off for an
+            actor that standardises its own input, e.g. one warm-started from the
+            direct-gradient actor); the critic's input is normalised either way.
     """
+    io = io or PolicyIO()
     _check("reward_skeleton", reward_skeleton, REWARD_SKELETONS)
     _check("critic", critic, CRITICS)
     base = RetargetEnv(
@@ -145,9 +157,11 @@ def make_env(
         chain.append(SkeletonReward(FILTERED_KEY))
     if critic == "cyclic":
         chain.append(CyclicState(models.robot, models.sample))
+    if not io.paper:
+        chain.append(ActorObservation(io, robot, models.skeleton.latent_dim))
     norm = None
-    if normalize_obs:
-        keys = [ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
+    keys = ([io.key] if normalize_actor else []) + ([CYCLIC_KEY] if critic == "cyclic" else [])
+    if normalize_obs and keys:
         if obs_norm_state is not None and sorted(obs_norm_state["keys"]) != sorted(keys):
             raise ValueError(
                 f"obs_norm_state: statistics of {list(obs_norm_state['keys'])} do not fit "
@@ -155,15 +169,13 @@ def make_env(
             )
         norm = _obs_norm(keys, obs_norm_state, obs_norm_decay)
         chain.append(norm)
-    checked = [SKELETON_KEY, Q_KEY, ACTOR_KEY] + ([CYCLIC_KEY] if critic == "cyclic" else [])
+    checked = [SKELETON_KEY, Q_KEY, io.key] + ([CYCLIC_KEY] if critic == "cyclic" else [])
     chain.append(FiniteCheck([*checked, REWARD_KEY]))
     if reward_scaling:
         chain.append(DiscountedReturnScaling(gamma))
     if command_filter is not None:
         chain.append(CommandSmoothing(command_filter))  # runs after the decoding (inverse order)
-    chain.append(
-        LatentActionDecoding(models.robot, models.robot_latent_mean, models.robot_latent_std, robot)
-    )
+    chain.append(make_action_decoding(io, models, robot))
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Support of VecNormV2", category=UserWarning)
         env = TransformedEnv(base, Compose(*chain))
@@ -191,6 +203,7 @@ def make_eval_env(
     start_q: torch.Tensor | None = None,
     seed: int | None = 0,
     device: torch.device | str = "cpu",
+    io: PolicyIO | None = None,
 ) -> TransformedEnv:
     """:func:`make_env` for evaluation: scenes in the order given, statistics frozen.
 
@@ -199,15 +212,17 @@ def make_eval_env(
     ``critic=None`` takes the variant the statistics were gathered with (the critic's input
     is not needed to evaluate the actor, but it is normalised with the others).
     """
+    io = io or PolicyIO()
     if critic is None:
         cyclic = obs_norm_state is not None and CYCLIC_KEY in obs_norm_state["keys"]
         critic = "cyclic" if cyclic else "acyclic"
+    normalize_actor = obs_norm_state is None or io.key in obs_norm_state["keys"]
     return make_env(
         robot, models, frames, scenes, frame_index, num_envs=num_envs, sim=sim,
         reward_skeleton=reward_skeleton, reward_lag=reward_lag, critic=critic,
         normalize_obs=obs_norm_state is not None, obs_norm_state=obs_norm_state, frozen=True,
         reward_scaling=False, command_filter=command_filter, shuffle=False, start_q=start_q,
-        seed=seed, device=device,
+        seed=seed, device=device, io=io, normalize_actor=normalize_actor,
     )  # fmt: skip
 
 
@@ -252,10 +267,14 @@ def _copied(tree: Any) -> Any:
 class RetargetPolicy(nn.Module):
     """Aligned skeletons ``[B, 25, 3]`` -> joint targets ``[B, n]``, frame by frame.
 
-    The same path as the environment: :class:`SkeletonEncoding` -> the actor input's
+    The same path as the environment: :class:`SkeletonEncoding` -> the actor's input
+    (:class:`~c3po.envs.actor_io.ActorObservation` for every actor but the paper's) -> its
     normalisation (``ObservationNorm`` from the training statistics) -> the actor, with
-    deterministic actions -> :class:`LatentActionDecoding`. Build it with
-    :func:`make_inference`.
+    deterministic actions -> the action decoding. Build it with :func:`make_inference`.
+
+    With a history (``io.history > 0``) consecutive calls are consecutive frames (the batch
+    rows are independent streams) until :meth:`reset`; a closed-loop actor
+    (``io.closed_loop``) needs the measured joint state ``q [B, n]`` with every frame.
     """
 
     def __init__(
@@ -263,8 +282,9 @@ class RetargetPolicy(nn.Module):
         encoding: SkeletonEncoding,
         obs_norm: ObservationNorm | None,
         actor: TensorDictModuleBase,
-        decoding: LatentActionDecoding,
+        decoding: nn.Module,
         smoothing: CommandSmoothing | None = None,
+        observation: ActorObservation | None = None,
     ) -> None:
         super().__init__()
         self.encoding = encoding
@@ -272,16 +292,32 @@ class RetargetPolicy(nn.Module):
         self.actor = actor
         self.decoding = decoding
         self.smoothing = smoothing
+        self.observation = observation
+
+    @property
+    def io(self) -> PolicyIO:
+        """The actor's input and action options."""
+        return PolicyIO() if self.observation is None else self.observation.io
 
     def reset(self) -> None:
-        """Start a new sequence: the command filter (if any) forgets the last command."""
+        """Start a new sequence: the command filter (if any) forgets the last command and the
+        history (if any) its frames."""
         if self.smoothing is not None:
             self.smoothing.clear()
+        if self.observation is not None:
+            self.observation.clear()
 
     @torch.no_grad()
-    def forward(self, skeleton: torch.Tensor) -> torch.Tensor:
-        td = TensorDict({SKELETON_KEY: skeleton}, batch_size=skeleton.shape[:-2])
+    def forward(self, skeleton: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:
+        values = {SKELETON_KEY: skeleton}
+        if q is not None:
+            values[Q_KEY] = torch.as_tensor(q, dtype=torch.float32).reshape(
+                *skeleton.shape[:-2], -1
+            )
+        td = TensorDict(values, batch_size=skeleton.shape[:-2])
         td = self.encoding(td)
+        if self.observation is not None:
+            td = self.observation(td)
         if self.obs_norm is not None:
             td = self.obs_norm(td)
         with set_exploration_type(ExplorationType.DETERMINISTIC):
@@ -298,30 +334,36 @@ def make_inference(
     actor: TensorDictModuleBase,
     obs_norm_state: dict | None = None,
     command_filter: float | None = None,
+    io: PolicyIO | None = None,
 ) -> RetargetPolicy:
     """The deployed retargeting map (see :class:`RetargetPolicy`).
 
-    ``actor`` reads :data:`ACTOR_KEY` and writes ``"action"`` (e.g. the ``ProbabilisticActor``
+    ``actor`` reads ``io.key`` and writes ``"action"`` (e.g. the ``ProbabilisticActor``
     trained on :func:`make_env`); ``obs_norm_state`` is :func:`obs_norm_state` of the training
-    environment (None when it ran without normalisation); ``command_filter`` as in
-    :func:`make_env` (consecutive calls are consecutive frames; :meth:`RetargetPolicy.reset`).
+    environment (None when it ran without normalisation; the actor's input is normalised when
+    its key is among the statistics); ``command_filter`` as in :func:`make_env` (consecutive
+    calls are consecutive frames; :meth:`RetargetPolicy.reset`); ``io`` the actor's input and
+    action (None: the paper's).
     """
+    io = io or PolicyIO()
+    key = io.key
     encoding = SkeletonEncoding(models.skeleton, models.sample)
     norm = None
-    if obs_norm_state is not None:
+    if obs_norm_state is not None and key in obs_norm_state["keys"]:
         running = _obs_norm([], obs_norm_state, OBS_NORM_DECAY)
         with warnings.catch_warnings():  # a standalone copy: nothing to share between workers
             warnings.filterwarnings("ignore", message="VecNorm wasn't initialized")
             running.load_state_dict(_copied(obs_norm_state["state_dict"]))
         norm = ObservationNorm(
-            loc=running.loc[ACTOR_KEY].clone(),
-            scale=running.scale[ACTOR_KEY].clone(),
-            in_keys=[ACTOR_KEY],
+            loc=running.loc[key].clone(),
+            scale=running.scale[key].clone(),
+            in_keys=[key],
             standard_normal=True,
             eps=running.eps,
         )
-    decoding = LatentActionDecoding(
-        models.robot, models.robot_latent_mean, models.robot_latent_std, robot
-    )
+    observation = None
+    if not io.paper:
+        observation = ActorObservation(io, robot, models.skeleton.latent_dim)
+    decoding = make_action_decoding(io, models, robot)
     smoothing = None if command_filter is None else CommandSmoothing(command_filter)
-    return RetargetPolicy(encoding, norm, actor, decoding, smoothing)
+    return RetargetPolicy(encoding, norm, actor, decoding, smoothing, observation)

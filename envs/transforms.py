@@ -213,12 +213,22 @@ class LatentActionDecoding(_FrozenVAE):
         self.register_buffer("low", robot.limits[:, 0].clone())
         self.register_buffer("high", robot.limits[:, 1].clone())
 
-    @torch.no_grad()
-    def decode(self, action: torch.Tensor) -> torch.Tensor:
-        """Normalised latent ``[..., 7]`` -> clamped joint targets ``[..., n]`` (rad)."""
+    @property
+    def action_dim(self) -> int:
+        """Size of the policy's action (the latent size)."""
+        return int(self.vae.latent_dim)
+
+    def joints(self, action: torch.Tensor) -> torch.Tensor:
+        """Normalised latent ``[..., 7]`` -> clamped joint targets ``[..., n]`` (rad), with
+        gradients (the direct-gradient actor trains through it)."""
         z = self.latent_mean + self.latent_std * self._to_vae(action)
         q = self.vae.decode(z)
         return torch.minimum(torch.maximum(q, self.low), self.high).to(action.device)
+
+    @torch.no_grad()
+    def decode(self, action: torch.Tensor) -> torch.Tensor:
+        """Normalised latent ``[..., 7]`` -> clamped joint targets ``[..., n]`` (rad)."""
+        return self.joints(action)
 
     def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
         return self.decode(action)

@@ -160,3 +160,97 @@ def test_wandb_offline_logs_the_phase2_metrics(smoke_run, tmp_path, monkeypatch)
     data = b"".join(p.read_bytes() for p in runs)
     for name in (b"eval/reward_raw", b"train/reward", b"perf/fps_collect", b"train/loss_critic"):
         assert name in data, name
+
+
+# ------------------------------------------------------------------------- actor options
+OPTIONS = [
+    "phase2.model.actor_input=keypoints", "phase2.model.action=joints",
+    "phase2.model.history=1", "phase2.model.closed_loop=true", "phase2.direct.window=4",
+]  # fmt: skip
+
+
+def _copy_phase1(smoke_run, folder):
+    folder.mkdir()
+    shutil.copy(smoke_run[0] / "phase1.pt", folder / "phase1.pt")
+    return folder
+
+
+def test_closed_loop_direct_actor_trains_saves_and_acts(smoke_run, tmp_path):
+    """Keypoint input with history, joint action, closed loop, trained through the servo
+    model: it learns, and the saved policy acts on the measured state it is given."""
+    from c3po.evaluate import evaluate, protocol_stream, with_filtered
+
+    run_dir = _copy_phase1(smoke_run, tmp_path / "closed")
+    extra = ["resume=true", "phase2.algorithm=direct", "phase2.env.reward_skeleton=raw", *OPTIONS]
+    fig = train(_recipe(run_dir, *extra), progress=False, echo=False)["phases"]["2"]
+    initial = smoke_run[1]["phases"]["2"]["evals"][0]
+    assert fig["reward_raw"] > initial["eval/reward_raw"] + 0.05
+    robot = load_robot("nao")
+    method = phase2.load_policy(run_dir, robot)
+    assert isinstance(method, phase2.ClosedLoopPolicyMethod) and method.closed_loop
+    assert method.io.history == 1 and method.io.action == "joints"
+    # the evaluation of its commands is the closed loop the run reported (one path)
+    stream = with_filtered(protocol_stream(None, 400), run_dir / "phase1.pt", robot)
+    result = evaluate(method, robot, stream, sim="servo", contacts=False, latency_frames=0)
+    assert result["reward"]["raw"]["mean"] == pytest.approx(fig["reward_raw"])
+    # act(): one frame and the measured state; solve() is act() fed by the simulator
+    x = stream.raw[:5]
+    method.reset()
+    commands = method(x)
+    sim = robot.simulator(1, "servo", 0)
+    method.reset()
+    q = robot.rest
+    for t in range(5):
+        c = method.act(x[t], q)
+        torch.testing.assert_close(c, commands[t])
+        if t == 0:
+            sim.reset(q=c[None])
+        q = sim.step(c[None])[0]
+    method.reset()
+    away = method.act(x[0], robot.limits[:, 1])
+    method.reset()
+    assert not torch.allclose(away, method.act(x[0], robot.rest))  # q matters
+    with pytest.raises(ValueError, match="q must hold"):
+        method.act(x[0], torch.zeros(3))
+
+
+def test_ppo_warm_started_from_the_direct_actor(smoke_run, tmp_path):
+    """PPO with keypoints, a residual action and history starts from the direct-gradient
+    actor's weights: its first evaluation scores what that actor scores."""
+    options = [
+        "phase2.model.actor_input=filtered_keypoints", "phase2.model.action=residual",
+        "phase2.model.history=1", "phase2.direct.epochs=1", "phase2.eval.frames=200",
+        "phase2.eval.compare=false",
+    ]  # fmt: skip
+    direct = _copy_phase1(smoke_run, tmp_path / "direct")
+    extra = ["resume=true", "phase2.algorithm=direct", *options]
+    by_direct = train(_recipe(direct, *extra), progress=False, echo=False)["phases"]["2"]
+    warm = _copy_phase1(smoke_run, tmp_path / "warm")
+    extra = ["resume=true", "phase2.warm_start=direct", "phase2.frames=2048", *options]
+    fig = train(_recipe(warm, *extra), progress=False, echo=False)["phases"]["2"]
+    first = fig["evals"][0]
+    assert first["frames"] == 0
+    assert first["eval/commanded_raw"] == pytest.approx(by_direct["commanded_raw"], abs=1e-6)
+    method = phase2.load_policy(warm, load_robot("nao"))
+    assert not method.closed_loop and method.io.actor_input == "filtered_keypoints"
+    assert method(torch.zeros(3, 25, 3)).shape == (3, load_robot("nao").n)
+
+
+@pytest.mark.parametrize(
+    ("field", "message"),
+    [
+        ("phase2.model.actor_input=pixels", "is not one of z_skel, keypoints"),
+        ("phase2.model.action=torques", "is not one of latent, joints, residual"),
+        ("phase2.warm_start=ppo", "is not one of none, direct"),
+        ("phase2.model.history=-1", "must be >= 0"),
+        ("phase2.direct.window=1", "must be 0 or >= 2"),
+    ],
+)
+def test_actor_options_are_validated(tmp_path, field, message):
+    with pytest.raises(C3POError, match=message):
+        _recipe(tmp_path / "x", field)
+
+
+def test_closed_loop_direct_actor_needs_trajectories(tmp_path):
+    with pytest.raises(C3POError, match="phase2.direct.window"):
+        _recipe(tmp_path / "x", "phase2.algorithm=direct", "phase2.model.closed_loop=true")

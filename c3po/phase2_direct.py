@@ -1,0 +1,220 @@
+"""The direct-gradient actor of phase 2 (``phase2.algorithm=direct``, and PPO's warm start).
+
+The reward of Eq. 6-7 is backpropagated through the action decoding (the frozen psi_r for a
+latent action), the joint clamp and the robot's differentiable kinematics into the actor
+network, over the training frames. The actor's input and action are those of the recipe's
+``phase2.model`` (:class:`~c3po.envs.actor_io.PolicyIO`), computed by the same functions and
+transforms as the environment's, and its input is standardised with the training frames'
+statistics (a :class:`~c3po.phase2.Standardize` first layer).
+
+Two modes (``phase2.direct.window``):
+
+- ``0``: frame by frame, kinematic (the commanded pose is scored): what the input and action
+  space allow when the optimiser is exact and the robot tracks perfectly;
+- ``W >= 2``: windows of ``W`` consecutive frames of one scene, played through
+  :class:`~c3po.envs.servo_model.ServoModel` (the servo's lag and rate limit), the reached
+  poses scored, gradients through time. The robot starts each window at rest at its first
+  command (as the evaluation starts), and a closed-loop actor sees the model's joint state.
+
+History inputs come from the earlier frames of the same scene (the first frame repeated at a
+scene's start); the environment's streams instead run on into the next scene, which the
+actor meets at one frame in a scene's length.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from c3po.envs.actor_io import (
+    PolicyIO,
+    frame_features,
+    joint_scale,
+    make_action_decoding,
+    q_features,
+)
+
+if TYPE_CHECKING:
+    from c3po.phase1 import Phase1Models
+    from c3po.recipe import Phase2Config
+    from c3po.robots import Robot
+    from c3po.train import RunContext
+
+
+def history_rows(scene: torch.Tensor, frame: torch.Tensor, history: int) -> torch.Tensor:
+    """``[F, 1 + k]``: each row's own index, then those of its ``k`` predecessors in its scene
+    (newest first; a scene's first frame stands in for frames before it)."""
+    order = torch.as_tensor(np.lexsort((frame.numpy(), scene.numpy())), dtype=torch.int64)
+    sorted_scene = scene[order]
+    prev_sorted = torch.arange(len(order)) - 1
+    prev_sorted[0] = 0
+    first = torch.ones(len(order), dtype=torch.bool)
+    first[1:] = sorted_scene[1:] != sorted_scene[:-1]
+    prev_sorted[first] = torch.nonzero(first)[:, 0]
+    prev = torch.empty_like(order)
+    prev[order] = order[prev_sorted]
+    cols = [torch.arange(len(order))]
+    for _ in range(history):
+        cols.append(prev[cols[-1]])
+    return torch.stack(cols, 1)
+
+
+def window_starts(
+    scene: torch.Tensor, frame: torch.Tensor, length: int
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """(``order``: the rows sorted by scene and frame, ``starts``: the positions in ``order``
+    where ``length`` consecutive frames of one scene begin)."""
+    order = torch.as_tensor(np.lexsort((frame.numpy(), scene.numpy())), dtype=torch.int64)
+    s = scene[order]
+    if len(order) < length:
+        return order, torch.zeros(0, dtype=torch.int64)
+    same = s[length - 1 :] == s[: len(s) - length + 1]
+    return order, torch.nonzero(same)[:, 0]
+
+
+class DirectData:
+    """The training frames as the direct-gradient actor sees them (see the module docstring)."""
+
+    def __init__(self, frames: dict[str, torch.Tensor], models: Phase1Models, io: PolicyIO,
+                 reward_skeleton: str) -> None:  # fmt: skip
+        from c3po.objectives import arm_keypoints
+
+        x = frames["skeleton"]
+        with torch.no_grad():
+            z = models.skeleton.latent(x.reshape(len(x), -1), sample=False)
+            filtered = models.skeleton.decode(z).reshape(x.shape)
+        self.io = io
+        self.features = frame_features(io.actor_input, z, x, filtered).float()
+        self.hist = history_rows(frames["scene"], frames["frame"], io.history)
+        self.target = arm_keypoints(filtered if reward_skeleton == "filtered" else x)
+        self.scene, self.frame = frames["scene"], frames["frame"]
+
+    def __len__(self) -> int:
+        return len(self.features)
+
+    def static_obs(self, rows: torch.Tensor) -> torch.Tensor:
+        """The actor's input without ``q`` for frames ``rows`` ``[B]`` -> ``[B, d (1 + k)]``."""
+        return self.features[self.hist[rows]].flatten(-2)
+
+    def input_stats(self, n_joints: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean and std of the actor's input (``q`` offsets: already in joint units, 0 and 1)."""
+        k = self.io.history + 1
+        mean = self.features.mean(0).repeat(k)
+        std = self.features.std(0).clamp_min(1e-4).repeat(k)
+        if self.io.closed_loop:
+            mean = torch.cat([mean, torch.zeros(n_joints)])
+            std = torch.cat([std, torch.ones(n_joints)])
+        return mean, std
+
+
+def fit_direct(
+    ctx: RunContext, cfg: Phase2Config, models: Phase1Models, *, log: bool = True
+) -> nn.Sequential:
+    """Train the direct-gradient actor network of the recipe; returns it (a
+    :class:`~c3po.phase2.Standardize` layer first). ``log``: ``train/reward`` per epoch."""
+    from c3po.loggers import log_metrics
+    from c3po.phase2 import make_actor_net, training_frames
+    from c3po.progress import progress
+
+    robot, d, io = ctx.robot, cfg.direct, PolicyIO.of(cfg.model)
+    data = DirectData(training_frames(ctx.recipe), models, io, cfg.env.reward_skeleton)
+    latent_dim = int(models.robot_latent_mean.shape[-1])
+    decoding = make_action_decoding(io, models, robot)
+    with torch.random.fork_rng(devices=[]):  # the same start whatever ran before (warm start)
+        torch.manual_seed(ctx.seed)
+        net = make_actor_net(
+            io.input_dim(models.skeleton.latent_dim, robot.n), io.action_dim(latent_dim, robot.n),
+            cfg.model, standardize=True,
+        )  # fmt: skip
+    mean, std = data.input_stats(robot.n)
+    net[0].mean.copy_(mean)
+    net[0].std.copy_(std)
+    for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
+        p.requires_grad_(False)
+    optim = torch.optim.Adam(net.parameters(), lr=d.lr)
+    gen = torch.Generator().manual_seed(ctx.seed)
+    step = _window_step if d.window else _frame_step
+    batches = list(_batches(data, d, cfg.env.reward_lag, gen, count_only=True))
+    bar = progress(total=d.epochs * len(batches), desc="phase 2 (direct)", unit="batch",
+                   enabled=ctx.progress)  # fmt: skip
+    try:
+        for epoch in range(d.epochs):
+            total, frames = 0.0, 0
+            for batch in _batches(data, d, cfg.env.reward_lag, gen):
+                reward = step(net, decoding, robot, data, batch, cfg.env.reward_lag, d.window)
+                optim.zero_grad(set_to_none=True)
+                (-reward.mean()).backward()
+                optim.step()
+                total += float(reward.detach().sum())
+                frames += reward.numel()
+                bar.update(1)
+            if log:
+                log_metrics(ctx.logger, {"train/reward": total / max(frames, 1)}, step=epoch + 1)
+    finally:
+        bar.close()
+    return net
+
+
+def _batches(data: DirectData, d: Any, lag: int, gen: torch.Generator, count_only: bool = False):
+    """Frame rows ``[B]`` (per-frame mode) or window start positions ``[B / W]``, one epoch."""
+    if not d.window:
+        n = len(data)
+        perm = torch.arange(n) if count_only else torch.randperm(n, generator=gen)
+        for start in range(0, n, d.batch_size):
+            yield perm[start : start + d.batch_size]
+        return
+    order, starts = window_starts(data.scene, data.frame, d.window + lag)
+    if len(starts) == 0:
+        from c3po.errors import C3POError
+
+        raise C3POError(
+            f"phase2.direct.window: no scene of the training split has {d.window + lag} frames"
+        )
+    per_batch = max(1, d.batch_size // d.window)
+    count = min(len(starts), max(per_batch, math.ceil(len(data) / d.window)))
+    perm = torch.arange(len(starts)) if count_only else torch.randperm(len(starts), generator=gen)
+    chosen = starts[perm[:count]]
+    for start in range(0, count, per_batch):
+        yield order, chosen[start : start + per_batch]
+
+
+def _frame_step(
+    net, decoding, robot: Robot, data: DirectData, rows, lag: int, window: int
+) -> torch.Tensor:
+    from c3po.objectives import phase2_reward
+
+    q = decoding.joints(net(data.static_obs(rows)))
+    return phase2_reward(data.target[rows], robot.keypoints(q))
+
+
+def _window_step(
+    net, decoding, robot: Robot, data: DirectData, batch, lag: int, window: int
+) -> torch.Tensor:
+    """Rewards ``[B, W]`` of windows played through the servo model (see the module docstring)."""
+    from c3po.envs.servo_model import ServoModel
+    from c3po.objectives import phase2_reward
+
+    order, starts = batch
+    servo = ServoModel(robot)
+    rest, scale = robot.rest.float(), joint_scale(robot)
+    q_seen = rest.expand(len(starts), robot.n)  # what a closed-loop actor sees at frame 0
+    q, reached, scored = None, [], []
+    for j in range(window):
+        rows = order[starts + j]
+        obs = data.static_obs(rows)
+        if data.io.closed_loop:
+            obs = torch.cat([obs, q_features(q_seen, rest, scale)], -1)
+        cmd = decoding.joints(net(obs))
+        if q is None:
+            q = cmd.detach()  # at rest at the first command, as the evaluation starts
+        q = servo(q, cmd)
+        q_seen = q
+        reached.append(q)
+        scored.append(order[starts + j + lag])
+    q_all = torch.stack(reached, 1)  # [B, W, n]
+    target = data.target[torch.stack(scored, 1)]
+    return phase2_reward(target, robot.keypoints(q_all))

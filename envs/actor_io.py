@@ -1,0 +1,339 @@
+"""What the phase-2 actor sees and what its action means (the recipe's ``phase2.model`` options).
+
+The paper's actor reads the 7-d skeleton latent and acts in the 7-d robot latent (Sec. IV-C).
+:class:`PolicyIO` names the alternatives, and this module holds the transforms that implement
+them, so the training environment (:func:`c3po.envs.factory.make_env`), the direct-gradient
+trainer (:mod:`c3po.phase2`) and the deployed map (:func:`c3po.envs.factory.make_inference`)
+run the same code:
+
+- actor input (``actor_input``): ``z_skel`` (rho_s(x), the paper), ``keypoints`` (the six aligned
+  arm keypoints of the raw skeleton, 18 numbers) or ``filtered_keypoints`` (those of
+  psi_s(rho_s(x)), the skeleton VAE's reconstruction, i.e. through the learned pose prior);
+- temporal context (``history = k``): the inputs of the last k frames too, newest first;
+- closed loop (``closed_loop``): the measured joint state ``q_t`` too, as offsets from the rest
+  pose in units of :func:`joint_scale`;
+- action (``action``): ``latent`` (:class:`~c3po.envs.transforms.LatentActionDecoding`),
+  ``joints`` (:class:`JointActionDecoding`) or ``residual`` (:class:`ResidualActionDecoding`).
+
+The history buffer (:class:`ActorObservation`) runs on across scene boundaries, as the streams
+do: the environment never resets at a scene change and the evaluation feeds the method one
+continuous, class-interleaved sequence without telling it where scenes end, so a deployed
+policy cannot know either. After a reset the buffer is filled with the first frame.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.utils import NestedKey
+from torchrl.data import Composite, TensorSpec, Unbounded
+from torchrl.envs import Transform
+
+from c3po.envs.retarget import ACTION_KEY, Q_KEY, SKELETON_KEY
+from c3po.envs.transforms import FILTERED_KEY, Z_SKEL_KEY, LatentActionDecoding
+from c3po.objectives.reward import arm_keypoints
+
+if TYPE_CHECKING:
+    from c3po.networks import VAE
+    from c3po.robots.robot import Robot
+
+ACTOR_INPUTS: tuple[str, ...] = ("z_skel", "keypoints", "filtered_keypoints")
+ACTIONS: tuple[str, ...] = ("latent", "joints", "residual")
+ACTOR_OBS_KEY = "actor_obs"
+#: The residual action's joint correction, in units of :func:`joint_scale` per action unit.
+RESIDUAL_GAIN = 0.25
+KEYPOINT_DIM = 18  # six arm keypoints x 3
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyIO:
+    """The actor's input and action options (the paper's: ``z_skel``, ``latent``, 0, False)."""
+
+    actor_input: str = "z_skel"
+    action: str = "latent"
+    history: int = 0
+    closed_loop: bool = False
+
+    def __post_init__(self) -> None:
+        if self.actor_input not in ACTOR_INPUTS:
+            raise ValueError(
+                f"actor_input: expected one of {ACTOR_INPUTS}, got {self.actor_input!r}"
+            )
+        if self.action not in ACTIONS:
+            raise ValueError(f"action: expected one of {ACTIONS}, got {self.action!r}")
+        if int(self.history) != self.history or self.history < 0:
+            raise ValueError(f"history: expected an integer >= 0, got {self.history!r}")
+
+    @classmethod
+    def of(cls, model: Any) -> PolicyIO:
+        """The options of a ``ModelConfig`` (or any object with those attributes; absent
+        attributes, as in checkpoints made before the options existed, take the defaults)."""
+        if isinstance(model, dict):
+            names = {f.name for f in dataclasses.fields(cls)}
+            return cls(**{k: v for k, v in model.items() if k in names})
+        return cls(**{f.name: getattr(model, f.name, f.default) for f in dataclasses.fields(cls)})
+
+    @property
+    def paper(self) -> bool:
+        """True for the paper's actor (it reads ``"z_skel"`` itself, no extra transform)."""
+        return self.actor_input == "z_skel" and self.history == 0 and not self.closed_loop
+
+    @property
+    def key(self) -> str:
+        """The observation key the actor reads."""
+        return Z_SKEL_KEY if self.paper else ACTOR_OBS_KEY
+
+    def frame_dim(self, latent_dim: int) -> int:
+        """Size of one frame's input (before history and ``q``)."""
+        return latent_dim if self.actor_input == "z_skel" else KEYPOINT_DIM
+
+    def input_dim(self, latent_dim: int, n_joints: int) -> int:
+        """Size of the actor's input."""
+        return self.frame_dim(latent_dim) * (1 + self.history) + (
+            n_joints if self.closed_loop else 0
+        )
+
+    def action_dim(self, latent_dim: int, n_joints: int) -> int:
+        """Size of the actor's action."""
+        return {"latent": latent_dim, "joints": n_joints, "residual": latent_dim + n_joints}[
+            self.action
+        ]
+
+
+def joint_scale(robot: Robot) -> torch.Tensor:
+    """Per-joint unit of the joint-space actions and of ``q`` in the actor's input: half the
+    joint range ``[n]`` (so one unit spans from the middle of the range to a limit)."""
+    lim = robot.limits.float()
+    return (0.5 * (lim[:, 1] - lim[:, 0])).clamp_min(1e-3)
+
+
+def q_features(q: torch.Tensor, rest: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
+    """The measured joint state as the actor sees it: ``(q - rest) / scale``."""
+    return (q - rest.to(q)) / scale.to(q)
+
+
+def frame_features(
+    actor_input: str, z: torch.Tensor, skeleton: torch.Tensor, filtered: torch.Tensor
+) -> torch.Tensor:
+    """One frame's actor input ``[..., d]`` from rho_s(x) ``[..., 7]``, the aligned skeleton
+    ``[..., 25, 3]`` and psi_s(rho_s(x)) ``[..., 25, 3]``."""
+    if actor_input == "z_skel":
+        return z
+    source = skeleton if actor_input == "keypoints" else filtered
+    kp = arm_keypoints(source)
+    return kp.reshape(*kp.shape[:-2], KEYPOINT_DIM)
+
+
+class ActorObservation(Transform):
+    """The actor's input ``"actor_obs"`` ``[..., d (1 + k) (+ n)]``: this frame's features, the
+    last ``k`` frames' (newest first) and, closed loop, the measured ``q`` (see the module
+    docstring). Stateful: it keeps the last ``k + 1`` frames' features per batch row; a reset
+    (all rows, or the rows of ``"_reset"``) and :meth:`clear` forget them. Place it after
+    :class:`~c3po.envs.transforms.SkeletonEncoding` and before any normalisation of
+    ``"z_skel"``.
+    """
+
+    def __init__(self, io: PolicyIO, robot: Robot, latent_dim: int) -> None:
+        super().__init__(
+            in_keys=[Z_SKEL_KEY, SKELETON_KEY, FILTERED_KEY, Q_KEY], out_keys=[ACTOR_OBS_KEY]
+        )
+        self.io = io
+        self.latent_dim = int(latent_dim)
+        self.register_buffer("rest", robot.rest.float().clone())
+        self.register_buffer("scale", joint_scale(robot))
+        self._frames: torch.Tensor | None = None  # [..., k + 1, d]: the last input, newest first
+        self._fresh: torch.Tensor | None = None  # [...] rows whose history starts again
+
+    @property
+    def dim(self) -> int:
+        return self.io.input_dim(self.latent_dim, int(self.rest.shape[0]))
+
+    def clear(self) -> None:
+        """Forget the history: the next frame fills it."""
+        self._frames, self._fresh = None, None
+
+    def observe(
+        self, features: torch.Tensor, q: torch.Tensor | None, push: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """Append this frame's ``features [..., d]`` to the history and return the input.
+
+        ``push`` (``[...]`` bool, None: all) names the rows whose frame is new; the others
+        keep their history and input (a partial reset re-reads the rows it did not reset).
+        """
+        k = self.io.history
+        parts = [features]
+        if k:
+            batch = features.shape[:-1]
+            if self._frames is None or self._frames.shape[:-2] != batch:
+                self._frames = features.detach().unsqueeze(-2).expand(*batch, k + 1, -1).clone()
+                self._fresh = torch.zeros(batch, dtype=torch.bool, device=features.device)
+            frames = self._frames.to(features)
+            fresh = self._fresh.to(features.device)
+            new = torch.cat([features.unsqueeze(-2), frames[..., :-1, :]], -2)
+            new = torch.where(fresh[..., None, None], features.unsqueeze(-2).expand_as(new), new)
+            if push is not None:
+                push = push.reshape(batch).to(features.device)
+                new = torch.where(push[..., None, None], new, frames)
+                fresh = fresh & ~push
+            else:
+                fresh = torch.zeros_like(fresh)
+            self._frames, self._fresh = new.detach(), fresh
+            parts = [new.flatten(-2)]
+        if self.io.closed_loop:
+            if q is None:
+                raise ValueError("closed_loop: the actor needs the measured joint state q")
+            parts.append(q_features(q.to(features), self.rest, self.scale))
+        return torch.cat(parts, -1)
+
+    def _features(self, tensordict: TensorDictBase) -> torch.Tensor:
+        return frame_features(
+            self.io.actor_input,
+            tensordict.get(Z_SKEL_KEY),
+            tensordict.get(SKELETON_KEY),
+            tensordict.get(FILTERED_KEY),
+        ).float()
+
+    @torch.no_grad()
+    def _call(self, tensordict: TensorDictBase, push: torch.Tensor | None = None) -> TensorDictBase:
+        obs = self.observe(self._features(tensordict), tensordict.get(Q_KEY, None), push)
+        tensordict.set(ACTOR_OBS_KEY, obs)
+        return tensordict
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Apply to a plain TensorDict (one frame per batch row, in temporal order)."""
+        return self._call(tensordict)
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        mask = tensordict.get("_reset", None) if tensordict is not None else None
+        if self._fresh is None:
+            return self._call(tensordict_reset)
+        if mask is None:
+            self._fresh = torch.ones_like(self._fresh)
+            return self._call(tensordict_reset)
+        mask = mask.reshape(self._fresh.shape).to(self._fresh.device)
+        self._fresh = self._fresh | mask
+        return self._call(tensordict_reset, push=mask)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        z = observation_spec[Z_SKEL_KEY]
+        observation_spec[ACTOR_OBS_KEY] = Unbounded(
+            (*z.shape[:-1], self.dim), dtype=torch.float32, device=z.device
+        )
+        return observation_spec
+
+
+class _JointSpace:
+    """Joint-space helpers shared by the joint and residual actions: rest pose, unit, limits."""
+
+    def _joint_buffers(self, robot: Robot) -> None:
+        self.register_buffer("rest", robot.rest.float().clone())
+        self.register_buffer("scale", joint_scale(robot))
+        self.register_buffer("low", robot.limits[:, 0].float().clone())
+        self.register_buffer("high", robot.limits[:, 1].float().clone())
+
+    def _clamp(self, q: torch.Tensor) -> torch.Tensor:
+        return torch.minimum(torch.maximum(q, self.low.to(q)), self.high.to(q))
+
+
+class JointActionDecoding(_JointSpace, Transform):
+    """``action = joints``: the action ``[..., n]`` is the joint targets as offsets from the
+    rest pose in units of :func:`joint_scale`: ``q = clamp(rest + scale * a)``. An inverse
+    transform, like :class:`~c3po.envs.transforms.LatentActionDecoding`."""
+
+    invertible = True
+
+    def __init__(self, robot: Robot, *, action_key: NestedKey = ACTION_KEY) -> None:
+        super().__init__(
+            in_keys=[], out_keys=[], in_keys_inv=[action_key], out_keys_inv=[action_key]
+        )
+        self._joint_buffers(robot)
+
+    @property
+    def action_dim(self) -> int:
+        return int(self.rest.shape[0])
+
+    def joints(self, action: torch.Tensor) -> torch.Tensor:
+        """Action ``[..., n]`` -> clamped joint targets ``[..., n]`` (differentiable)."""
+        return self._clamp(self.rest.to(action) + self.scale.to(action) * action)
+
+    @torch.no_grad()
+    def decode(self, action: torch.Tensor) -> torch.Tensor:
+        return self.joints(action.float())
+
+    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
+        return self.decode(action)
+
+    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return tensordict
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return tensordict_reset
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Decode the action of a plain TensorDict in place."""
+        return self._inv_call(tensordict)
+
+    def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
+        return _unbounded_action(action_spec, self.in_keys_inv[0], self.action_dim)
+
+
+class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
+    """``action = residual``: the action ``[..., 7 + n]`` is a normalised robot latent (decoded
+    by the frozen psi_r as in :class:`~c3po.envs.transforms.LatentActionDecoding`) followed by
+    a joint-space correction in units of ``RESIDUAL_GAIN * joint_scale``:
+    ``q = clamp(psi_r(mean + std * a[:7]) + gain * scale * a[7:])``. The latent keeps the
+    posture on the learned manifold; the correction reaches what the 7-d latent cannot."""
+
+    def __init__(
+        self,
+        robot_vae: VAE,
+        latent_mean: torch.Tensor,
+        latent_std: torch.Tensor,
+        robot: Robot,
+        *,
+        action_key: NestedKey = ACTION_KEY,
+        gain: float = RESIDUAL_GAIN,
+    ) -> None:
+        super().__init__(robot_vae, latent_mean, latent_std, robot, action_key=action_key)
+        self._joint_buffers(robot)
+        self.gain = float(gain)
+
+    @property
+    def action_dim(self) -> int:
+        return int(self.vae.latent_dim) + int(self.rest.shape[0])
+
+    def joints(self, action: torch.Tensor) -> torch.Tensor:
+        """Action ``[..., 7 + n]`` -> clamped joint targets ``[..., n]`` (differentiable)."""
+        d = self.vae.latent_dim
+        z = self.latent_mean + self.latent_std * self._to_vae(action[..., :d])
+        posture = self.vae.decode(z).to(action)
+        return self._clamp(posture + self.gain * self.scale.to(action) * action[..., d:])
+
+    def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
+        return _unbounded_action(action_spec, self.in_keys_inv[0], self.action_dim)
+
+
+def _unbounded_action(action_spec: TensorSpec, key: NestedKey, dim: int) -> TensorSpec:
+    def leaf(spec: TensorSpec) -> TensorSpec:
+        return Unbounded((*spec.shape[:-1], dim), dtype=torch.float32, device=spec.device)
+
+    if not isinstance(action_spec, Composite):
+        return leaf(action_spec)
+    if key in action_spec.keys(True, True):
+        action_spec[key] = leaf(action_spec[key])
+    return action_spec
+
+
+def make_action_decoding(io: PolicyIO, models: Any, robot: Robot) -> Transform:
+    """The action-side transform of ``io.action`` for a run's phase-1 ``models``."""
+    if io.action == "joints":
+        return JointActionDecoding(robot)
+    cls = ResidualActionDecoding if io.action == "residual" else LatentActionDecoding
+    return cls(models.robot, models.robot_latent_mean, models.robot_latent_std, robot)

@@ -1,0 +1,224 @@
+"""The actor options: input (keypoints, history, closed loop), action spaces, servo model, and
+the inference path that must reproduce the environment for each of them."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from env_helpers import toy_frames, toy_models
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
+from torch import nn
+from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration_type
+from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor
+
+from c3po.envs import LatentActionDecoding, make_env, make_inference, obs_norm_state
+from c3po.envs.actor_io import (
+    ACTOR_OBS_KEY,
+    RESIDUAL_GAIN,
+    JointActionDecoding,
+    PolicyIO,
+    ResidualActionDecoding,
+    joint_scale,
+)
+from c3po.envs.servo_model import ServoModel
+from c3po.objectives.reward import arm_keypoints
+from c3po.phase2_direct import history_rows, window_starts
+from c3po.robots import load_robot
+
+
+@pytest.fixture(scope="module")
+def nao():
+    return load_robot("nao")
+
+
+@pytest.fixture(scope="module")
+def models(nao):
+    return toy_models(nao)
+
+
+def _env(nao, models, io, num_envs=3, **kw):
+    frames, scenes, index = toy_frames()
+    kw = {"sim": "kinematic", "shuffle": False, "seed": 0, **kw}
+    return make_env(nao, models, frames, scenes, index, num_envs=num_envs, io=io, **kw)
+
+
+def _step(env, action):
+    """One step from a fresh reset."""
+    return env.step(env.reset().set("action", action))["next"]
+
+
+def _kp(skeleton):
+    return arm_keypoints(skeleton).reshape(*skeleton.shape[:-2], 18)
+
+
+def test_policy_io_sizes_keys_and_validation():
+    paper = PolicyIO()
+    assert paper.paper and paper.key == "z_skel"
+    assert paper.input_dim(7, 14) == 7 and paper.action_dim(7, 14) == 7
+    io = PolicyIO("keypoints", "residual", history=2, closed_loop=True)
+    assert not io.paper and io.key == ACTOR_OBS_KEY
+    assert io.input_dim(7, 14) == 18 * 3 + 14 and io.action_dim(7, 14) == 7 + 14
+    assert PolicyIO("z_skel", "joints", history=1).input_dim(7, 14) == 14
+    assert PolicyIO.of({"actor_input": "keypoints", "critic": "cyclic"}).actor_input == "keypoints"
+    with pytest.raises(ValueError, match="actor_input"):
+        PolicyIO("pixels")
+    with pytest.raises(ValueError, match="action"):
+        PolicyIO(action="torques")
+    with pytest.raises(ValueError, match="history"):
+        PolicyIO(history=-1)
+
+
+def test_keypoint_input_with_history_and_q_at_reset_and_step(nao, models):
+    io = PolicyIO("keypoints", "latent", history=2, closed_loop=True)
+    env = _env(nao, models, io, normalize_obs=False)
+    check_env_specs(env)
+    assert env.observation_spec[ACTOR_OBS_KEY].shape == (3, 18 * 3 + nao.n)
+    scale, rest = joint_scale(nao), nao.rest
+    td = env.rollout(3, lambda td: td.set("action", torch.zeros(3, 7)), break_when_any_done=False)
+    k = [_kp(td["skeleton"][:, 0])] + [_kp(td["next", "skeleton"][:, t]) for t in range(3)]
+    q = [td["q"][:, 0]] + [td["next", "q"][:, t] for t in range(3)]
+    q = [(x - rest) / scale for x in q]
+    # at reset the history is the first frame; then the newest first
+    torch.testing.assert_close(td[ACTOR_OBS_KEY][:, 0], torch.cat([k[0], k[0], k[0], q[0]], -1))
+    torch.testing.assert_close(
+        td["next", ACTOR_OBS_KEY][:, 0], torch.cat([k[1], k[0], k[0], q[1]], -1)
+    )
+    torch.testing.assert_close(
+        td["next", ACTOR_OBS_KEY][:, 2], torch.cat([k[3], k[2], k[1], q[3]], -1)
+    )
+    # a partial reset refills only the masked rows' history with their new first frame
+    mask = torch.tensor([[True], [False], [False]])
+    last = td["next"][:, 2].exclude("reward")  # as a collector does: the current observation
+    again = env.reset(last.set("_reset", mask))
+    k = _kp(again["skeleton"])
+    torch.testing.assert_close(again[ACTOR_OBS_KEY][0, 18:36], k[0])
+    torch.testing.assert_close(again[ACTOR_OBS_KEY][1:], td["next", ACTOR_OBS_KEY][1:, 2])
+
+
+def test_filtered_keypoint_input_reads_the_reconstruction(nao, models):
+    env = _env(nao, models, PolicyIO("filtered_keypoints"), normalize_obs=False)
+    reset = env.reset()
+    torch.testing.assert_close(reset[ACTOR_OBS_KEY], _kp(reset["skeleton_filtered"]))
+    assert not torch.allclose(reset[ACTOR_OBS_KEY], _kp(reset["skeleton"]))
+
+
+def test_joint_action_at_reset_and_step(nao, models):
+    env = _env(nao, models, PolicyIO(action="joints"))
+    check_env_specs(env)
+    assert env.action_spec.shape == (3, nao.n)
+    action = torch.zeros(3, nao.n)
+    action[1, 0] = 0.5
+    action[2] = 10.0  # far past every limit: clamped
+    nxt = _step(env, action)
+    expected = nao.rest.expand(3, -1).clone()
+    expected[1, 0] += 0.5 * joint_scale(nao)[0]
+    expected[2] = nao.limits[:, 1]
+    torch.testing.assert_close(nxt["q"], nao.clamp(expected))  # kinematic: reached = command
+    dec = JointActionDecoding(nao)
+    a = torch.zeros(nao.n, requires_grad=True)
+    dec.joints(a).sum().backward()  # differentiable (the direct-gradient actor trains through it)
+    torch.testing.assert_close(a.grad, joint_scale(nao))
+
+
+def test_residual_action_is_the_latent_posture_plus_a_correction(nao, models):
+    latent = LatentActionDecoding(
+        models.robot, models.robot_latent_mean, models.robot_latent_std, nao
+    )
+    res = ResidualActionDecoding(
+        models.robot, models.robot_latent_mean, models.robot_latent_std, nao
+    )
+    assert res.action_dim == 7 + nao.n
+    z = torch.randn(4, 7, generator=torch.Generator().manual_seed(0))
+    torch.testing.assert_close(
+        res.decode(torch.cat([z, torch.zeros(4, nao.n)], -1)), latent.decode(z)
+    )
+    corr = torch.zeros(4, nao.n)
+    corr[:, 1] = 0.2
+    got = res.decode(torch.cat([z, corr], -1))
+    want = nao.clamp(latent.decode(z) + RESIDUAL_GAIN * joint_scale(nao) * corr)
+    torch.testing.assert_close(got, want)
+    env = _env(nao, models, PolicyIO(action="residual"))
+    check_env_specs(env)
+    nxt = _step(env, torch.cat([z[:3], corr[:3]], -1))
+    torch.testing.assert_close(nxt["q"], want[:3])
+
+
+@pytest.mark.parametrize(
+    "io",
+    [
+        PolicyIO("keypoints", "joints", history=2),
+        PolicyIO("filtered_keypoints", "residual", history=1, closed_loop=True),
+    ],
+    ids=["keypoints-joints-h2", "filtered-residual-h1-closed"],
+)
+def test_inference_takes_the_path_of_the_environment(nao, models, io):
+    """Frame by frame, with the measured q fed back, the deployed map commands what the
+    environment's chain commanded."""
+    train = _env(nao, models, io, num_envs=4, sim="servo", shuffle=True)
+    train.rollout(20, break_when_any_done=False)
+    state = obs_norm_state(train)
+    assert io.key in state["keys"]
+    env = _env(nao, models, io, num_envs=2, sim="servo", obs_norm_state=state, frozen=True)
+    torch.manual_seed(0)
+    in_dim = env.observation_spec[io.key].shape[-1]
+    out_dim = env.action_spec.shape[-1]
+    net = nn.Sequential(MLP(in_features=in_dim, out_features=out_dim, num_cells=[32]),
+                        AddStateIndependentNormalScale(out_dim))  # fmt: skip
+    actor = ProbabilisticActor(
+        TensorDictModule(net, in_keys=[io.key], out_keys=["loc", "scale"]),
+        in_keys=["loc", "scale"], distribution_class=IndependentNormal,
+    )  # fmt: skip
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.rollout(6, actor, break_when_any_done=False)
+    policy = make_inference(models, nao, actor, state, io=io)
+    decode = env.transform[-1].decode
+    for t in range(6):
+        q = td["q"][:, t] if io.closed_loop else None
+        torch.testing.assert_close(
+            policy(td["skeleton"][:, t], q), decode(td["action"][:, t]), atol=1e-6, rtol=0
+        )
+    policy.reset()  # the history starts again from the next frame
+    first = policy(td["skeleton"][:, 3], td["q"][:, 3] if io.closed_loop else None)
+    policy.reset()
+    assert torch.equal(
+        first, policy(td["skeleton"][:, 3], td["q"][:, 3] if io.closed_loop else None)
+    )
+    if io.closed_loop:
+        with pytest.raises(ValueError, match="measured joint state"):
+            policy(td["skeleton"][:, 0])
+
+
+def test_servo_model_follows_the_simulator(nao):
+    """The differentiable servo model stays within a few mrad of the MuJoCo servo."""
+    g = torch.Generator().manual_seed(0)
+    commands = nao.clamp(nao.rest + 0.06 * torch.randn(60, nao.n, generator=g).cumsum(0))
+    sim = nao.simulator(1, "servo", 0)
+    sim.reset(q=commands[:1])
+    model = ServoModel(nao)
+    q, errors, steps = commands[:1].clone(), [], []
+    for t in range(len(commands)):
+        reached = sim.step(commands[t : t + 1])
+        new = model(q, commands[t : t + 1])
+        steps.append((new - q).abs().mean())
+        q = new
+        errors.append((reached - q).abs().mean())
+    assert torch.stack(errors).mean() < 0.01 < torch.stack(steps).mean()
+    # rate limit: a far target moves each joint at most v * dt
+    far = model(nao.rest[None], nao.limits[:, 1][None])
+    assert ((far - nao.rest).abs() <= nao.velocity_limits * 0.05 + 1e-6).all()
+    cmd = torch.zeros(1, nao.n, requires_grad=True)
+    model(nao.rest[None], nao.rest[None] + cmd).sum().backward()
+    torch.testing.assert_close(cmd.grad, torch.full((1, nao.n), nao.spec.servo.response))
+
+
+def test_history_rows_and_windows_stay_inside_scenes():
+    scene = torch.tensor([5, 5, 7, 5, 7, 7])
+    frame = torch.tensor([1, 0, 0, 2, 1, 2])
+    rows = history_rows(scene, frame, 2)
+    # row 3 is scene 5 frame 2: then frame 1 (row 0), frame 0 (row 1)
+    assert rows[3].tolist() == [3, 0, 1]
+    assert rows[1].tolist() == [1, 1, 1]  # a scene's first frame repeats
+    assert rows[4].tolist() == [4, 2, 2]
+    order, starts = window_starts(scene, frame, 3)
+    assert order.tolist() == [1, 0, 3, 2, 4, 5]
+    assert starts.tolist() == [0, 3]  # the two whole scenes, nothing across the boundary
