@@ -6,13 +6,18 @@ critic sees ``z_skel`` (acyclic) or ``[z_skel, rho_r(q)]`` (cyclic, paper Fig. 4
 environment and its transform chain come from :mod:`c3po.envs.factory`, which also builds the
 inference path the evaluation uses, so training and evaluation cannot drift.
 
+The recipe's ``phase2.model`` can give the actor other inputs and actions (arm keypoints,
+a history of frames, the measured joint state, joint-space or residual actions; see
+:mod:`c3po.envs.actor_io` and docs/phase2.md, "Actor options"); the defaults are the paper's.
+
 Two algorithms train the same actor network (``phase2.algorithm``):
 
 - ``ppo``: TorchRL's ``ClipPPOLoss`` on rollouts of the batched servo environment, with the
   value estimator named by ``phase2.ppo.estimator`` (:mod:`c3po.objectives.value`);
 - ``direct``: the reward backpropagated through the frozen decoder and the differentiable
-  kinematics (no servo), i.e. what the actor's input and action space allow when the optimiser
-  is exact; the yardstick PPO is measured against.
+  kinematics (no servo, or a differentiable servo model with ``phase2.direct.window``), i.e.
+  what the actor's input and action space allow when the optimiser is exact; the yardstick
+  PPO is measured against, and PPO's optional warm start (``phase2.warm_start=direct``).
 
 The loop follows TorchRL's ``sota-implementations/ppo``: one collector, the advantage computed
 once per epoch on the whole rollout, minibatches drawn without replacement.

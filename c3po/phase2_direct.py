@@ -200,21 +200,25 @@ def _window_step(
 
     order, starts = batch
     servo = ServoModel(robot)
+    positions = starts[:, None] + torch.arange(window)  # [B, W]
+    rows = order[positions]
+    if not data.io.closed_loop:  # the commands do not depend on q: one batched actor call
+        commands = decoding.joints(net(data.static_obs(rows.reshape(-1))))
+        commands = commands.reshape(len(starts), window, -1)
     rest, scale = robot.rest.float(), joint_scale(robot)
     q_seen = rest.expand(len(starts), robot.n)  # what a closed-loop actor sees at frame 0
-    q, reached, scored = None, [], []
+    q, reached = None, []
     for j in range(window):
-        rows = order[starts + j]
-        obs = data.static_obs(rows)
         if data.io.closed_loop:
-            obs = torch.cat([obs, q_features(q_seen, rest, scale)], -1)
-        cmd = decoding.joints(net(obs))
+            obs = torch.cat([data.static_obs(rows[:, j]), q_features(q_seen, rest, scale)], -1)
+            cmd = decoding.joints(net(obs))
+        else:
+            cmd = commands[:, j]
         if q is None:
             q = cmd.detach()  # at rest at the first command, as the evaluation starts
         q = servo(q, cmd)
         q_seen = q
         reached.append(q)
-        scored.append(order[starts + j + lag])
     q_all = torch.stack(reached, 1)  # [B, W, n]
-    target = data.target[torch.stack(scored, 1)]
+    target = data.target[order[positions + lag]]
     return phase2_reward(target, robot.keypoints(q_all))

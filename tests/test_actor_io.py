@@ -222,3 +222,34 @@ def test_history_rows_and_windows_stay_inside_scenes():
     order, starts = window_starts(scene, frame, 3)
     assert order.tolist() == [1, 0, 3, 2, 4, 5]
     assert starts.tolist() == [0, 3]  # the two whole scenes, nothing across the boundary
+
+
+def test_direct_windows_score_the_servo_model_poses(nao, models):
+    """One window step of the direct-gradient actor: its commands played through the servo
+    model from rest at the first command, each reached pose scored against its frame."""
+    from c3po.objectives import phase2_reward
+    from c3po.phase2 import make_actor_net
+    from c3po.phase2_direct import DirectData, _window_step
+    from c3po.recipe import ModelConfig
+
+    frames, scenes, index = toy_frames()
+    io = PolicyIO("keypoints", "joints", history=1)
+    data = DirectData({"skeleton": frames, "scene": scenes, "frame": index}, models, io, "raw")
+    torch.manual_seed(0)
+    net = make_actor_net(36, nao.n, ModelConfig(hidden_size=16, num_layers=1))
+    decoding = JointActionDecoding(nao)
+    order, starts = window_starts(scenes, index, 5)
+    batch = (order, starts[:3])
+    reward = _window_step(net, decoding, nao, data, batch, 0, 5)
+    assert reward.shape == (3, 5)
+    servo = ServoModel(nao)
+    for b, start in enumerate(starts[:3].tolist()):
+        rows = order[start : start + 5]
+        commands = decoding.joints(net(data.static_obs(rows)))
+        q, expected = commands[0], []
+        for t in range(5):
+            q = servo(q, commands[t])
+            expected.append(phase2_reward(data.target[rows[t]], nao.keypoints(q)))
+        torch.testing.assert_close(reward[b], torch.stack(expected), rtol=1e-5, atol=1e-6)
+    reward.sum().backward()  # gradients reach the actor through the servo model
+    assert net[0].weight.grad.abs().sum() > 0
