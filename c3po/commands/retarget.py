@@ -1,0 +1,127 @@
+"""``c3po retarget``: a recording to a robot-ready joint trajectory file (docs/retarget.md)."""
+
+from __future__ import annotations
+
+import argparse
+
+from c3po.data.skeleton import FPS
+
+DESCRIPTION = (
+    "Retarget a recorded human motion to a robot: an NTU .skeleton file (the only body, else "
+    "the main actor as `c3po data prepare --main-actor` picks it, or --body K), or a .npy / "
+    ".csv of T x 25 x 3 Kinect camera-space joints (CSV: 75 columns, x,y,z of each joint in "
+    "NTU order, optional header line). The skeleton is aligned to the torso frame (paper Eq. "
+    "4-5) as the prepared data are, a retargeting method gives the joint commands (a "
+    "closed-loop one is played through the servo simulator), they are clamped to the joint "
+    "limits, optionally low-passed, time-stamped and written by --out's suffix: .csv (a time "
+    "column then one column per joint; Baxter: the SDK's joint-trajectory file playback "
+    "layout), .npz, or .json for NAO/Pepper (the arguments of NAOqi's "
+    "ALMotion.angleInterpolation). Joints carry the manufacturer's names, in radians "
+    "(NAO/Pepper hands: fraction open). Formats and playback examples: docs/retarget.md."
+)
+
+
+def add_method_arguments(p: argparse.ArgumentParser) -> None:
+    """``--robot``, ``--run``, ``--method`` and ``--lowpass``, shared with ``c3po stream``."""
+    from c3po.evaluate.methods import help_text, method_names
+
+    p.add_argument("--robot", default=None, metavar="NAME|PATH",
+                   help="robot (default: the run's robot)")  # fmt: skip
+    p.add_argument("--run", default=None, metavar="DIR",
+                   help="a training run (its phase-2 policy for --method policy)")  # fmt: skip
+    p.add_argument("--method", default=None, metavar="|".join(method_names()),
+                   help="retargeting method (default: policy with --run, else analytic where "
+                   f"the robot has a closed form, else ik). {help_text()}")  # fmt: skip
+    p.add_argument("--lowpass", type=float, default=None, metavar="A",
+                   help="filter the commands y = A*y + (1-A)*q before clamping (0.9: the "
+                   "authors' 0.9/0.1 filter; default off)")  # fmt: skip
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``c3po retarget`` to the subcommand parsers."""
+    p = subparsers.add_parser(
+        "retarget",
+        help="retarget a recording (.skeleton/.npy/.csv) to a joint trajectory file",
+        description=DESCRIPTION,
+    )
+    p.add_argument("input", metavar="INPUT", help="the recording: .skeleton, .npy or .csv")
+    p.add_argument("--out", required=True, metavar="OUT.csv|OUT.npz|OUT.json",
+                   help="the trajectory file; its suffix chooses the format")  # fmt: skip
+    add_method_arguments(p)
+    p.add_argument("--body", type=int, default=None, metavar="K",
+                   help=".skeleton only: follow the K-th body (0-based, in order of first "
+                   "appearance) instead of the main actor")  # fmt: skip
+    p.add_argument("--fps", type=float, default=FPS, metavar="HZ",
+                   help=f"the input's frame rate (default {FPS:g}, NTU's)")  # fmt: skip
+    p.add_argument("--timing", choices=("input", "control", "step"), default="input",
+                   help="input: one command per input frame, stamped at the input rate "
+                   "(default); control: the skeleton resampled to the 20 Hz control rate, one "
+                   "command per 50 ms; step: one command per input frame every 50 ms (the "
+                   "paper's simulators, slower than the performer)")  # fmt: skip
+    p.add_argument("--start", type=float, default=None, metavar="SECONDS",
+                   help="time of the first command (default 0; .json: 1, NAOqi needs times > 0 "
+                   "and the robot moves to the first pose within it)")  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=run)
+
+
+def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, lazily imported)
+    """The robot of ``--robot``, else the run's; a one-line error when neither names one."""
+    from c3po.errors import C3POError
+    from c3po.evaluate.runs import read_run
+    from c3po.robots import load_robot
+
+    name = robot
+    if name is None and run is not None:
+        name = read_run(run).robot
+    if name is None:
+        raise C3POError("--robot: required (no --run with a recorded robot)")
+    return load_robot(name)
+
+
+def run(args: argparse.Namespace) -> int:
+    """``c3po retarget``: write the trajectory, print a summary (and the JSON object)."""
+    from c3po.output import emit_json
+    from c3po.retarget import (
+        NAOQI_START_S,
+        check_low_pass,
+        check_output,
+        load_method,
+        read_recording,
+        retarget_recording,
+        write_trajectory,
+    )
+
+    check_low_pass(args.lowpass)
+    robot = resolve_robot(args.robot, args.run)
+    suffix = check_output(args.out, robot)
+    start = args.start if args.start is not None else (NAOQI_START_S if suffix == ".json" else 0.0)
+    recording = read_recording(args.input, fps=args.fps, body=args.body)
+    name, method = load_method(args.method, robot, args.run)
+    traj = retarget_recording(recording, robot, method, name, args.timing, args.lowpass, start)
+    out = write_trajectory(traj, args.out)
+    duration = float(traj.time[-1] - traj.time[0]) if len(traj) > 1 else 0.0
+    fps = len(traj) / max(traj.seconds, 1e-12)
+    print(
+        f"{out}: {len(traj)} commands for {robot.name} ({name}), {duration:.2f} s of motion "
+        f"({args.timing} timing); retargeted at {fps:,.0f} frames/s"
+    )
+    if args.json:
+        emit_json(
+            {
+                "frames": len(traj),
+                "seconds": traj.seconds,
+                "fps": fps,
+                "duration_s": duration,
+                "start_s": float(traj.time[0]),
+                "out": str(out),
+                "method": name,
+                "robot": robot.name,
+                "timing": args.timing,
+                "lowpass": args.lowpass,
+                "input": str(args.input),
+                "input_frames": len(recording),
+                "joint_names": traj.joint_names,
+            }
+        )
+    return 0

@@ -1,0 +1,61 @@
+"""``c3po stream``: live retargeting, skeleton JSON lines on stdin -> joint JSON lines on stdout."""
+
+from __future__ import annotations
+
+import argparse
+
+DESCRIPTION = (
+    "Retarget a live skeleton stream. Each stdin line is one JSON frame of 25 Kinect "
+    'camera-space joints in NTU order: [[x,y,z], ...] (25 of them), {"joints": [[x,y,z], '
+    "...]} or 75 numbers. Each valid frame is answered at once by one stdout line "
+    '{"t": k, "line": n, "q": {joint: value}} (k: the answered frame, from 0; n: its input '
+    "line; radians, NAO/Pepper hands: fraction open), aligned, retargeted, low-passed and "
+    "clamped as `c3po retarget` does. A malformed line is reported on stderr with its line "
+    "number and skipped; the end of input ends the stream (exit 0) with a one-line summary "
+    "on stderr (frames, bad lines, per-frame latency). docs/retarget.md has the details."
+)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``c3po stream`` to the subcommand parsers."""
+    from c3po.commands.retarget import add_method_arguments
+
+    p = subparsers.add_parser(
+        "stream",
+        help="live retargeting: skeleton JSON lines on stdin -> joint angles on stdout",
+        description=DESCRIPTION,
+    )
+    add_method_arguments(p)
+    p.add_argument("--latency", action="store_true",
+                   help='add "ms", the time from reading a line to answering it, to each '
+                   "output line")  # fmt: skip
+    p.add_argument("--quiet", action="store_true", help="no summary line on stderr at the end")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """``c3po stream``: answer stdin until it ends."""
+    import sys
+
+    from c3po.commands.retarget import resolve_robot
+    from c3po.retarget import check_low_pass, load_method
+    from c3po.stream import LiveRetargeter, run_stream
+
+    check_low_pass(args.lowpass)
+    robot = resolve_robot(args.robot, args.run)
+    name, method = load_method(args.method, robot, args.run)
+    stats = run_stream(LiveRetargeter(method, robot, args.lowpass), latency=args.latency)
+    if not args.quiet:
+        s = stats.summary()
+        lat = (
+            f"latency mean {s['latency_ms_mean']:.2f} ms, p95 {s['latency_ms_p95']:.2f} ms, "
+            f"max {s['latency_ms_max']:.2f} ms"
+            if stats.frames
+            else "no latency measured"
+        )
+        print(
+            f"stream: {robot.name} ({name}): {stats.frames} frames answered, "
+            f"{len(stats.bad)} bad line(s); {lat}",
+            file=sys.stderr,
+        )
+    return 0
