@@ -225,3 +225,50 @@ def test_several_bodies_main_actor_or_body_k(tmp_path, capsys):
     out = tmp_path / "k.csv"
     assert main(["retarget", str(path), "--robot", "nao", "--body", "0", "--out", str(out)]) == 0
     assert len(read_trajectory_csv(out)[0]) == 40
+
+
+@pytest.fixture(scope="module")
+def policy_run(tmp_path_factory):
+    """A run with an untrained phase-1 model and a phase-2 policy (direct algorithm, smoke)."""
+    from c3po.checkpoint import save_checkpoint
+    from c3po.networks import robot_vae, skeleton_vae
+    from c3po.recipe import load_recipe
+    from c3po.train import train
+
+    robot = load_robot("nao")
+    run = tmp_path_factory.mktemp("policy") / "run"
+    run.mkdir()
+    torch.manual_seed(0)
+    skel, rob = skeleton_vae(), robot_vae(robot.n)
+    state = {
+        "skeleton_vae": {"spec": skel.spec.to_dict(), "state_dict": skel.state_dict()},
+        "robot_vae": {"spec": rob.spec.to_dict(), "state_dict": rob.state_dict()},
+        "latent": "mean",
+        "robot_latent_mean": torch.zeros(rob.latent_dim),
+        "robot_latent_std": torch.ones(rob.latent_dim),
+    }
+    save_checkpoint(run / "phase1.pt", kind="phase1", robot=robot.name,
+                    joint_names=robot.joint_names, recipe={"robot": "nao"}, state=state)  # fmt: skip
+    overrides = ["phases=[2]", "budget=smoke", "phase2.algorithm=direct", f"run_dir={run}",
+                 "resume=true"]  # fmt: skip
+    train(load_recipe("nao", overrides), progress=False, echo=False)
+    return run
+
+
+def test_policy_of_a_run_is_the_default_and_matches_eval(synth, policy_run, tmp_path, capsys):
+    robot = load_robot("nao")
+    out = tmp_path / "policy.csv"
+    # no --robot: the run's; no --method: its policy
+    assert main(["retarget", str(synth["file"]), "--run", str(policy_run), "--out", str(out),
+                 "--json"]) == 0  # fmt: skip
+    summary = _last_json(capsys)
+    assert summary["method"] == "policy" and summary["robot"] == "nao"
+    _, columns, q = read_trajectory_csv(out)
+    assert columns == robot.joint_names and len(q) == synth["frames"]
+    lim = robot.limits.double().numpy()
+    assert np.all(q >= lim[:, 0] - 1e-7) and np.all(q <= lim[:, 1] + 1e-7)
+    args = ["eval", "--run", str(policy_run), "--data", str(synth["data"]), "--frames",
+            str(synth["frames"]), "--sim", "kinematic", "--no-contacts", "--no-progress", "--json"]  # fmt: skip
+    assert main(args) == 0
+    expected = _last_json(capsys)["commanded"]["reward"]["raw"]["mean"]
+    assert _replayed_reward(robot, synth["file"], q) == pytest.approx(expected, abs=2e-5)

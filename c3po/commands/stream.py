@@ -29,6 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--latency", action="store_true",
                    help='add "ms", the time from reading a line to answering it, to each '
                    "output line")  # fmt: skip
+    p.add_argument("--threads", type=int, default=1, metavar="N",
+                   help="torch threads (default 1: one frame at a time gains nothing from more, "
+                   "and on a busy CPU they wait on each other, ms become tens of ms)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no summary line on stderr at the end")
     p.set_defaults(func=run)
 
@@ -37,11 +40,17 @@ def run(args: argparse.Namespace) -> int:
     """``c3po stream``: answer stdin until it ends."""
     import sys
 
+    import torch
+
     from c3po.commands.retarget import resolve_robot
+    from c3po.errors import C3POError
     from c3po.retarget import check_low_pass, load_method
     from c3po.stream import LiveRetargeter, run_stream
 
     check_low_pass(args.lowpass)
+    if args.threads < 1:
+        raise C3POError(f"--threads: must be at least 1, got {args.threads}")
+    torch.set_num_threads(args.threads)
     robot = resolve_robot(args.robot, args.run)
     name, method = load_method(args.method, robot, args.run)
     stats = run_stream(LiveRetargeter(method, robot, args.lowpass), latency=args.latency)
