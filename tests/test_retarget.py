@@ -272,3 +272,19 @@ def test_policy_of_a_run_is_the_default_and_matches_eval(synth, policy_run, tmp_
     assert main(args) == 0
     expected = _last_json(capsys)["commanded"]["reward"]["raw"]["mean"]
     assert _replayed_reward(robot, synth["file"], q) == pytest.approx(expected, abs=2e-5)
+
+
+@pytest.mark.parametrize("command", ["retarget", "stream"])
+def test_commands_describe_themselves_and_every_option(command):
+    import argparse
+
+    from c3po.cli import build_parser
+    from c3po.evaluate.methods import method_names
+
+    (sub,) = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    parser = sub.choices[command]
+    assert parser.description and len(parser.description.split()) > 40
+    for action in parser._actions:
+        assert action.help, action.option_strings
+    method = next(a for a in parser._actions if "--method" in a.option_strings)
+    assert all(f"{name}: " in method.help for name in method_names())

@@ -12,6 +12,7 @@ import pytest
 import torch
 from skeleton_fixtures import motion
 
+from c3po.baselines.base import Method
 from c3po.data.align import align
 from c3po.retarget import commands_for, load_method
 from c3po.robots import load_robot
@@ -125,3 +126,54 @@ def test_parse_frame_shapes_and_errors():
     ):
         with pytest.raises(FrameError, match=message.replace("[", r"\[")):
             parse_frame(text)
+
+
+class Chase(Method):
+    """Closed loop: move every joint a quarter of the way from the measured state to the
+    analytic solution of the frame (so the command depends on q)."""
+
+    name = "chase"
+    closed_loop = True
+
+    def __init__(self, robot):
+        super().__init__(robot)
+        from c3po.baselines import make_method
+
+        self.inner = make_method("analytic", robot)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def act(self, skeleton, q):
+        return q + 0.25 * (self.inner(skeleton) - q)
+
+    def solve(self, skeletons):
+        raise AssertionError("a closed-loop method is never solved open loop")
+
+
+def test_closed_loop_method_sees_the_servo_state_in_retarget_and_stream(monkeypatch, tmp_path):
+    from c3po.cli import main
+    from c3po.evaluate import methods
+    from c3po.evaluate.scoring import closed_loop_rollout
+
+    monkeypatch.setattr(methods, "_REGISTRY", dict(methods._REGISTRY))
+    methods.register_method("chase", lambda robot, run: Chase(robot), "closed-loop test method")
+    robot = load_robot("nao")
+    joints = motion(30, seed=9)
+    aligned = torch.from_numpy(align(joints).astype(np.float32))
+    _, sent, _, _, _ = closed_loop_rollout(Chase(robot), robot, aligned, "servo", 0.5)
+    expected = robot.clamp(sent).numpy()
+    np.save(tmp_path / "rec.npy", joints)
+    out = tmp_path / "chase.npz"
+    args = ["retarget", str(tmp_path / "rec.npy"), "--robot", "nao", "--method", "chase",
+            "--lowpass", "0.5", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    with np.load(out) as z:
+        np.testing.assert_allclose(z["q"], expected, atol=1e-6)
+    stdin = io.StringIO("".join(json.dumps(f.tolist()) + "\n" for f in joints))
+    stdout = io.StringIO()
+    run_stream(LiveRetargeter(Chase(robot), robot, 0.5), stdin, stdout, io.StringIO())
+    got = np.array([list(json.loads(s)["q"].values()) for s in stdout.getvalue().splitlines()])
+    np.testing.assert_allclose(got, expected, atol=2e-6)
+    # open loop would differ: the servo lag is what the method reacts to
+    assert not np.allclose(expected, Chase(robot).inner(aligned).numpy(), atol=1e-3)
