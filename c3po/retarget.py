@@ -126,7 +126,8 @@ def _skeleton_joints(path: Path, body: int | None) -> tuple[np.ndarray, np.ndarr
         counts = sk.body_counts()
         chosen = select_main_actor(sk) if (counts > 1).any() else select_single_body(sk)
     if isinstance(chosen, RefineResult):
-        raise InputFileError(path, f"{chosen.detail} (choose a body with --body K)")
+        hint = " (choose a body with --body K)" if chosen.reason == "multi_body" else ""
+        raise InputFileError(path, f"{chosen.detail}{hint}")
     frames, slot = chosen
     return body_positions(sk, frames, slot), frames.astype(np.float64)
 

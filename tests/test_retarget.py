@@ -75,6 +75,7 @@ def test_skeleton_to_csv_replays_to_the_eval_reward(synth, tmp_path, capsys, rob
     method = "ik" if robot_name == "baxter" else "analytic"  # no --run: closed form, else IK
     assert summary["method"] == method and summary["frames"] == synth["frames"]
     assert summary["out"] == str(out) and summary["fps"] > 0 and summary["seconds"] > 0
+    assert summary["rate_hz"] == FPS and summary["timing"] == "input"
 
     time, columns, values = read_trajectory_csv(out)
     extra = list(BAXTER_GRIPPERS) if robot_name == "baxter" else []
@@ -288,3 +289,18 @@ def test_commands_describe_themselves_and_every_option(command):
         assert action.help, action.option_strings
     method = next(a for a in parser._actions if "--method" in a.option_strings)
     assert all(f"{name}: " in method.help for name in method_names())
+
+
+def test_a_gap_in_the_body_is_an_error_naming_the_frame(tmp_path, capsys):
+    from skeleton_fixtures import bodies, motion, write_scene
+
+    frames = bodies(motion(20, seed=3))
+    frames[0], frames[7], frames[-1] = [], [], []  # empty ends are dropped, a gap is not
+    path = write_scene(tmp_path, "S001C001P001R001A023", frames)
+    assert main(["retarget", str(path), "--robot", "nao", "--out", str(tmp_path / "g.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"c3po: error: {path}: frame 8 holds no body"
+    frames[7] = bodies(motion(20, seed=3))[7]
+    write_scene(tmp_path, "S001C001P001R001A023", frames)
+    rec = read_recording(path)
+    assert len(rec) == 18 and rec.frames[0] == 1.0

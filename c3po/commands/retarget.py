@@ -12,8 +12,8 @@ DESCRIPTION = (
     ".csv of T x 25 x 3 Kinect camera-space joints (CSV: 75 columns, x,y,z of each joint in "
     "NTU order, optional header line). The skeleton is aligned to the torso frame (paper Eq. "
     "4-5) as the prepared data are, a retargeting method gives the joint commands (a "
-    "closed-loop one is played through the servo simulator), they are clamped to the joint "
-    "limits, optionally low-passed, time-stamped and written by --out's suffix: .csv (a time "
+    "closed-loop one is played through the servo simulator), optionally low-passed, clamped "
+    "to the joint limits, time-stamped and written by --out's suffix: .csv (a time "
     "column then one column per joint; Baxter: the SDK's joint-trajectory file playback "
     "layout), .npz, or .json for NAO/Pepper (the arguments of NAOqi's "
     "ALMotion.angleInterpolation). Joints carry the manufacturer's names, in radians "
@@ -81,6 +81,7 @@ def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, l
 
 def run(args: argparse.Namespace) -> int:
     """``c3po retarget``: write the trajectory, print a summary (and the JSON object)."""
+    from c3po.data.skeleton import CONTROL_DT
     from c3po.output import emit_json
     from c3po.retarget import (
         NAOQI_START_S,
@@ -113,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
                 "seconds": traj.seconds,
                 "fps": fps,
                 "duration_s": duration,
+                "rate_hz": recording.fps if args.timing == "input" else 1.0 / CONTROL_DT,
                 "start_s": float(traj.time[0]),
                 "out": str(out),
                 "method": name,
