@@ -36,6 +36,11 @@ phase2:
     hidden_size: 512
     num_layers: 3
     init_log_std: 0.0
+    actor_input: z_skel        # the skeleton latent rho_s(x) (Sec. IV-C)
+    action: latent             # the robot latent, decoded by psi_r
+    history: 0                 # frame by frame
+    closed_loop: false         # the actor does not see the robot's state
+  warm_start: none
   ppo:
     estimator: gae             # what the authors' code ran as "TD" (docs/value_estimators.md)
     n_steps: 1
@@ -56,6 +61,7 @@ phase2:
     epochs: 20
     batch_size: 256
     lr: 3.0e-4
+    window: 0                  # per frame, kinematic
   eval:
     frames: 5000               # Table II: 5k held-out frames
     every: 100000

@@ -1,8 +1,9 @@
 # Pepper trains its own networks and policy (the paper drove Pepper with NAO's policy).
 name: pepper
-description: Pepper (14 joints, NAO's joint names), phases 1 and 2 with the paper's settings; 200k phase-2 frames (budget=paper for the paper's 1M)
+description: Pepper (14 joints, NAO's joint names), phases 1 and 2; phase 2 the best measured configuration (recipes/_default.yaml; the paper's is pepper-paper)
+base: _default
 robot: pepper
 # The whole pipeline available in this version (phase 3 joins the list with its runner).
 phases: [1, 2]
-# A few minutes on a 2-core CPU; budget=paper trains the paper's 1M phase-2 frames.
+# budget sets the PPO frames (quick: 200k, paper: 1M) when phase2.algorithm=ppo.
 budget: quick

@@ -58,6 +58,11 @@ def test_paper_recipes_hold_the_papers_values(robot):
     assert (p2.ppo.frames_per_batch, p2.ppo.epochs, p2.ppo.minibatch_size) == (2048, 5, 64)
     assert (p2.ppo.actor_lr, p2.ppo.critic_lr, p2.ppo.entropy_coeff) == (1e-4, 2e-4, 5e-3)
     assert (p2.model.hidden_size, p2.model.num_layers, p2.eval.frames) == (512, 3, 5000)
+    model = p2.model
+    assert (model.actor_input, model.action, model.history, model.closed_loop) == (
+        "z_skel", "latent", 0, False,
+    )  # fmt: skip
+    assert (p2.warm_start, p2.direct.window) == ("none", 0)
     assert (cfg.phase1.epochs, cfg.phase1.lr, cfg.phase3.actor_lr) == (10, 1e-4, 2e-4)
 
 
@@ -71,3 +76,15 @@ def test_command_line_shortcuts_still_apply_to_paper_recipes():
     assert (cfg.phase2.env.reward_skeleton, cfg.phase2.model.critic) == ("raw", "acyclic")
     assert (cfg.phase2.ppo.estimator, cfg.phase2.ppo.n_steps) == ("mc", 3)
     assert load_recipe("nao-paper", ["budget=quick"]).phase2.frames == 200_000
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_robot_recipes_default_to_the_best_measured_configuration(robot):
+    """The robots' own recipes train the configuration of recipes/_default.yaml (docs/walls.md);
+    the paper's stays under <robot>-paper."""
+    p2 = load_recipe(robot).phase2
+    assert (p2.algorithm, p2.env.reward_skeleton, p2.env.reward_lag) == ("direct", "raw", 1)
+    model = p2.model
+    assert (model.actor_input, model.action, model.history) == ("keypoints", "joints", 2)
+    assert p2.direct.window == 16
+    assert load_recipe(f"{robot}-paper").phase2.model.actor_input == "z_skel"

@@ -25,7 +25,7 @@ SMOKE = [
 
 
 def _recipe(run_dir, *extra):
-    return load_recipe("nao", ["phases=[1,2]", *SMOKE, f"run_dir={run_dir}", *extra])
+    return load_recipe("nao-paper", ["phases=[1,2]", *SMOKE, f"run_dir={run_dir}", *extra])
 
 
 @pytest.fixture(scope="module")

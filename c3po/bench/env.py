@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from c3po.phase1 import Phase1Models
     from c3po.robots import Robot
 
-RECIPE = "nao"
+RECIPE = "nao-paper"
 NUM_ENVS: tuple[int, ...] = (8, 32, 64)
 
 
