@@ -610,8 +610,10 @@ class PolicyMethod(Method):
     ``[T, 25, 3]`` -> joint targets ``[T, n]`` through the deterministic inference path.
 
     A per-frame actor is batched over the frames; one with a history
-    (``phase2.model.history``) runs frame by frame in temporal order, its buffer kept between
-    calls until :meth:`reset`. Closed-loop actors are :class:`ClosedLoopPolicyMethod`.
+    (``phase2.model.history``) is batched over the frames of a call too (each frame's input
+    holds the frames before it, :meth:`~c3po.envs.factory.RetargetPolicy.sequence`), its
+    history kept between calls until :meth:`reset`; with a command filter it runs frame by
+    frame. Closed-loop actors are :class:`ClosedLoopPolicyMethod`.
     """
 
     name = "policy"
@@ -621,7 +623,9 @@ class PolicyMethod(Method):
         super().__init__(robot)
         self.inference = inference
         self.io: PolicyIO = getattr(inference, "io", PolicyIO())
-        self.sequential = self.io.history > 0 or self.io.closed_loop
+        # frame by frame (timed as it runs live) unless the history batches over time
+        batched = getattr(inference, "batches_time", False)
+        self.sequential = self.io.closed_loop or (self.io.history > 0 and not batched)
         self.sim = sim
 
     def reset(self) -> None:
@@ -629,8 +633,10 @@ class PolicyMethod(Method):
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
+            if self.io.history == 0 and not self.io.closed_loop:
+                return self.inference(skeletons)  # per frame: the frames are a batch
             if not self.sequential:
-                return self.inference(skeletons)
+                return self.inference.sequence(skeletons)
             with torch_threads(1):  # one frame at a time: threads only spin (c3po.threads)
                 return torch.cat(
                     [self.inference(skeletons[t : t + 1]) for t in range(len(skeletons))]

@@ -30,7 +30,9 @@ if TYPE_CHECKING:
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
 PHASE_RUNNERS: dict[int, str] = {1: "c3po.phase1:run", 2: "c3po.phase2:run"}
-PHASE_TITLES = {1: "latent manifolds", 2: "mapping policy, PPO", 3: "direct-teaching fine-tuning"}
+PHASE_TITLES = {1: "latent manifolds", 2: "mapping policy", 3: "direct-teaching fine-tuning"}
+# how phase 2 trains, per phase2.algorithm (shown in the header)
+PHASE2_ALGORITHMS = {"ppo": "PPO", "direct": "direct gradient"}
 
 
 @dataclass
@@ -201,7 +203,12 @@ def _tags(recipe: DictConfig) -> list[str]:
 
 
 def _header(recipe: DictConfig, run_dir: Path) -> str:
-    phases = ", ".join(f"{p} ({PHASE_TITLES[p]})" for p in recipe.phases)
+    def title(phase: int) -> str:
+        if phase == 2:
+            return f"{PHASE_TITLES[2]}, {PHASE2_ALGORITHMS[recipe.phase2.algorithm]}"
+        return PHASE_TITLES[phase]
+
+    phases = ", ".join(f"{p} ({title(p)})" for p in recipe.phases)
     return (
         f"c3po train: recipe {recipe.name}, robot {recipe.robot}, budget {recipe.budget}, "
         f"seed {recipe.seed}; phases {phases}\n"

@@ -188,6 +188,27 @@ class ActorObservation(Transform):
             parts.append(q_features(q.to(features), self.rest, self.scale))
         return torch.cat(parts, -1)
 
+    def observe_sequence(self, features: torch.Tensor) -> torch.Tensor:
+        """:meth:`observe` for ``T`` consecutive frames of ONE stream at once (open loop):
+        ``features [T, d]`` -> inputs ``[T, d (1 + k)]``, the same values as ``T`` calls of
+        :meth:`observe` on ``features[t : t + 1]``, and the same history kept afterwards."""
+        if self.io.closed_loop:
+            raise ValueError("closed_loop: the actor needs the measured joint state every frame")
+        k = self.io.history
+        if k == 0 or len(features) == 0:
+            return features
+        fresh = self._frames is None or self._frames.shape[:-2] != (1,) or bool(self._fresh.any())
+        if fresh:
+            past = features[:1].expand(k, -1)
+        else:
+            past = self._frames[0, :k].to(features).flip(0)  # oldest first
+        ext = torch.cat([past, features], 0)  # [T + k, d]
+        windows = ext.unfold(0, k + 1, 1)  # [T, d, k + 1]: ext[t .. t + k], oldest first
+        inputs = windows.flip(-1).transpose(-1, -2).flatten(-2)  # newest first
+        self._frames = ext[-(k + 1) :].flip(0).unsqueeze(0).detach().clone()
+        self._fresh = torch.zeros(1, dtype=torch.bool, device=features.device)
+        return inputs
+
     def _features(self, tensordict: TensorDictBase) -> torch.Tensor:
         return frame_features(
             self.io.actor_input,

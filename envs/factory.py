@@ -43,7 +43,7 @@ from torch import nn
 from torchrl.envs import Compose, ObservationNorm, TransformedEnv, VecNormV2
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from c3po.envs.actor_io import ActorObservation, PolicyIO, make_action_decoding
+from c3po.envs.actor_io import ACTOR_OBS_KEY, ActorObservation, PolicyIO, make_action_decoding
 from c3po.envs.retarget import ACTION_KEY, Q_KEY, REWARD_KEY, SKELETON_KEY, RetargetEnv
 from c3po.envs.transforms import (
     CYCLIC_KEY,
@@ -381,6 +381,30 @@ class RetargetPolicy(nn.Module):
             self.smoothing.clear()
         if self.observation is not None:
             self.observation.clear()
+
+    @property
+    def batches_time(self) -> bool:
+        """True when :meth:`sequence` can take a whole open-loop sequence in one call."""
+        return self.smoothing is None and not self.io.closed_loop
+
+    @torch.no_grad()
+    def sequence(self, skeletons: torch.Tensor) -> torch.Tensor:
+        """Joint targets ``[T, n]`` for ``T`` consecutive frames ``[T, 25, 3]`` of one stream
+        in one batched pass: the same values as ``T`` calls of :meth:`forward` on single frames
+        (the history carried across calls until :meth:`reset`); open loop, without smoothing
+        (:attr:`batches_time`)."""
+        if not self.batches_time:
+            raise ValueError("sequence: a closed-loop or smoothed policy runs frame by frame")
+        td = TensorDict({SKELETON_KEY: skeletons}, batch_size=skeletons.shape[:1])
+        td = self.encoding(td)
+        if self.observation is not None:
+            features = self.observation._features(td)
+            td.set(ACTOR_OBS_KEY, self.observation.observe_sequence(features))
+        if self.obs_norm is not None:
+            td = self.obs_norm(td)
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            td = self.actor(td)
+        return self.decoding(td).get(ACTION_KEY)
 
     @torch.no_grad()
     def forward(self, skeleton: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:

@@ -253,3 +253,33 @@ def test_direct_windows_score_the_servo_model_poses(nao, models):
         torch.testing.assert_close(reward[b], torch.stack(expected), rtol=1e-5, atol=1e-6)
     reward.sum().backward()  # gradients reach the actor through the servo model
     assert net[0].weight.grad.abs().sum() > 0
+
+
+def test_a_history_policy_batches_a_sequence_as_it_runs_frame_by_frame(nao, models):
+    """:meth:`RetargetPolicy.sequence` (one batched call per sequence, what the evaluation's
+    PolicyMethod uses) gives the frame-by-frame commands, with the history carried from one
+    call to the next and forgotten at reset."""
+    from c3po.phase2 import PolicyMethod
+
+    io = PolicyIO("keypoints", "joints", history=2)
+    torch.manual_seed(0)
+    in_dim, out_dim = io.input_dim(7, nao.n), nao.n
+    net = nn.Sequential(MLP(in_features=in_dim, out_features=out_dim, num_cells=[32]),
+                        AddStateIndependentNormalScale(out_dim))  # fmt: skip
+    actor = ProbabilisticActor(
+        TensorDictModule(net, in_keys=[io.key], out_keys=["loc", "scale"]),
+        in_keys=["loc", "scale"], distribution_class=IndependentNormal,
+    )  # fmt: skip
+    policy = make_inference(models, nao, actor, None, io=io)
+    skeletons = toy_frames()[0][:9]
+    one_by_one = torch.cat([policy(skeletons[t : t + 1]) for t in range(9)])
+    policy.reset()
+    assert policy.batches_time
+    torch.testing.assert_close(policy.sequence(skeletons), one_by_one, atol=1e-6, rtol=0)
+    policy.reset()
+    split = torch.cat([policy.sequence(skeletons[:4]), policy.sequence(skeletons[4:])])
+    torch.testing.assert_close(split, one_by_one, atol=1e-6, rtol=0)
+    method = PolicyMethod(nao, policy)
+    assert not method.sequential  # batched over time, so timed as a batched method
+    method.reset()
+    torch.testing.assert_close(method(skeletons), one_by_one, atol=1e-6, rtol=0)

@@ -129,7 +129,7 @@ def test_phase2_area_figures() -> None:
         figures["phase2_async_frames_per_s"] / figures["phase2_frames_per_s"]
     )
     assert figures["phase2_recipe_frames_estimate_min"] == pytest.approx(
-        200_000 / figures["phase2_frames_per_s"] / 60  # the nao recipe's quick budget
+        1_000_000 / figures["phase2_frames_per_s"] / 60  # nao-paper: the paper's 1M frames
     )
 
 
@@ -137,7 +137,7 @@ def test_phase2_trainer_is_the_recipe_setup() -> None:
     from c3po.bench.env import load_bench_recipe
     from c3po.bench.phase2 import make_trainer
 
-    trainer = make_trainer(load_bench_recipe("nao", TINY_PPO))
+    trainer = make_trainer(load_bench_recipe("nao-paper", TINY_PPO))
     assert trainer.env.batch_size == torch.Size([4])
     assert trainer.critic.in_keys == ["cyclic_state"]  # the paper's cyclic critic
     assert type(trainer.loss.value_estimator).__name__ == "GAE"

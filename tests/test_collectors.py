@@ -49,10 +49,10 @@ def test_lean_vecnorm_is_vecnormv2_to_the_bit() -> None:
 
 def test_shared_statistics_are_one_set() -> None:
     """An environment attached to the shared statistics updates those the first one reports."""
-    trainer = make_trainer(load_bench_recipe("nao", TINY))
+    trainer = make_trainer(load_bench_recipe("nao-paper", TINY))
     shared = share_obs_norm(trainer.env)  # initialises them with one reset (4 frames)
     assert _count(trainer.env) == 4 and shared["data"].is_shared()
-    other = make_trainer(load_bench_recipe("nao", TINY), seed=1).env
+    other = make_trainer(load_bench_recipe("nao-paper", TINY), seed=1).env
     attach_obs_norm(other, shared)
     other.rollout(5, break_when_any_done=False)
     assert _count(trainer.env) == 4 + 4 + 5 * 4  # + the other's reset and 5 steps of 4 envs
@@ -65,7 +65,7 @@ def test_multi_sync_collector_joins_the_workers_rollouts() -> None:
     """Two worker processes of 2 environments each: one [4, T] rollout per batch, as the
     single collector's, and the workers' steps land in the training process's statistics."""
     recipe = load_bench_recipe(
-        "nao", [*TINY, "phase2.collector.kind=multi_sync", "phase2.collector.workers=2"]
+        "nao-paper", [*TINY, "phase2.collector.kind=multi_sync", "phase2.collector.workers=2"]
     )
     trainer = make_trainer(recipe)
     collector = trainer.collector(2)
@@ -98,4 +98,4 @@ def test_collector_settings_are_checked(setting, field) -> None:
     from c3po.errors import C3POError
 
     with pytest.raises(C3POError, match=field.replace(".", r"\.")):
-        load_bench_recipe("nao", setting)
+        load_bench_recipe("nao-paper", setting)
