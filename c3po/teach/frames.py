@@ -105,11 +105,10 @@ class RobotFrames:
         model = robot._raw_model
         self._model = model
         qpos = [int(model.jnt_qposadr[_joint_id(model, n)]) for n in robot.joint_names]
-        group_of = {}
-        for i, joint in enumerate(robot.spec.joints):
-            group_of[int(model.jnt_bodyid[_joint_id(model, joint.name)])] = group_of.get(
-                int(model.jnt_bodyid[_joint_id(model, joint.name)]), set()
-            ) | {joint.group}
+        group_of: dict[int, set[str]] = {}  # body id -> groups of the command joints on it
+        for joint in robot.spec.joints:
+            body = int(model.jnt_bodyid[_joint_id(model, joint.name)])
+            group_of.setdefault(body, set()).add(joint.group)
         kp_bodies = [_keypoint_body(model, robot.spec.keypoints[k]) for k in ("LW", "RW")]
         self.hands: dict[str, int] = {}
         for side, wrist_body in zip(_SIDES, kp_bodies, strict=True):
