@@ -119,18 +119,25 @@ def free_joint_mask(
 
 
 def hand_head_scores(
-    frames: RobotFrames, q: torch.Tensor, skeleton: torch.Tensor, neutral: torch.Tensor
+    frames: RobotFrames,
+    q: torch.Tensor,
+    skeleton: torch.Tensor,
+    neutral: torch.Tensor,
+    tip_q: torch.Tensor | None = None,
 ) -> dict[str, torch.Tensor]:
     """Angles (rad) ``[B]`` between the robot's and the skeleton's hand tips, thumbs and head.
 
     The thumb angle is measured about the robot hand's own tip (the human thumb direction is
     projected perpendicular to it), so it is the hand's roll error even where the robot's
-    wrist cannot bend like the human's.
+    wrist cannot bend like the human's. ``tip_q`` (default ``q``) is the joint vector the tip
+    angles are computed from (the fit passes one whose arm joints carry no gradient).
     """
     human = skeleton_hands(skeleton)
+    tips = frames.hand_vectors(q if tip_q is None else tip_q)
     out = {}
-    for side, (tip_r, thumb_r) in frames.hand_vectors(q).items():
+    for side, (_, thumb_r) in frames.hand_vectors(q).items():
         tip_h, thumb_h = human[side]
+        tip_r = tips[side][0]
         out[f"{side}_tip"] = angle(tip_r, tip_h)
         out[f"{side}_thumb"] = angle(thumb_r, perpendicular(thumb_h, tip_r))
     head = frames.head_vector(q, neutral)
@@ -147,29 +154,45 @@ def fit_hands_head(
     neutral: torch.Tensor,
     free: torch.Tensor,
     iters: int,
-    lr: float = 0.1,
+    lr: float = 0.05,
+    arm_weight: float = 4.0,
 ) -> torch.Tensor:
-    """``q_arm [B, n]`` with the ``free`` joints turned (from the zero pose) to maximise the
-    sum of ``exp(-2 angle)`` over the hand tips, thumbs and head (Adam inside the limits)."""
+    """``q_arm [B, n]`` (an arm fit) refined to match the hands and the head as well.
+
+    The ``free`` joints (wrists, head) start from the zero pose; every joint but the hand
+    openings moves, by Adam inside the limits, to maximise ``arm_weight`` times the four
+    segments' ``exp(-2 delta)`` (paper Eq. 6-7) plus ``exp(-2 angle)`` of each hand's tip and
+    thumb and of the head. The arm term keeps the arm directions; the arm joints still turn
+    where that costs nothing (a straight elbow's yaw rolls the hand, as the wrist does). Hand
+    tips act on the wrist joints only, so a wrist that cannot bend never bends the forearm.
+    """
     q0 = q_arm.clone()
     q0[:, free] = frames.zero[free]
-    if iters == 0 or not free.any():
+    if iters == 0:
         return q0
+    moving = torch.ones(robot.n, dtype=torch.bool)
+    moving[robot.joints_in("hand")] = False
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     frac = ((q0 - lo) / (hi - lo)).clamp(1e-4, 1.0 - 1e-4)
     z = torch.logit(frac).requires_grad_(True)
     opt = torch.optim.Adam([z], lr=lr)
+    target = arm_keypoints(skeleton)
 
     def joints(zz: torch.Tensor) -> torch.Tensor:
-        return torch.where(free, lo + (hi - lo) * torch.sigmoid(zz), q0)
+        return torch.where(moving, lo + (hi - lo) * torch.sigmoid(zz), q0)
 
     with torch.enable_grad():
         for i in range(iters):
             for group in opt.param_groups:
                 group["lr"] = lr * (0.01 + 0.99 * 0.5 * (1.0 + math.cos(math.pi * i / iters)))
             opt.zero_grad(set_to_none=True)
-            scores = hand_head_scores(frames, joints(z), skeleton, neutral)
-            loss = -sum(torch.exp(-2.0 * a).sum() for a in scores.values())
+            q = joints(z)
+            tip_q = torch.where(free, q, q.detach())
+            scores = hand_head_scores(frames, q, skeleton, neutral, tip_q)
+            arm = phase2_reward(target, robot.keypoints(q)) * 4.0
+            loss = -(
+                arm_weight * arm.sum() + sum(torch.exp(-2.0 * a).sum() for a in scores.values())
+            )
             loss.backward()
             opt.step()
     with torch.no_grad():
