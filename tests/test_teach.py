@@ -333,3 +333,27 @@ def test_teach_command_errors_are_one_line(tmp_path, capsys, args, message):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_teacher_works_for_a_user_robot_folder(tmp_path, toy_robot_dir, small_data):
+    """A user's folder with a head yaw and no wrist joint: the head still follows."""
+    toy = load_robot(toy_robot_dir)
+    gt = teach(toy, small_data, TeacherConfig(frames_per_class=2, noise=0.0, **FAST),
+               show_progress=False)  # fmt: skip
+    back = load_ground_truth(save_ground_truth(tmp_path / "toy.npz", gt), toy)
+    np.testing.assert_array_equal(back.q, gt.q)
+    frames = RobotFrames(toy)
+    free = free_joint_mask(toy, frames)
+    assert [toy.joint_names[i] for i in np.flatnonzero(free.numpy())] == ["HeadYaw"]
+    skel = torch.as_tensor(np.stack([_head_pose(0.4, 0.0), _head_pose(-0.4, 0.0)]),
+                           dtype=torch.float32)  # fmt: skip
+    q = fit_hands_head(toy, frames, toy.rest.expand(2, -1).clone(), skel,
+                       neutral_head(standing_pose()[None]), free, iters=150)  # fmt: skip
+    yaw = q[:, toy.joint_names.index("HeadYaw")]
+    assert yaw[0] > 0.3 and yaw[1] < -0.3
+
+
+def test_teach_command_refuses_a_folder_before_any_work(tmp_path, capsys):
+    assert main(["teach", "--robot", "nao", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"c3po: error: {tmp_path}: is a folder, expected a file name"]

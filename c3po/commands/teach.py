@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 DESCRIPTION = (
     "Pose the robot, frame by frame, like a person teaching it directly would (paper Sec. "
@@ -39,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``c3po teach``: teach, write the file, print the quality report."""
+    from c3po.errors import C3POError
     from c3po.output import emit_json
     from c3po.phase1 import open_prepared
     from c3po.robots import load_robot
@@ -48,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
         frames_per_class=args.frames_per_class, noise=args.noise, seed=args.seed, watch=args.watch
     )
     config.check()
+    if Path(args.out).is_dir():
+        raise C3POError(f"{args.out}: is a folder, expected a file name")
     robot = load_robot(args.robot)
     prepared = open_prepared(args.data)
     gt = teach(robot, prepared, config, show_progress=not args.no_progress)
