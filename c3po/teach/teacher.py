@@ -245,9 +245,10 @@ def teach(
     names = [str(s) for s in prepared.scenes]
     used = np.unique(split.scene[rows])
     remap = {int(s): i for i, s in enumerate(used)}
-    provenance = {"source": "teacher", "watch": watch, "data": str(prepared.path),
-                  "neutral_head": [round(float(v), 6) for v in neutral], **asdict(config)}  # fmt: skip
-    provenance["watch"] = watch
+    # the settings, with "watch" resolved (auto -> the skeleton actually watched)
+    provenance = {"source": "teacher", **asdict(config), "watch": watch,
+                  "data": str(prepared.path),
+                  "neutral_head": [round(float(v), 6) for v in neutral]}  # fmt: skip
     return GroundTruth(
         skeleton=np.asarray(split.x[rows], dtype=np.float32),
         q=q.numpy().astype(np.float32),
