@@ -77,15 +77,16 @@ def test_out_of_range_phase1_values_fail_at_load(override):
 
 
 def test_phase2_groups_hold_the_papers_values():
-    p2 = load_recipe("nao").phase2
+    p2 = load_recipe("nao-paper", ["budget=quick"]).phase2
     assert p2.env.reward_skeleton == "filtered" and p2.model.critic == "cyclic"
     assert p2.env.sim == "servo" and p2.env.reward_lag == 0
     assert (p2.ppo.gamma, p2.ppo.lmbda, p2.ppo.clip_epsilon) == (0.98, 0.95, 0.2)
     assert (p2.ppo.frames_per_batch, p2.ppo.epochs, p2.ppo.minibatch_size) == (2048, 5, 64)
     assert (p2.ppo.actor_lr, p2.ppo.critic_lr) == (1e-4, 2e-4)
     assert (p2.model.hidden_size, p2.model.num_layers) == (512, 3)
-    assert p2.frames == 200_000 and p2.eval.frames == 5000  # the recipes run budget=quick
-    assert load_recipe("nao", ["budget=paper"]).phase2.frames == 1_000_000
+    assert p2.frames == 200_000 and p2.eval.frames == 5000
+    assert load_recipe("nao-paper").phase2.frames == 1_000_000
+    assert load_recipe("nao").budget == "quick"  # the robots' recipes run budget=quick
 
 
 @pytest.mark.parametrize(
