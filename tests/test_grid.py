@@ -84,8 +84,6 @@ def test_hydra_overrides_put_recipe_keys_under_train():
     [("basic", "BasicLauncher"), ("joblib", "JoblibLauncher"), ("slurm", "SlurmLauncher")],
 )
 def test_launcher_configs_compose(launcher, target):
-    if launcher == "slurm":
-        pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     from hydra import compose, initialize_config_module
 
     with initialize_config_module("c3po.conf", version_base="1.3"):
