@@ -29,11 +29,11 @@ from typing import TYPE_CHECKING, Any
 import torch
 from tensordict import TensorDictBase
 from tensordict.utils import NestedKey
-from torchrl.data import Composite, TensorSpec, Unbounded
+from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
 from c3po.envs.retarget import ACTION_KEY, Q_KEY, SKELETON_KEY
-from c3po.envs.transforms import FILTERED_KEY, Z_SKEL_KEY, LatentActionDecoding
+from c3po.envs.transforms import FILTERED_KEY, Z_SKEL_KEY, ActionDecoding, LatentActionDecoding
 from c3po.objectives.reward import arm_keypoints
 
 if TYPE_CHECKING:
@@ -261,12 +261,10 @@ class _JointSpace:
         return torch.minimum(torch.maximum(q, self.low.to(q)), self.high.to(q))
 
 
-class JointActionDecoding(_JointSpace, Transform):
+class JointActionDecoding(_JointSpace, ActionDecoding, Transform):
     """``action = joints``: the action ``[..., n]`` is the joint targets as offsets from the
     rest pose in units of :func:`joint_scale`: ``q = clamp(rest + scale * a)``. An inverse
     transform, like :class:`~c3po.envs.transforms.LatentActionDecoding`."""
-
-    invertible = True
 
     def __init__(self, robot: Robot, *, action_key: NestedKey = ACTION_KEY) -> None:
         super().__init__(
@@ -281,28 +279,6 @@ class JointActionDecoding(_JointSpace, Transform):
     def joints(self, action: torch.Tensor) -> torch.Tensor:
         """Action ``[..., n]`` -> clamped joint targets ``[..., n]`` (differentiable)."""
         return self._clamp(self.rest.to(action) + self.scale.to(action) * action)
-
-    @torch.no_grad()
-    def decode(self, action: torch.Tensor) -> torch.Tensor:
-        return self.joints(action.float())
-
-    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
-        return self.decode(action)
-
-    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
-        return tensordict
-
-    def _reset(
-        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
-    ) -> TensorDictBase:
-        return tensordict_reset
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        """Decode the action of a plain TensorDict in place."""
-        return self._inv_call(tensordict)
-
-    def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
-        return _unbounded_action(action_spec, self.in_keys_inv[0], self.action_dim)
 
 
 class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
@@ -336,20 +312,6 @@ class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
         z = self.latent_mean + self.latent_std * self._to_vae(action[..., :d])
         posture = self.vae.decode(z).to(action)
         return self._clamp(posture + self.gain * self.scale.to(action) * action[..., d:])
-
-    def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
-        return _unbounded_action(action_spec, self.in_keys_inv[0], self.action_dim)
-
-
-def _unbounded_action(action_spec: TensorSpec, key: NestedKey, dim: int) -> TensorSpec:
-    def leaf(spec: TensorSpec) -> TensorSpec:
-        return Unbounded((*spec.shape[:-1], dim), dtype=torch.float32, device=spec.device)
-
-    if not isinstance(action_spec, Composite):
-        return leaf(action_spec)
-    if key in action_spec.keys(True, True):
-        action_spec[key] = leaf(action_spec[key])
-    return action_spec
 
 
 def make_action_decoding(io: PolicyIO, models: Any, robot: Robot) -> Transform:

@@ -172,7 +172,53 @@ class CyclicState(_FrozenVAE):
         return observation_spec
 
 
-class LatentActionDecoding(_FrozenVAE):
+class ActionDecoding:
+    """What every action-side transform shares (mixed in before its ``Transform`` base): the
+    policy's action is decoded to joint targets by :meth:`joints` (differentiable, defined by
+    the subclass) on the way in; nothing flows outwards."""
+
+    invertible = True
+
+    def joints(self, action: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
+
+    @torch.no_grad()
+    def decode(self, action: torch.Tensor) -> torch.Tensor:
+        """The policy's action ``[..., a]`` -> clamped joint targets ``[..., n]`` (rad)."""
+        return self.joints(action.float())
+
+    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
+        return self.decode(action)
+
+    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return tensordict  # the action only flows inwards
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        return tensordict_reset
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Decode the action of a plain TensorDict in place (what the environment would do)."""
+        return self._inv_call(tensordict)
+
+    def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
+        """The policy's action: ``Unbounded [..., action_dim]`` (a Gaussian policy)."""
+        key = self.in_keys_inv[0]
+
+        def leaf(spec: TensorSpec) -> TensorSpec:
+            return Unbounded(
+                (*spec.shape[:-1], self.action_dim), dtype=torch.float32, device=spec.device
+            )
+
+        if not isinstance(action_spec, Composite):
+            return leaf(action_spec)
+        if key in action_spec.keys(True, True):
+            action_spec[key] = leaf(action_spec[key])
+        return action_spec
+
+
+class LatentActionDecoding(ActionDecoding, _FrozenVAE):
     """The action side: policy latent -> joint targets, by the frozen psi_r (an inverse transform).
 
     The policy's ``"action"`` ``[..., 7]`` is a robot latent in units of the phase-1 latent
@@ -181,8 +227,6 @@ class LatentActionDecoding(_FrozenVAE):
     handed to the base environment as its ``"action"`` ``[..., n]``. The outer action spec is
     ``Unbounded`` (the paper's policy is Gaussian).
     """
-
-    invertible = True
 
     def __init__(
         self,
@@ -224,39 +268,6 @@ class LatentActionDecoding(_FrozenVAE):
         z = self.latent_mean + self.latent_std * self._to_vae(action)
         q = self.vae.decode(z)
         return torch.minimum(torch.maximum(q, self.low), self.high).to(action.device)
-
-    @torch.no_grad()
-    def decode(self, action: torch.Tensor) -> torch.Tensor:
-        """Normalised latent ``[..., 7]`` -> clamped joint targets ``[..., n]`` (rad)."""
-        return self.joints(action)
-
-    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
-        return self.decode(action)
-
-    def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
-        return tensordict  # the action only flows inwards
-
-    def _reset(
-        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
-    ) -> TensorDictBase:
-        return tensordict_reset
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        """Decode the action of a plain TensorDict in place (what the environment would do)."""
-        return self._inv_call(tensordict)
-
-    def _latent_spec(self, leaf: TensorSpec) -> TensorSpec:
-        return Unbounded(
-            (*leaf.shape[:-1], self.vae.latent_dim), dtype=torch.float32, device=leaf.device
-        )
-
-    def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
-        if not isinstance(action_spec, Composite):
-            return self._latent_spec(action_spec)
-        key = self.in_keys_inv[0]
-        if key in action_spec.keys(True, True):
-            action_spec[key] = self._latent_spec(action_spec[key])
-        return action_spec
 
 
 class SkeletonReward(Transform):
