@@ -279,10 +279,10 @@ def load_method(name: str | None, robot: Any, run: str | os.PathLike | None) -> 
 
 
 def check_low_pass(alpha: float | None) -> float | None:
-    """``alpha`` of the command filter if it lies in [0, 1), else a one-line error."""
-    if alpha is not None and not (math.isfinite(alpha) and 0.0 <= alpha < 1.0):
-        raise C3POError(f"--lowpass: alpha must be in [0, 1), got {alpha}")
-    return alpha
+    """``alpha`` of the command filter (``--lowpass``), checked as the evaluation checks it."""
+    from c3po.evaluate.protocol import check_low_pass as check
+
+    return check(alpha, "--lowpass")
 
 
 def commands_for(

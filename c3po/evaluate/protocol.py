@@ -41,6 +41,14 @@ def check_sim(sim: str) -> str:
     return sim
 
 
+def check_low_pass(alpha: float | None, option: str = "--low-pass") -> float | None:
+    """``alpha`` of the command filter ``y = alpha y + (1 - alpha) q`` if it lies in [0, 1)
+    (or None: off), else a one-line error naming ``option``."""
+    if alpha is not None and not 0.0 <= alpha < 1.0:  # NaN fails the comparison too
+        raise C3POError(f"{option}: alpha must be in [0, 1), got {alpha}")
+    return alpha
+
+
 @dataclass
 class EvalStream:
     """The frames of one evaluation, in the order they are played.

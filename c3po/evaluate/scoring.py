@@ -28,7 +28,7 @@ from c3po import metrics
 from c3po.baselines.base import Method
 from c3po.data.skeleton import CONTROL_DT
 from c3po.errors import C3POError
-from c3po.evaluate.protocol import TARGETS, EvalStream, check_sim
+from c3po.evaluate.protocol import TARGETS, EvalStream, check_low_pass, check_sim
 from c3po.objectives.reward import arm_keypoints, skeleton_reward
 
 
@@ -303,8 +303,7 @@ def evaluate(
     from c3po.progress import progress as progress_display
 
     check_sim(sim)
-    if low_pass is not None and not 0.0 <= low_pass < 1.0:
-        raise C3POError(f"--low-pass: alpha must be in [0, 1), got {low_pass}")
+    check_low_pass(low_pass)
     inputs = stream.skeleton(method_input)
     if inputs is None:
         raise C3POError(missing_skeleton(method_input, "--oracle-target"))
