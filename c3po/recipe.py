@@ -90,6 +90,7 @@ class ModelConfig:
     action: str = "latent"  # latent (paper) | joints | residual
     history: int = 0  # past frames' inputs the actor sees too (paper: 0)
     closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
+    hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
 
 
 @dataclass

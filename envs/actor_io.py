@@ -13,7 +13,11 @@ run the same code:
 - closed loop (``closed_loop``): the measured joint state ``q_t`` too, as offsets from the rest
   pose in units of :func:`joint_scale`;
 - action (``action``): ``latent`` (:class:`~c3po.envs.transforms.LatentActionDecoding`),
-  ``joints`` (:class:`JointActionDecoding`) or ``residual`` (:class:`ResidualActionDecoding`).
+  ``joints`` (:class:`JointActionDecoding`) or ``residual`` (:class:`ResidualActionDecoding`);
+- unseen joints (``hold_unseen``, joint-space actions): the joints that move no arm keypoint
+  (:func:`seen_joints`: NAO's head, wrist yaws and hands) get no reward signal in phase 2, so
+  the joint and residual actions hold them at rest instead of commanding whatever the network
+  outputs there; phase 3, whose reward sees them, frees them.
 
 The history buffer (:class:`ActorObservation`) runs on across scene boundaries, as the streams
 do: the environment never resets at a scene change and the evaluation feeds the method one
@@ -50,12 +54,14 @@ KEYPOINT_DIM = 18  # six arm keypoints x 3
 
 @dataclasses.dataclass(frozen=True)
 class PolicyIO:
-    """The actor's input and action options (the paper's: ``z_skel``, ``latent``, 0, False)."""
+    """The actor's input and action options (the paper's: ``z_skel``, ``latent``, 0, False;
+    ``hold_unseen`` only acts on joint-space actions)."""
 
     actor_input: str = "z_skel"
     action: str = "latent"
     history: int = 0
     closed_loop: bool = False
+    hold_unseen: bool = True
 
     def __post_init__(self) -> None:
         if self.actor_input not in ACTOR_INPUTS:
@@ -108,6 +114,18 @@ def joint_scale(robot: Robot) -> torch.Tensor:
     joint range ``[n]`` (so one unit spans from the middle of the range to a limit)."""
     lim = robot.limits.float()
     return (0.5 * (lim[:, 1] - lim[:, 0])).clamp_min(1e-3)
+
+
+def seen_joints(robot: Robot, samples: int = 8, seed: int = 0) -> torch.Tensor:
+    """Joints ``[n]`` (bool) that move at least one arm keypoint (LS, LE, LW, RS, RE, RW), i.e.
+    that the arm reward of Eq. 6-7 sees: found from the kinematics' gradient at ``samples``
+    random postures (deterministic by ``seed``), so it holds for any robot folder."""
+    gen = torch.Generator().manual_seed(seed)
+    with torch.enable_grad():
+        q = robot.random_q(samples, generator=gen).float().requires_grad_(True)
+        kp = robot.keypoints(q)
+        (grad,) = torch.autograd.grad(kp.pow(2).sum() + kp.sum(), q)
+    return grad.abs().sum(0) > 1e-9
 
 
 def q_features(q: torch.Tensor, rest: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
@@ -251,11 +269,18 @@ class ActorObservation(Transform):
 class _JointSpace:
     """Joint-space helpers shared by the joint and residual actions: rest pose, unit, limits."""
 
-    def _joint_buffers(self, robot: Robot) -> None:
+    def _joint_buffers(self, robot: Robot, free: torch.Tensor | None) -> None:
         self.register_buffer("rest", robot.rest.float().clone())
         self.register_buffer("scale", joint_scale(robot))
         self.register_buffer("low", robot.limits[:, 0].float().clone())
         self.register_buffer("high", robot.limits[:, 1].float().clone())
+        # 1 for the joints the action moves, 0 for those held at rest (``hold_unseen``)
+        gate = torch.ones(robot.n) if free is None else torch.as_tensor(free).float()
+        self.register_buffer("gate", gate.clone())
+
+    def _offset(self, a: torch.Tensor) -> torch.Tensor:
+        """Joint offsets ``[..., n]`` from actions in joint units, held joints zeroed."""
+        return self.scale.to(a) * self.gate.to(a) * a
 
     def _clamp(self, q: torch.Tensor) -> torch.Tensor:
         return torch.minimum(torch.maximum(q, self.low.to(q)), self.high.to(q))
@@ -263,14 +288,17 @@ class _JointSpace:
 
 class JointActionDecoding(_JointSpace, ActionDecoding, Transform):
     """``action = joints``: the action ``[..., n]`` is the joint targets as offsets from the
-    rest pose in units of :func:`joint_scale`: ``q = clamp(rest + scale * a)``. An inverse
-    transform, like :class:`~c3po.envs.transforms.LatentActionDecoding`."""
+    rest pose in units of :func:`joint_scale`: ``q = clamp(rest + scale * a)``; the joints
+    outside ``free`` (``[n]`` bool, None: all free) stay at rest whatever the action. An
+    inverse transform, like :class:`~c3po.envs.transforms.LatentActionDecoding`."""
 
-    def __init__(self, robot: Robot, *, action_key: NestedKey = ACTION_KEY) -> None:
+    def __init__(
+        self, robot: Robot, *, free: torch.Tensor | None = None, action_key: NestedKey = ACTION_KEY
+    ) -> None:
         super().__init__(
             in_keys=[], out_keys=[], in_keys_inv=[action_key], out_keys_inv=[action_key]
         )
-        self._joint_buffers(robot)
+        self._joint_buffers(robot, free)
 
     @property
     def action_dim(self) -> int:
@@ -278,7 +306,7 @@ class JointActionDecoding(_JointSpace, ActionDecoding, Transform):
 
     def joints(self, action: torch.Tensor) -> torch.Tensor:
         """Action ``[..., n]`` -> clamped joint targets ``[..., n]`` (differentiable)."""
-        return self._clamp(self.rest.to(action) + self.scale.to(action) * action)
+        return self._clamp(self.rest.to(action) + self._offset(action))
 
 
 class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
@@ -286,7 +314,8 @@ class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
     by the frozen psi_r as in :class:`~c3po.envs.transforms.LatentActionDecoding`) followed by
     a joint-space correction in units of ``RESIDUAL_GAIN * joint_scale``:
     ``q = clamp(psi_r(mean + std * a[:7]) + gain * scale * a[7:])``. The latent keeps the
-    posture on the learned manifold; the correction reaches what the 7-d latent cannot."""
+    posture on the learned manifold; the correction reaches what the 7-d latent cannot (on the
+    joints of ``free``, None: all)."""
 
     def __init__(
         self,
@@ -295,11 +324,12 @@ class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
         latent_std: torch.Tensor,
         robot: Robot,
         *,
+        free: torch.Tensor | None = None,
         action_key: NestedKey = ACTION_KEY,
         gain: float = RESIDUAL_GAIN,
     ) -> None:
         super().__init__(robot_vae, latent_mean, latent_std, robot, action_key=action_key)
-        self._joint_buffers(robot)
+        self._joint_buffers(robot, free)
         self.gain = float(gain)
 
     @property
@@ -311,12 +341,15 @@ class ResidualActionDecoding(_JointSpace, LatentActionDecoding):
         d = self.vae.latent_dim
         z = self.latent_mean + self.latent_std * self._to_vae(action[..., :d])
         posture = self.vae.decode(z).to(action)
-        return self._clamp(posture + self.gain * self.scale.to(action) * action[..., d:])
+        return self._clamp(posture + self.gain * self._offset(action[..., d:]))
 
 
 def make_action_decoding(io: PolicyIO, models: Any, robot: Robot) -> Transform:
     """The action-side transform of ``io.action`` for a run's phase-1 ``models``."""
+    free = seen_joints(robot) if io.hold_unseen else None
     if io.action == "joints":
-        return JointActionDecoding(robot)
-    cls = ResidualActionDecoding if io.action == "residual" else LatentActionDecoding
-    return cls(models.robot, models.robot_latent_mean, models.robot_latent_std, robot)
+        return JointActionDecoding(robot, free=free)
+    args = (models.robot, models.robot_latent_mean, models.robot_latent_std, robot)
+    if io.action == "residual":
+        return ResidualActionDecoding(*args, free=free)
+    return LatentActionDecoding(*args)

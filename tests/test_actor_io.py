@@ -19,6 +19,8 @@ from c3po.envs.actor_io import (
     PolicyIO,
     ResidualActionDecoding,
     joint_scale,
+    make_action_decoding,
+    seen_joints,
 )
 from c3po.envs.servo_model import ServoModel
 from c3po.objectives.reward import arm_keypoints
@@ -103,7 +105,7 @@ def test_filtered_keypoint_input_reads_the_reconstruction(nao, models):
 
 
 def test_joint_action_at_reset_and_step(nao, models):
-    env = _env(nao, models, PolicyIO(action="joints"))
+    env = _env(nao, models, PolicyIO(action="joints", hold_unseen=False))
     check_env_specs(env)
     assert env.action_spec.shape == (3, nao.n)
     action = torch.zeros(3, nao.n)
@@ -120,6 +122,24 @@ def test_joint_action_at_reset_and_step(nao, models):
     torch.testing.assert_close(a.grad, joint_scale(nao))
 
 
+def test_joints_no_arm_keypoint_moves_are_held_at_rest(nao, models):
+    seen = seen_joints(nao)
+    held = [n for n, s in zip(nao.joint_names, seen.tolist(), strict=True) if not s]
+    assert held == ["HeadYaw", "HeadPitch", "LWristYaw", "LHand", "RWristYaw", "RHand"]
+    a = torch.full((2, nao.n), 0.7)
+    free = JointActionDecoding(nao).joints(a)
+    gated = make_action_decoding(PolicyIO(action="joints"), models, nao).joints(a)
+    torch.testing.assert_close(gated[:, seen], free[:, seen])
+    torch.testing.assert_close(gated[:, ~seen], nao.rest[~seen].float().expand(2, -1))
+    assert not torch.allclose(free[:, ~seen], gated[:, ~seen])
+    # the arm reward cannot tell them apart: holding loses nothing in phase 2
+    torch.testing.assert_close(nao.keypoints(gated), nao.keypoints(free), atol=1e-5, rtol=0)
+    res = make_action_decoding(PolicyIO(action="residual"), models, nao)
+    z = torch.zeros(2, 7)
+    corr = res.joints(torch.cat([z, a], -1)) - res.joints(torch.cat([z, 0 * a], -1))
+    assert corr[:, ~seen].abs().max() == 0 and corr[:, seen].abs().max() > 0
+
+
 def test_residual_action_is_the_latent_posture_plus_a_correction(nao, models):
     latent = LatentActionDecoding(
         models.robot, models.robot_latent_mean, models.robot_latent_std, nao
@@ -133,7 +153,7 @@ def test_residual_action_is_the_latent_posture_plus_a_correction(nao, models):
         res.decode(torch.cat([z, torch.zeros(4, nao.n)], -1)), latent.decode(z)
     )
     corr = torch.zeros(4, nao.n)
-    corr[:, 1] = 0.2
+    corr[:, nao.joint_names.index("LShoulderPitch")] = 0.2
     got = res.decode(torch.cat([z, corr], -1))
     want = nao.clamp(latent.decode(z) + RESIDUAL_GAIN * joint_scale(nao) * corr)
     torch.testing.assert_close(got, want)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from c3po.envs.actor_io import seen_joints
 from c3po.errors import C3POError
 from c3po.objectives.reward import arm_keypoints, phase2_reward
 from c3po.progress import progress
@@ -105,15 +106,13 @@ def free_joint_mask(
     gen = torch.Generator().manual_seed(seed)
     with torch.enable_grad():
         q = robot.random_q(samples, generator=gen).requires_grad_(True)
-        kp = robot.keypoints(q)
-        (g_arm,) = torch.autograd.grad(kp.pow(2).sum() + kp.sum(), q)
         rot = frames.rotations(q)
         moved = torch.zeros(robot.n, dtype=torch.bool)
         if rot:
             total = sum(r.pow(2).sum() + r.sum() for r in rot.values())
             (g_rot,) = torch.autograd.grad(total, q)
             moved = g_rot.abs().sum(0) > 1e-9
-    mask = moved & ~(g_arm.abs().sum(0) > 1e-9)
+    mask = moved & ~seen_joints(robot, samples, seed)
     mask[robot.joints_in("hand")] = False
     return mask
 
