@@ -691,18 +691,22 @@ def make_policy_method(robot: Robot, inference: nn.Module, sim: str = "servo") -
     return cls(robot, inference, sim=sim)
 
 
-def load_policy(run_dir: str | Path, robot: Robot) -> PolicyMethod:
-    """The phase-2 policy of a run folder (its ``phase1.pt`` and ``phase2.pt``), with the
-    actor input and action it was trained with (``phase2.model``)."""
+def load_policy(run_dir: str | Path, robot: Robot, phase: int | None = None) -> PolicyMethod:
+    """The policy of a run folder (its ``phase1.pt`` and ``phase2.pt``, or ``phase3.pt``: the
+    fine-tuned policy, in the same format), with the actor input and action it was trained
+    with (``phase2.model``). ``phase`` None: the latest (3 when the run has it, else 2)."""
     from c3po.checkpoint import load_checkpoint
     from c3po.envs.factory import make_inference
     from c3po.phase1 import load_phase1
     from c3po.recipe import ModelConfig
 
     run_dir = Path(run_dir)
+    if phase is None:
+        phase = 3 if (run_dir / "phase3.pt").is_file() else 2
     ckpt = load_checkpoint(
-        run_dir / "phase2.pt", kind="phase2", robot=robot.name, joint_names=robot.joint_names
-    )
+        run_dir / f"phase{phase}.pt", kind=f"phase{phase}", robot=robot.name,
+        joint_names=robot.joint_names,
+    )  # fmt: skip
     models = load_phase1(run_dir / "phase1.pt", robot)
     s, cfg = ckpt.state, ModelConfig(**ckpt.state["model"])
     net = make_actor_net(s["actor_in"], s["action_dim"], cfg, standardize=s["standardize"])

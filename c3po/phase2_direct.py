@@ -81,12 +81,12 @@ class DirectData:
 
     def __init__(self, frames: dict[str, torch.Tensor], models: Phase1Models, io: PolicyIO,
                  reward_skeleton: str) -> None:  # fmt: skip
+        from c3po.envs.transforms import encode_skeleton
         from c3po.objectives import arm_keypoints
 
         x = frames["skeleton"]
         with torch.no_grad():
-            z = models.skeleton.latent(x.reshape(len(x), -1), sample=False)
-            filtered = models.skeleton.decode(z).reshape(x.shape)
+            z, filtered = encode_skeleton(models.skeleton, x, cyclic=io.cyclic_input)
         self.io = io
         self.features = frame_features(io.actor_input, z, x, filtered).float()
         self.hist = history_rows(frames["scene"], frames["frame"], io.history)

@@ -91,6 +91,7 @@ class ModelConfig:
     history: int = 0  # past frames' inputs the actor sees too (paper: 0)
     closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
     hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
+    cyclic_input: bool = False  # z_skel = rho_s(psi_s(rho_s(x))) (the paper's phase-3 input)
 
 
 @dataclass
@@ -169,16 +170,22 @@ class Phase2Config:
 
 @dataclass
 class Phase3Config:
-    """Phase 3, fine-tuning by direct teaching (paper Sec. IV-D)."""
+    """Phase 3, fine-tuning by direct teaching (paper Sec. IV-D, docs/phase3.md)."""
 
-    frames_per_class: int = 512  # ground-truth triples per class
+    frames_per_class: int = 512  # taught frames per class (the built-in teacher)
     teacher_noise: float = 1e-3  # variance of the human teaching error in Eq. 9
-    reward: str = "latent"  # latent (the paper, Eq. 9-10) | joint (TeachMe's joint-space error)
-    frames: int = 100_000
-    frames_per_batch: int = 256
+    # latent (the paper, Eq. 9-10) | joint (TeachMe's joint-space error) | unseen (that error on
+    # the joints phase 2 cannot see only: wrists, head, hands)
+    reward: str = "latent"
+    frames: int = 100_000  # fine-tuning frames
+    frames_per_batch: int = 256  # the rollout (PPO) or the batch (direct) of one update
     actor_lr: float = 2e-4
     critic_lr: float = 2e-4
     data: str | None = None  # ground-truth file; None: produced by the built-in teacher
+    holdout: float = 0.2  # share of the taught scenes kept out of fine-tuning, for evaluation
+    cyclic_input: bool = False  # the actor sees rho_s(psi_s(rho_s(x))) (paper: yes, z_skel actors)
+    retain: float = 0.0  # direct only: weight of the phase-2 reward on training frames (rehearsal)
+    evals: int = field(default=10, metadata=NOT_RESULT)  # evaluations over the fine-tuning
 
 
 @dataclass
@@ -235,7 +242,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase2.model.actor_input": ("z_skel", "keypoints", "filtered_keypoints"),
     "phase2.model.action": ("latent", "joints", "residual"),
     "phase2.warm_start": ("none", "direct"),
-    "phase3.reward": ("latent", "joint"),
+    "phase3.reward": ("latent", "joint", "unseen"),
 }
 
 

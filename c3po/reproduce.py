@@ -4,6 +4,10 @@
   {acyclic, cyclic} critic, per robot: the evaluation reward against the training frames
   (``phases.2.evals`` of each run's ``summary.json``), mean over seeds with a band of one
   population std across seeds.
+- **Fig. 7** (paper Sec. V-C): phase-3 fine-tuning of one phase-2 run per robot with each
+  phase-3 reward (latent, joint): the phase-3 reward on held-out taught frames, the phase-2
+  evaluation reward (retention) and the wrist and head errors to the taught postures, against
+  the fine-tuning frames.
 - **Table II** (paper Sec. V-B): the value estimators {td0, gae, mc1, mc3, mc5} on the
   filtered, cyclic variant: the final policy's mean reward and population std on the held-out
   protocol frames, beside the paper's figures.
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +30,10 @@ from typing import Any
 from c3po.atomic import write_text
 from c3po.errors import C3POError
 
-EXPERIMENTS = ("fig5", "table2")
+EXPERIMENTS = ("fig5", "table2", "fig7")
+#: The phase-3 rewards Fig. 7 compares: the paper's latent reward against the joint-space one
+#: of its predecessor; ``unseen`` (beyond the paper) can be added with ``--rewards``.
+FIG7_REWARDS = ("latent", "joint")
 PAPER_ROBOTS = ("nao", "baxter", "c3po")  # the robots of Fig. 5 and Table II
 ROBOTS = ("nao", "pepper", "baxter", "c3po")  # the robots with a <robot>-paper recipe
 ABLATIONS = ("raw_acyclic", "raw_cyclic", "filtered_acyclic", "filtered_cyclic")
@@ -324,9 +332,12 @@ def reproduce(
     experiment: str, robots: Sequence[str] = PAPER_ROBOTS, budget: str = "quick", seeds: int = 3,
     out: str | Path = "runs/reproduce", root: str | Path | None = None, *, train: bool = True,
     launcher: str = "basic", jobs: int | None = None, metric: str = "filtered",
-    extra: Sequence[str] = (),
+    extra: Sequence[str] = (), rewards: Sequence[str] = FIG7_REWARDS, recipe: str | None = None,
 ) -> dict[str, Any]:  # fmt: skip
     """Train (unless ``train=False``) and report ``experiment``; returns what it wrote.
+
+    ``fig7`` (:func:`reproduce_fig7`) trains in-process, one robot after the other, and
+    takes ``rewards`` and ``recipe``; the grid options do not apply to it.
 
     ``root`` (default ``<out>/runs``) holds the grid's runs. Writes ``<out>/fig5.png`` and
     ``fig5.json`` (the curves), or ``<out>/table2.md`` and ``table2.json`` (the rows).
@@ -334,6 +345,11 @@ def reproduce(
     from c3po.recipe import CHOICES
 
     robots = list(dict.fromkeys(robots)) or list(PAPER_ROBOTS)
+    if experiment == "fig7":
+        if budget not in CHOICES["budget"]:
+            raise C3POError(f"--budget: {budget!r} is not one of {', '.join(CHOICES['budget'])}")
+        return reproduce_fig7(robots, budget, out, train=train, extra=extra, rewards=rewards,
+                              recipe=recipe)  # fmt: skip
     check_options(experiment, robots, seeds, metric)
     if budget not in CHOICES["budget"]:
         raise C3POError(f"--budget: {budget!r} is not one of {', '.join(CHOICES['budget'])}")
@@ -361,3 +377,110 @@ def reproduce(
         result.update(table=str(out / "table2.md"), data=str(out / "table2.json"), rows=rows,
                       markdown=markdown)  # fmt: skip
     return result
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 7
+
+
+FIG7_PANELS = (
+    ("phase3/reward", "phase-3 reward (held-out, Eq. 10)"),
+    ("phase3/eval_reward_raw", "phase-2 evaluation reward (raw)"),
+    ("phase3/wrist_deg", "wrist error to the taught posture (deg)"),
+    ("phase3/head_deg", "head error to the taught posture (deg)"),
+)
+
+
+def reproduce_fig7(
+    robots: Sequence[str], budget: str = "quick", out: str | Path = "runs/reproduce", *,
+    train: bool = True, extra: Sequence[str] = (), rewards: Sequence[str] = FIG7_REWARDS,
+    recipe: str | None = None, seed: int = 0,
+) -> dict[str, Any]:  # fmt: skip
+    """Paper Fig. 7 per robot: one phase-1/2 run (``<out>/fig7/<robot>/phase2``, the robot's
+    recipe or ``recipe``), then one phase-3 run per reward on copies of it
+    (``<out>/fig7/<robot>/<reward>``, sharing the taught postures). Finished runs are kept
+    (``resume=true``). Writes ``<out>/fig7.png`` and ``fig7.json`` (every evaluation)."""
+    from c3po.objectives import TEACHING_REWARDS
+    from c3po.recipe import load_recipe
+    from c3po.train import train as run_recipe
+
+    bad = [r for r in rewards if r not in TEACHING_REWARDS]
+    if bad or not rewards:
+        raise C3POError(f"--rewards: expected some of {', '.join(TEACHING_REWARDS)}, got {bad}")
+    out = Path(out)
+    data: dict[str, dict[str, Any]] = {}
+    for robot in robots:
+        name = recipe or robot
+        base = out / "fig7" / robot
+        common = [f"budget={budget}", f"seed={seed}", "resume=true", *extra]
+        phase2 = base / "phase2"
+        data[robot] = {"recipe": name, "runs": {}}
+        if train:
+            run_recipe(load_recipe(name, ["phases=[1,2]", f"run_dir={phase2}", *common]))
+        for reward in rewards:
+            run_dir = base / reward
+            if train:
+                _seed_phase3_run(phase2, run_dir, base)
+                run_recipe(load_recipe(name, ["phases=[3]", f"run_dir={run_dir}",
+                                              f"phase3.reward={reward}", *common]))  # fmt: skip
+                gt = run_dir / "ground_truth.npz"
+                if gt.is_file() and not (base / "ground_truth.npz").is_file():
+                    shutil.copy(gt, base / "ground_truth.npz")
+            summary = run_dir / "summary.json"
+            if summary.is_file():
+                phases = json.loads(summary.read_text()).get("phases", {})
+                if "3" in phases:
+                    data[robot]["runs"][reward] = phases["3"]
+    png = plot_fig7(data, out / "fig7.png")
+    result = {"experiment": "fig7", "robots": list(robots), "budget": budget,
+              "rewards": list(rewards), "png": str(png), "data": str(out / "fig7.json"),
+              "root": str(out / "fig7"), "runs": len(robots) * len(rewards),
+              "finished": sum(len(d["runs"]) for d in data.values()), "failed": []}  # fmt: skip
+    write_text(out / "fig7.json", json.dumps({**result, "robots_data": data}, indent=2))
+    return {**result, "curves": data}
+
+
+def _seed_phase3_run(phase2: Path, run_dir: Path, base: Path) -> None:
+    """Start a phase-3 run folder from the phase-2 run (checkpoints, summary, and the taught
+    postures once a first run made them)."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for name in ("phase1.pt", "phase2.pt", "summary.json"):
+        if not (run_dir / name).exists():
+            shutil.copy(phase2 / name, run_dir / name)
+    gt = base / "ground_truth.npz"
+    if gt.is_file() and not (run_dir / "ground_truth.npz").exists():
+        shutil.copy(gt, run_dir / "ground_truth.npz")
+
+
+def plot_fig7(data: dict[str, dict[str, Any]], path: Path) -> Path:
+    """The Fig. 7 PNG: one row per robot, one panel per quantity of :data:`FIG7_PANELS`, one
+    curve per phase-3 reward."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    robots = list(data) or ["-"]
+    fig, axes = plt.subplots(
+        len(robots), len(FIG7_PANELS), figsize=(15, 3.2 * len(robots)), squeeze=False,
+        layout="constrained",
+    )  # fmt: skip
+    colors = {"latent": "tab:blue", "joint": "tab:red", "unseen": "tab:green"}
+    for row, robot in zip(axes, robots, strict=True):
+        runs = data.get(robot, {}).get("runs", {})
+        for ax, (key, title) in zip(row, FIG7_PANELS, strict=True):
+            for reward, fig3 in runs.items():
+                points = [(e["frames"], e[key]) for e in fig3["evals"] if key in e]
+                if points:
+                    x, y = zip(*points, strict=True)
+                    ax.plot(x, y, marker=".", color=colors.get(reward), label=f"{reward} reward")
+            ax.set_title(f"{robot}: {title}", fontsize=9)
+            ax.set_xlabel("fine-tuning frames")
+            ax.grid(alpha=0.3)
+        row[0].legend(fontsize=8)
+    fig.suptitle("Paper Fig. 7: fine-tuning by direct teaching, latent vs joint-space reward",
+                 fontsize=10)  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -29,7 +29,9 @@ if TYPE_CHECKING:
     from c3po.robots import Robot
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
-PHASE_RUNNERS: dict[int, str] = {1: "c3po.phase1:run", 2: "c3po.phase2:run"}
+PHASE_RUNNERS: dict[int, str] = {
+    1: "c3po.phase1:run", 2: "c3po.phase2:run", 3: "c3po.phase3:run",
+}  # fmt: skip
 PHASE_TITLES = {1: "latent manifolds", 2: "mapping policy", 3: "direct-teaching fine-tuning"}
 # how phase 2 trains, per phase2.algorithm (shown in the header)
 PHASE2_ALGORITHMS = {"ppo": "PPO", "direct": "direct gradient"}
@@ -182,11 +184,15 @@ def _prepare_run_dir(recipe: DictConfig) -> Path:
     run_dir = Path(recipe.run_dir) if recipe.run_dir else default_run_dir(recipe)
     if run_dir.exists() and not run_dir.is_dir():
         raise C3POError(f"run_dir {run_dir} exists and is not a folder")
-    holds_run = (run_dir / "summary.json").exists() or any(run_dir.glob("phase*.pt"))
+    # a later phase may continue the checkpoints of earlier ones (phases=[3] on a phase-2 run)
+    holds_run = any(
+        (run_dir / f"phase{p}.pt").exists() or (run_dir / f"phase{p}_last.pt").exists()
+        for p in recipe.phases
+    )
     if holds_run and not (recipe.resume or recipe.overwrite):
         raise C3POError(
-            f"run_dir {run_dir} already holds a run; pass resume=true to continue it, "
-            "overwrite=true to replace it, or another run_dir"
+            f"run_dir {run_dir} already holds a run of phases {list(recipe.phases)}; pass "
+            "resume=true to continue it, overwrite=true to replace it, or another run_dir"
         )
     run_dir.mkdir(parents=True, exist_ok=True)
     return run_dir
@@ -269,6 +275,7 @@ def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> di
         "versions": package_versions(),
         "phases": {},
     }
+    _keep_earlier_phases(run_dir / "summary.json", summary, runners)
     start = time.perf_counter()
     try:
         _run_phases(ctx, runners, summary, echo)
@@ -280,6 +287,22 @@ def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> di
     summary["seconds"] = round(time.perf_counter() - start, 3)
     write_text(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
     return summary
+
+
+def _keep_earlier_phases(path: Path, summary: dict[str, Any], runners: dict) -> None:
+    """Carry the figures of the phases this run does not run (and their comparison) over from
+    the run folder's previous ``summary.json``, e.g. phases 1-2 when phase 3 continues them."""
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    if not isinstance(old, dict) or old.get("robot") != summary["robot"]:
+        return
+    for phase, figures in dict(old.get("phases", {})).items():
+        if str(phase).isdigit() and int(phase) not in runners:
+            summary["phases"][str(phase)] = figures
+    if "comparison" in old and 2 not in runners:
+        summary["comparison"] = old["comparison"]
 
 
 #: The comparison's columns: reward of the reached poses against the raw and the clean

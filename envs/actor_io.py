@@ -55,13 +55,15 @@ KEYPOINT_DIM = 18  # six arm keypoints x 3
 @dataclasses.dataclass(frozen=True)
 class PolicyIO:
     """The actor's input and action options (the paper's: ``z_skel``, ``latent``, 0, False;
-    ``hold_unseen`` only acts on joint-space actions)."""
+    ``hold_unseen`` only acts on joint-space actions; ``cyclic_input`` encodes the skeleton's
+    reconstruction, ``z_skel = rho_s(psi_s(rho_s(x)))``, the paper's phase-3 input)."""
 
     actor_input: str = "z_skel"
     action: str = "latent"
     history: int = 0
     closed_loop: bool = False
     hold_unseen: bool = True
+    cyclic_input: bool = False
 
     def __post_init__(self) -> None:
         if self.actor_input not in ACTOR_INPUTS:

@@ -194,7 +194,7 @@ def make_env(
         robot, frames, scenes, frame_index, num_envs=num_envs, sim=sim, reward_lag=reward_lag,
         shuffle=shuffle, start_q=start_q, seed=seed, device=device,
     )  # fmt: skip
-    chain: list = [SkeletonEncoding(models.skeleton, models.sample)]
+    chain: list = [SkeletonEncoding(models.skeleton, models.sample, cyclic=io.cyclic_input)]
     if reward_skeleton == "filtered":
         chain.append(SkeletonReward(FILTERED_KEY))
     if critic == "cyclic":
@@ -446,7 +446,7 @@ def make_inference(
     """
     io = io or PolicyIO()
     key = io.key
-    encoding = SkeletonEncoding(models.skeleton, models.sample)
+    encoding = SkeletonEncoding(models.skeleton, models.sample, cyclic=io.cyclic_input)
     norm = None
     if obs_norm_state is not None and key in obs_norm_state["keys"]:
         running = _obs_norm([], obs_norm_state, OBS_NORM_DECAY)

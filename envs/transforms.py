@@ -35,6 +35,7 @@ from torchrl.envs.transforms.rnd import RunningMeanStd
 
 from c3po.envs.retarget import (
     ACTION_KEY,
+    FRAME_KEY,
     KEYPOINTS_KEY,
     Q_KEY,
     REWARD_KEY,
@@ -89,13 +90,29 @@ class _FrozenVAE(Transform):
         return self._call(tensordict_reset)
 
 
+def encode_skeleton(
+    vae: VAE, skeleton: torch.Tensor, *, sample: bool = False, cyclic: bool = False
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Skeletons ``[..., 25, 3]`` -> (``z_skel [..., 7]``, ``psi_s(rho_s(x)) [..., 25, 3]``):
+    ``z_skel = rho_s(x)``, or ``rho_s(psi_s(rho_s(x)))`` with ``cyclic`` (see
+    :class:`SkeletonEncoding`)."""
+    flat = skeleton.reshape(*skeleton.shape[:-2], -1)
+    z = vae.latent(flat, sample=sample)
+    filtered = vae.decode(z)
+    if cyclic:
+        z = vae.latent(filtered, sample=sample)
+    return z, filtered.reshape(skeleton.shape)
+
+
 class SkeletonEncoding(_FrozenVAE):
     """Frozen rho_s on the aligned skeleton: writes ``"z_skel"`` and ``"skeleton_filtered"``.
 
     ``z_skel = rho_s(x)`` ``[..., 7]`` is the actor's observation (paper Sec. IV-C);
     ``skeleton_filtered = psi_s(z_skel)`` ``[..., 25, 3]`` is the denoised skeleton of the
     reward's filtering path. ``sample`` uses a reparameterised sample instead of the encoder
-    mean (the authors' choice; it draws from the global torch generator).
+    mean (the authors' choice; it draws from the global torch generator). ``cyclic``: the
+    cyclic path of phase 3 (paper Sec. IV-D), ``z_skel = rho_s(psi_s(rho_s(x)))``, the code of
+    the reconstructed skeleton (``skeleton_filtered`` stays ``psi_s(rho_s(x))``).
     """
 
     def __init__(
@@ -103,19 +120,21 @@ class SkeletonEncoding(_FrozenVAE):
         skeleton_vae: VAE,
         sample: bool = False,
         *,
+        cyclic: bool = False,
         in_key: NestedKey = SKELETON_KEY,
         latent_key: NestedKey = Z_SKEL_KEY,
         filtered_key: NestedKey = FILTERED_KEY,
     ) -> None:
         super().__init__(skeleton_vae, in_keys=[in_key], out_keys=[latent_key, filtered_key])
         self.sample = bool(sample)
+        self.cyclic = bool(cyclic)
 
     @torch.no_grad()
     def encode(self, skeleton: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``[..., 25, 3]`` -> (rho_s(x) ``[..., 7]``, psi_s(rho_s(x)) ``[..., 25, 3]``)."""
-        flat = self._to_vae(skeleton.reshape(*skeleton.shape[:-2], -1))
-        z = self.vae.latent(flat, sample=self.sample)
-        filtered = self.vae.decode(z).reshape(skeleton.shape)
+        z, filtered = encode_skeleton(
+            self.vae, self._to_vae(skeleton), sample=self.sample, cyclic=self.cyclic
+        )
         return z.to(skeleton.device), filtered.to(skeleton.device, skeleton.dtype)
 
     def _call(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -480,3 +499,52 @@ class FiniteCheck(Transform):
         self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
     ) -> TensorDictBase:
         return self._check(tensordict_reset, "observation")
+
+
+class TeachingReward(Transform):
+    """The phase-3 reward of Eq. 9-10 in place of the environment's (paper Sec. IV-D).
+
+    ``("next", "reward") = exp(-max(e, 0))`` with ``e = ||f(q_{t+1}) - f(q_gt)|| + N(0, var)``:
+    ``q_{t+1}`` the joint state after the action, ``q_gt`` the taught joints of the frame the
+    policy saw (``"frame_id"``, a row of ``q_taught``), ``f = rho_r`` (the frozen robot encoder
+    mean, ``robot_vae`` given: the paper's latent reward) or the identity (None: the joint-space
+    reward), on the joints of ``joints`` only (``[n]`` bool; None: all). The noise draws from its
+    own generator (``seed``).
+    """
+
+    def __init__(
+        self,
+        q_taught: torch.Tensor,
+        robot_vae: VAE | None,
+        *,
+        joints: torch.Tensor | None = None,
+        noise_var: float = 1e-3,
+        seed: int | None = None,
+    ) -> None:
+        super().__init__(in_keys=[], out_keys=[])
+        q_taught = torch.as_tensor(q_taught, dtype=torch.float32)
+        self.vae = None if robot_vae is None else frozen(robot_vae)
+        self.joints = None if joints is None else torch.as_tensor(joints, dtype=torch.bool)
+        self.noise_var = float(noise_var)
+        self.generator = torch.Generator()
+        if seed is not None:
+            self.generator.manual_seed(int(seed))
+        with torch.no_grad():
+            self.register_buffer("target", self._space(q_taught))
+
+    @torch.no_grad()
+    def _space(self, q: torch.Tensor) -> torch.Tensor:
+        if self.vae is None:
+            return q if self.joints is None else q[..., self.joints]
+        ref = _param_like(self.vae)
+        return self.vae.latent(q.to(ref), sample=False)
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        from c3po.objectives.teaching import teaching_reward
+
+        rows = tensordict.get(FRAME_KEY).reshape(-1).cpu()
+        q = next_tensordict.get(Q_KEY)
+        pred = self._space(q.reshape(-1, q.shape[-1]))
+        reward = teaching_reward(pred, self.target[rows], self.noise_var, self.generator)
+        next_tensordict.set(REWARD_KEY, reward.reshape(*q.shape[:-1], 1).to(q))
+        return next_tensordict

@@ -13,6 +13,7 @@ from c3po.objectives.reward import (
     segment_angles,
     skeleton_reward,
 )
+from c3po.objectives.teaching import TEACHING_REWARDS, teaching_error, teaching_reward
 
 _LAZY = {  # name -> module, imported on first access
     "ESTIMATORS": "c3po.objectives.value",
@@ -37,6 +38,7 @@ __all__ = [
     "ESTIMATOR_NAMES",
     "NStepMCEstimator",
     "TAIL_MODES",
+    "TEACHING_REWARDS",
     "VALID_KEY",
     "arm_keypoints",
     "arm_skeleton",
@@ -48,4 +50,6 @@ __all__ = [
     "phase2_reward",
     "segment_angles",
     "skeleton_reward",
+    "teaching_error",
+    "teaching_reward",
 ]

@@ -75,3 +75,6 @@ phase3:
   actor_lr: 2.0e-4
   critic_lr: 2.0e-4
   data: null                   # the built-in simulated teacher
+  holdout: 0.2                 # taught scenes kept for evaluation (not in the paper)
+  cyclic_input: true           # Sec. IV-D: the actor sees rho_s(psi_s(rho_s(x)))
+  retain: 0.0

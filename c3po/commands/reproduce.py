@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from c3po.grid import LAUNCHERS
-from c3po.reproduce import EXPERIMENTS, METRICS, PAPER_ROBOTS, ROBOTS
+from c3po.reproduce import EXPERIMENTS, FIG7_REWARDS, METRICS, PAPER_ROBOTS, ROBOTS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -19,9 +19,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Markdown table of mean reward and population std beside the paper's. Runs use the "
         "<robot>-paper recipes and train through `c3po grid` under --root: finished runs are "
         "skipped, so running again (or --no-train) only rebuilds the figure or table. "
-        "Trailing key=value overrides apply to every run (and name its folder).",
+        "Trailing key=value overrides apply to every run (and name its folder). fig7: "
+        "phase-3 fine-tuning (Sec. V-C) of one phase-2 run per robot with the latent and the "
+        "joint-space reward, a PNG of the phase-3 reward, the phase-2 reward kept, and the "
+        "wrist and head errors against the fine-tuning frames (in-process, under "
+        "<out>/fig7/<robot>).",
     )
-    p.add_argument("experiment", choices=EXPERIMENTS, help="fig5 or table2")
+    p.add_argument("experiment", choices=EXPERIMENTS, help="fig5, table2 or fig7")
     p.add_argument(
         "overrides", nargs="*", default=[], metavar="key=value",
         help="recipe overrides for every run (e.g. phase2.frames=50000)",
@@ -48,6 +52,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument("--launcher", choices=LAUNCHERS, default="basic", help="as in c3po grid")
     p.add_argument("--jobs", type=int, help="parallel processes of --launcher joblib")
+    p.add_argument(
+        "--rewards", default=",".join(FIG7_REWARDS),
+        help="fig7: the phase-3 rewards, comma-separated (latent, joint, unseen; default "
+        "latent,joint)",
+    )  # fmt: skip
+    p.add_argument("--recipe", help="fig7: the recipe of the runs (default: the robot's own)")
     p.add_argument("--json", action="store_true", help="print what was written as one JSON object")
     p.set_defaults(func=run)
 
@@ -60,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
         args.experiment, args.robot or PAPER_ROBOTS, budget=args.budget, seeds=args.seeds,
         out=args.out, root=args.root, train=not args.no_train, launcher=args.launcher,
         jobs=args.jobs, metric=args.metric, extra=args.overrides,
+        rewards=[r for r in args.rewards.split(",") if r], recipe=args.recipe,
     )  # fmt: skip
     missing = result["runs"] - result["finished"]
     if missing:
@@ -67,6 +78,15 @@ def run(args: argparse.Namespace) -> int:
     if args.experiment == "table2":
         print(result["markdown"])
         print(f"table: {result['table']}")
+    elif args.experiment == "fig7":
+        for robot, d in result["curves"].items():
+            for reward, fig in d["runs"].items():
+                b, a = fig["before"], fig["after"]
+                print(f"{robot} {reward}: " + ", ".join(
+                    f"{k} {b[k]:.3f} -> {a[k]:.3f}" for k in
+                    ("reward", "eval_reward_raw", "eval_reward_clean", "wrist_deg", "head_deg")
+                    if k in b and k in a))  # fmt: skip
+        print(f"figure: {result['png']}")
     else:
         print(f"figure: {result['png']}")
     print(f"data: {result['data']} (runs under {result['root']})")

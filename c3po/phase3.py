@@ -1,0 +1,468 @@
+"""Phase 3: fine-tuning by direct teaching (paper Sec. IV-D, Eq. 9-11, Fig. 7; docs/phase3.md).
+
+The phase-2 reward sees the four arm segments only, so the phase-2 policy never learned the
+wrists or the head. Phase 3 fine-tunes it on taught postures (a ground-truth file,
+:mod:`c3po.teach`: the simulated teacher's, or a recording from a real robot) with the reward of
+Eq. 9-10 (:mod:`c3po.objectives.teaching`): the distance between the commanded posture and the
+taught one in the robot latent space, ``||rho_r(q) - rho_r(q_gt)||`` (``phase3.reward=latent``,
+the paper), or in joint space (``joint``, the predecessor TeachMe's, which the paper says
+forgets more of the phase-2 skill).
+
+The fine-tuning continues the run's phase-2 policy with the algorithm that trained it:
+
+- ``ppo`` (the paper's recipes): TorchRL's ``ClipPPOLoss`` with phase 2's settings except the
+  actor learning rate (``phase3.actor_lr``, 2e-4) and the rollout (``phase3.frames_per_batch``,
+  256), on an environment that streams the taught frames (scene by scene, shuffled) and scores
+  each command with :class:`TeachingReward`; the critic continues from phase 2's. The robot is
+  kinematic here (the command is the posture): the taught frames are single postures, not a
+  motion a servo could follow in one 50 ms step. The observation statistics stay phase 2's
+  (frozen), so the deployed input normalisation does not move;
+- ``direct`` (the robots' default recipes): the same reward backpropagated through the action
+  decoding (and ``rho_r``) into the actor, batches of ``phase3.frames_per_batch`` taught frames,
+  Adam at ``phase3.actor_lr``. ``phase3.retain > 0`` adds the phase-2 reward on training frames
+  with that weight (rehearsal, beyond the paper).
+
+With ``phase3.cyclic_input`` the actor sees ``rho_s(psi_s(rho_s(x)))`` (the cyclic path of
+Fig. 4, phase 3), also in the deployed policy. Joint-space actions free the joints phase 2 held
+at rest (``phase2.model.hold_unseen``); they start at rest (their output rows zeroed), so the
+fine-tuning starts from exactly the phase-2 commands.
+
+A share of the taught scenes (``phase3.holdout``) is kept out of the fine-tuning; every
+evaluation reports on them the phase-3 reward (noise-free), the wrist and head errors to the
+ground truth (degrees, :func:`c3po.teach.frames.wrist_head_errors`), and the phase-2 evaluation
+of the policy (paper Table II protocol, the same code path as every method) for the retention
+of the phase-2 skill. History inputs (``phase2.model.history``) come from the frames before each
+taught frame in the prepared training split when the taught frames come from it (the teacher's),
+else from the file's own earlier frames of the same scene (a recording).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+from c3po.envs.actor_io import PolicyIO, seen_joints
+from c3po.errors import C3POError
+from c3po.threads import torch_threads
+
+if TYPE_CHECKING:
+    from c3po.phase1 import Phase1Models
+    from c3po.recipe import Phase2Config, Phase3Config
+    from c3po.teach import GroundTruth
+    from c3po.train import RunContext
+
+GROUND_TRUTH_FILE = "ground_truth.npz"
+# The scalars phase 3 logs (step = fine-tuning frames).
+METRICS = (
+    "phase3/train_reward", "phase3/reward", "phase3/reward_latent", "phase3/reward_joint",
+    "phase3/reward_unseen",
+    "phase3/wrist_deg", "phase3/head_deg", "phase3/eval_reward_raw", "phase3/eval_reward_clean",
+    "phase3/eval_reward_filtered",
+)  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# Ground truth
+
+
+def ground_truth(ctx: RunContext, cfg: Phase3Config) -> GroundTruth:
+    """The taught postures: ``phase3.data`` when given, else the built-in teacher's on the
+    recipe's training split (kept as ``ground_truth.npz`` in the run folder and reused while its
+    settings match)."""
+    from c3po.phase1 import open_prepared
+    from c3po.teach import TeacherConfig, load_ground_truth, save_ground_truth, teach
+
+    if cfg.data is not None:
+        return load_ground_truth(cfg.data, ctx.robot)
+    path = ctx.run_dir / GROUND_TRUTH_FILE
+    config = TeacherConfig(frames_per_class=cfg.frames_per_class, seed=ctx.seed)
+    prepared = open_prepared(ctx.recipe.data)
+    if path.is_file():
+        gt = load_ground_truth(path, ctx.robot)
+        made = gt.provenance
+        wanted = {**dataclasses.asdict(config), "data": str(prepared.path)}
+        if all(made.get(k) == v for k, v in wanted.items() if k != "watch"):
+            return gt
+    gt = teach(ctx.robot, prepared, config, show_progress=ctx.progress)
+    save_ground_truth(path, gt)
+    return gt
+
+
+def split_scenes(gt: GroundTruth, holdout: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(fine-tuning rows, held-out rows) of ``gt``: a seeded ``holdout`` share of its scenes
+    (at least one when ``holdout > 0`` and there are two scenes or more) held out whole."""
+    if not 0.0 <= holdout < 1.0:
+        raise C3POError(f"phase3.holdout must be in [0, 1), got {holdout}")
+    scenes = np.unique(gt.scene)
+    count = int(round(holdout * len(scenes)))
+    if holdout > 0 and len(scenes) > 1:
+        count = min(max(count, 1), len(scenes) - 1)
+    held = np.random.default_rng(seed).permutation(scenes)[:count]
+    is_held = np.isin(gt.scene, held)
+    return np.flatnonzero(~is_held), np.flatnonzero(is_held)
+
+
+def context_frames(ctx: RunContext, gt: GroundTruth) -> tuple[dict[str, torch.Tensor], np.ndarray]:
+    """(frames, rows): the frames the actor's inputs are computed on (``skeleton``, ``scene``,
+    ``frame``) and the row of each taught frame among them. The prepared training split when
+    every taught frame is one of its frames (same scene name, frame index and skeleton), so a
+    history input holds the true earlier frames; else the taught frames themselves."""
+    from c3po.phase1 import open_prepared
+    from c3po.phase2 import training_frames
+
+    prepared = open_prepared(ctx.recipe.data)
+    split = prepared.train
+    index = {(str(prepared.scenes[s]), int(f)): i for i, (s, f) in
+             enumerate(zip(split.scene, split.frame, strict=True))}  # fmt: skip
+    rows = [index.get((gt.scenes[s], int(f)), -1) for s, f in zip(gt.scene, gt.frame, strict=True)]
+    rows = np.asarray(rows, dtype=np.int64)
+    if len(rows) and (rows >= 0).all() and np.allclose(split.x[rows], gt.skeleton, atol=1e-5):
+        return training_frames(ctx.recipe), rows
+    frame = np.where(gt.frame >= 0, gt.frame, np.arange(len(gt)))
+    frames = {
+        "skeleton": torch.as_tensor(gt.skeleton, dtype=torch.float32),
+        "scene": torch.as_tensor(gt.scene, dtype=torch.int64),
+        "frame": torch.as_tensor(frame, dtype=torch.int64),
+    }
+    return frames, np.arange(len(gt))
+
+
+# --------------------------------------------------------------------------------------------
+# The policy to fine-tune
+
+
+@dataclasses.dataclass
+class StartPolicy:
+    """The run's phase-2 policy as phase 3 continues it."""
+
+    policy: Any  # the ProbabilisticActor
+    actor_net: torch.nn.Module  # its deterministic part (input -> action mean)
+    critic: Any | None
+    state: dict  # phase2.pt's state
+    algorithm: str
+    io: PolicyIO  # the fine-tuned policy's options (joints freed, cyclic input as configured)
+
+
+def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> StartPolicy:
+    """The phase-2 policy of the run, with the phase-3 input and the held joints freed (their
+    output rows zeroed, so the first commands are phase 2's)."""
+    from c3po.checkpoint import load_checkpoint
+    from c3po.phase2 import CRITIC_KEYS, make_actor_net, make_critic, make_policy
+    from c3po.recipe import ModelConfig
+
+    path = ctx.checkpoint_path(2)
+    if not path.is_file():
+        raise C3POError(
+            f"phase 3 fine-tunes the phase-2 policy: {path} not found (run phases=[1,2,3], or "
+            "phase 3 in a run folder that holds phases 1 and 2)"
+        )
+    ckpt = load_checkpoint(path, kind="phase2", robot=ctx.robot.name,
+                           joint_names=ctx.robot.joint_names)  # fmt: skip
+    s = ckpt.state
+    model = ModelConfig(**s["model"])
+    net = make_actor_net(s["actor_in"], s["action_dim"], model, standardize=s["standardize"])
+    policy = make_policy(net, s["action_dim"], model)
+    policy.load_state_dict(s["policy"])
+    old = PolicyIO.of(model)
+    io = dataclasses.replace(old, hold_unseen=False, cyclic_input=cfg.cyclic_input)
+    if old.hold_unseen and old.action in ("joints", "residual"):
+        offset = int(models.robot_latent_mean.shape[-1]) if old.action == "residual" else 0
+        held = torch.nonzero(~seen_joints(ctx.robot))[:, 0] + offset
+        last = [m for m in net.modules() if isinstance(m, torch.nn.Linear)][-1]
+        with torch.no_grad():
+            last.weight[held] = 0.0
+            last.bias[held] = 0.0
+    critic = None
+    algorithm = str(ckpt.extra.get("summary", {}).get("algorithm", "ppo"))
+    if algorithm == "ppo":
+        critic_in = int(models.skeleton.latent_dim)
+        if model.critic == "cyclic":
+            critic_in += int(models.robot_latent_mean.shape[-1])
+        critic = make_critic(critic_in, CRITIC_KEYS[model.critic], model)
+        if "critic" in s:
+            critic.load_state_dict(s["critic"])
+    return StartPolicy(policy, net, critic, s, algorithm, io)
+
+
+# --------------------------------------------------------------------------------------------
+# Evaluation
+
+
+class TaughtFrames:
+    """The taught frames as the actor and the reward see them: actor inputs (from
+    :class:`~c3po.phase2_direct.DirectData` on the context frames), taught joints and their
+    robot latents."""
+
+    def __init__(self, ctx: RunContext, gt: GroundTruth, models: Phase1Models, io: PolicyIO,
+                 reward_skeleton: str) -> None:  # fmt: skip
+        from c3po.phase2_direct import DirectData
+
+        frames, rows = context_frames(ctx, gt)
+        self.frames = frames
+        self.data = DirectData(frames, models, io, reward_skeleton)
+        self.rows = torch.as_tensor(rows, dtype=torch.int64)
+        self.q = torch.as_tensor(gt.q, dtype=torch.float32)
+        self.robot_vae = models.robot
+        self.unseen = ~seen_joints(ctx.robot)
+        with torch.no_grad():
+            self.z = models.robot.latent(self.q, sample=False)
+
+    def obs(self, taught: torch.Tensor) -> torch.Tensor:
+        """The actor's raw input for taught rows ``[B]`` (open loop)."""
+        return self.data.static_obs(self.rows[taught])
+
+    def space(self, reward: str, q: torch.Tensor) -> torch.Tensor:
+        """Joint vectors ``[..., n]`` in the space of the phase-3 reward: the robot latent
+        (``latent``), all joints (``joint``) or the joints phase 2 cannot see (``unseen``)."""
+        if reward == "latent":
+            return self.robot_vae.latent(q, sample=False)
+        return q[..., self.unseen] if reward == "unseen" else q
+
+    def target(self, reward: str, taught: torch.Tensor) -> torch.Tensor:
+        return self.z[taught] if reward == "latent" else self.space(reward, self.q[taught])
+
+
+def make_commander(start: StartPolicy, inference: Any, decoding: Any):
+    """``obs [B, d] -> joint commands [B, n]``: the deterministic actor on raw actor inputs,
+    through the deployed normalisation (if any) and action decoding; differentiable in the
+    actor's weights (the direct fine-tuning trains through it)."""
+    from tensordict import TensorDict
+
+    key = start.io.key
+
+    def commands(obs: torch.Tensor) -> torch.Tensor:
+        if inference.obs_norm is not None:
+            obs = inference.obs_norm(TensorDict({key: obs}, batch_size=obs.shape[:1])).get(key)
+        return decoding.joints(start.actor_net(obs))
+
+    return commands
+
+
+def taught_scalars(taught: TaughtFrames, rows: torch.Tensor, q: torch.Tensor, robot: Any,
+                   reward: str) -> dict[str, float]:  # fmt: skip
+    """Noise-free phase-3 rewards (latent and joint) and wrist/head errors of commands ``q``
+    for taught rows ``rows``."""
+    from c3po.objectives import teaching_reward
+    from c3po.teach.frames import wrist_head_errors
+
+    with torch.no_grad():
+        out = {
+            f"phase3/reward_{space}": float(
+                teaching_reward(taught.space(space, q), taught.target(space, rows), 0.0).mean()
+            )
+            for space in ("latent", "joint", "unseen")
+        }
+        out["phase3/reward"] = out[f"phase3/reward_{reward}"]
+        for name, values in wrist_head_errors(robot, q, taught.q[rows]).items():
+            out[f"phase3/{name}"] = float(values.mean())
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# The runner
+
+
+def run(ctx: RunContext) -> dict[str, Any]:
+    """Phase-3 runner for :func:`c3po.train.train`: fine-tune the run's phase-2 policy on the
+    taught postures, evaluate, write ``phase3.pt`` (the same policy format as ``phase2.pt``)."""
+    from c3po.phase1 import load_phase1
+
+    cfg3: Phase3Config = ctx.config(3)
+    cfg2: Phase2Config = ctx.config(2)
+    if not ctx.checkpoint_path(1).is_file():
+        raise C3POError(f"phase 3 needs the phase-1 networks: {ctx.checkpoint_path(1)} not found")
+    models = load_phase1(ctx.checkpoint_path(1), ctx.robot)
+    for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
+        p.requires_grad_(False)
+    with torch_threads(cfg2.num_threads):
+        start = load_start(ctx, cfg3, models)
+        gt = ground_truth(ctx, cfg3)
+        tune, held = (torch.as_tensor(r) for r in split_scenes(gt, cfg3.holdout, ctx.seed))
+        if len(tune) == 0:
+            raise C3POError(f"phase 3: no taught frame left to fine-tune on ({len(gt)} frames)")
+        taught = TaughtFrames(ctx, gt, models, start.io, cfg2.env.reward_skeleton)
+        print(f"phase 3: {len(tune):,} taught frames to fine-tune on, {len(held):,} held out "
+              f"({start.algorithm}, reward {cfg3.reward})", flush=True)  # fmt: skip
+        return _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held)
+
+
+def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held) -> dict[str, Any]:
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from c3po.envs.actor_io import make_action_decoding
+    from c3po.envs.factory import make_inference
+    from c3po.loggers import log_metrics, trim_scalars
+    from c3po.phase2 import eval_scalars, evaluate_policy, evaluation_stream, make_policy_method
+    from c3po.progress import progress
+
+    trim_scalars(ctx.run_dir, METRICS, after_step=0)
+    obs_norm = start.state["obs_norm"]
+    inference = make_inference(models, ctx.robot, start.policy, obs_norm, io=start.io)
+    decoding = make_action_decoding(start.io, models, ctx.robot)
+    commands = make_commander(start, inference, decoding)
+    stream = evaluation_stream(ctx, cfg2.eval.frames, models)
+    report = held if len(held) else tune
+    evals: list[dict] = []
+
+    def evaluate_now(frames: int) -> dict[str, float]:
+        with torch.no_grad():
+            scalars = taught_scalars(taught, report, commands(taught.obs(report)), ctx.robot,
+                                     cfg3.reward)  # fmt: skip
+            method = make_policy_method(ctx.robot, inference, sim=cfg2.env.sim)
+            with set_exploration_type(ExplorationType.DETERMINISTIC):
+                result = eval_scalars(evaluate_policy(method, ctx, stream, cfg2))
+        scalars |= {f"phase3/{k.replace('/', '_')}": v for k, v in result.items()
+                    if k.startswith("eval/reward_") and k != "eval/reward_std"}  # fmt: skip
+        evals.append({"frames": frames, **scalars})
+        log_metrics(ctx.logger, scalars, step=frames)
+        return scalars
+
+    steps = max(1, math.ceil(cfg3.frames / cfg3.frames_per_batch))
+    every = max(1, math.ceil(steps / max(cfg3.evals, 1)))
+    evaluate_now(0)
+    bar = progress(total=steps * cfg3.frames_per_batch, desc="phase 3", unit="frame",
+                   enabled=ctx.progress)  # fmt: skip
+    try:
+        if start.algorithm == "ppo":
+            _train_ppo(
+                ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evaluate_now, bar
+            )
+        else:
+            _train_direct(ctx, cfg2, cfg3, models, start, taught, tune, commands, steps, every,
+                          evaluate_now, bar)  # fmt: skip
+    finally:
+        bar.close()
+    if evals[-1]["frames"] != steps * cfg3.frames_per_batch:
+        evaluate_now(steps * cfg3.frames_per_batch)
+    return _finish(ctx, cfg3, start, evals, len(tune), len(held))
+
+
+def _train_direct(ctx, cfg2, cfg3, models, start, taught, tune, commands, steps, every,
+                  evaluate_now, bar) -> None:  # fmt: skip
+    """The direct-gradient fine-tuning (see the module docstring)."""
+    from c3po.loggers import log_metrics
+    from c3po.objectives import phase2_reward, teaching_reward
+    from c3po.phase2 import training_frames
+    from c3po.phase2_direct import DirectData
+
+    gen = torch.Generator().manual_seed(ctx.seed)
+    optim = torch.optim.Adam(start.actor_net.parameters(), lr=cfg3.actor_lr)
+    rehearsal = None
+    if cfg3.retain > 0:
+        rehearsal = DirectData(training_frames(ctx.recipe), models, start.io,
+                               cfg2.env.reward_skeleton)  # fmt: skip
+    batch = cfg3.frames_per_batch
+    for step in range(1, steps + 1):
+        rows = tune[torch.randint(len(tune), (batch,), generator=gen)]
+        q = commands(taught.obs(rows))
+        reward = teaching_reward(taught.space(cfg3.reward, q), taught.target(cfg3.reward, rows),
+                                 cfg3.teacher_noise, gen)  # fmt: skip
+        loss = -reward.mean()
+        if rehearsal is not None:
+            back = torch.randint(len(rehearsal), (batch,), generator=gen)
+            q2 = commands(rehearsal.static_obs(back))
+            loss = (
+                loss
+                - cfg3.retain
+                * phase2_reward(rehearsal.target[back], ctx.robot.keypoints(q2)).mean()
+            )
+        optim.zero_grad(set_to_none=True)
+        loss.backward()
+        optim.step()
+        bar.update(batch)
+        log_metrics(ctx.logger, {"phase3/train_reward": float(reward.detach().mean())},
+                    step=step * batch)  # fmt: skip
+        if step % every == 0 or step == steps:
+            evaluate_now(step * batch)
+
+
+def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evaluate_now,
+               bar) -> None:  # fmt: skip
+    """PPO fine-tuning on the taught frames (see the module docstring)."""
+    from torchrl.collectors import Collector
+
+    from c3po.envs.factory import make_env
+    from c3po.envs.transforms import TeachingReward
+    from c3po.loggers import log_metrics
+    from c3po.phase2 import _optimizer, _ppo_update, make_buffer, make_loss, quiet_torchrl
+
+    quiet_torchrl()
+    ppo = dataclasses.replace(cfg2.ppo, frames_per_batch=cfg3.frames_per_batch,
+                              actor_lr=cfg3.actor_lr, critic_lr=cfg3.critic_lr)  # fmt: skip
+    rows = taught.rows[tune]
+    frames = taught.frames
+    obs_norm = start.state["obs_norm"]
+    num_envs = math.gcd(cfg2.env.num_envs, ppo.frames_per_batch)
+    env = make_env(
+        ctx.robot, models, frames["skeleton"][rows], frames["scene"][rows], frames["frame"][rows],
+        num_envs=num_envs, sim="kinematic", reward_skeleton="raw", critic=cfg2.model.critic,
+        normalize_obs=obs_norm is not None, obs_norm_state=obs_norm, frozen=True,
+        seed=ctx.seed, io=start.io, normalize_actor=obs_norm is not None
+        and start.io.key in obs_norm["keys"],
+    )  # fmt: skip
+    reward = TeachingReward(
+        taught.q[tune], models.robot if cfg3.reward == "latent" else None,
+        joints=taught.unseen if cfg3.reward == "unseen" else None,
+        noise_var=cfg3.teacher_noise, seed=ctx.seed,
+    )  # fmt: skip
+    env.append_transform(reward)
+    policy, critic = start.policy, start.critic
+    loss = make_loss(policy, critic, ppo)
+    optim = _optimizer(
+        [{"params": policy.parameters(), "lr": ppo.actor_lr},
+         {"params": critic.parameters(), "lr": ppo.critic_lr}], ppo.adam_eps, torch.device("cpu"),
+    )  # fmt: skip
+    buffer = make_buffer(ppo)
+    collector = Collector(env, policy, frames_per_batch=ppo.frames_per_batch,
+                          total_frames=steps * ppo.frames_per_batch,
+                          auto_register_policy_transforms=False)  # fmt: skip
+    try:
+        for step, data in enumerate(collector, start=1):
+            stats = _ppo_update(data, loss, optim, buffer, policy, critic, ppo)
+            collector.update_policy_weights_()
+            bar.update(data.numel())
+            row = {"phase3/train_reward": float(data["next", "reward"].mean())}
+            log_metrics(ctx.logger, row | {k.replace("train/", "phase3/"): v for k, v in
+                                           stats.items()}, step=step * ppo.frames_per_batch)  # fmt: skip
+            if step % every == 0 or step == steps:
+                evaluate_now(step * ppo.frames_per_batch)
+    finally:
+        collector.shutdown()
+
+
+def _finish(ctx, cfg3, start, evals, n_tune: int, n_held: int) -> dict[str, Any]:
+    """``phase3.pt`` (the fine-tuned policy in ``phase2.pt``'s format) and the summary."""
+    state = {k: v for k, v in start.state.items() if k != "critic"}
+    state["policy"] = start.policy.state_dict()
+    state["model"] = {**start.state["model"], "hold_unseen": start.io.hold_unseen,
+                      "cyclic_input": start.io.cyclic_input}  # fmt: skip
+    if start.critic is not None:
+        state["critic"] = start.critic.state_dict()
+    before, after = evals[0], evals[-1]
+
+    def strip(row: dict) -> dict:
+        return {k.removeprefix("phase3/"): v for k, v in row.items() if k != "frames"}
+
+    figures = {
+        "algorithm": start.algorithm,
+        "reward": cfg3.reward,
+        "tune_frames": n_tune,
+        "heldout_frames": n_held,
+        "before": strip(before),
+        "after": strip(after),
+        "evals": evals,
+    }
+    ctx.save_phase(3, state, figures)
+    return figures
+
+
+def phase3_figures(run_dir: str | Path) -> dict[str, Any]:
+    """The summary figures of a run's ``phase3.pt``."""
+    from c3po.checkpoint import load_checkpoint
+
+    return dict(load_checkpoint(Path(run_dir) / "phase3.pt", kind="phase3").extra["summary"])

@@ -1,0 +1,180 @@
+"""Phase 3 (direct-teaching fine-tuning): the reward of Eq. 9-10, the environment's teaching
+reward, the scene split, and smoke-budget fine-tuning runs of both algorithms."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+import torch
+from env_helpers import toy_frames, toy_models
+from torchrl.envs.utils import check_env_specs
+
+from c3po.envs import make_env
+from c3po.envs.transforms import TeachingReward
+from c3po.errors import C3POError
+from c3po.objectives import teaching_error, teaching_reward
+from c3po.recipe import load_recipe
+from c3po.robots import load_robot
+from c3po.train import train
+
+SMOKE = ["budget=smoke", "phase1.epochs=3", "phase1.frames_per_class=2000",
+         "phase2.eval.frames=300", "phase3.frames_per_class=48", "phase3.evals=2"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def nao():
+    return load_robot("nao")
+
+
+def test_teaching_reward_on_hand_made_latents():
+    z = torch.tensor([[0.1, -0.2, 0.3], [1.0, 2.0, 3.0]])
+    gen = torch.Generator().manual_seed(4)
+    noise = math.sqrt(1e-3) * torch.randn(2, generator=torch.Generator().manual_seed(4))
+    # equal latents: exp(-noise), the noise floored at 0 (the reward stays in [0, 1])
+    torch.testing.assert_close(teaching_reward(z, z, 1e-3, gen), torch.exp(-noise.clamp_min(0)))
+    near, far = z + 0.1, z + 1.0
+    assert (teaching_reward(near, z, 0.0) < 1).all()
+    assert (teaching_reward(far, z, 0.0) < teaching_reward(near, z, 0.0)).all()
+    torch.testing.assert_close(teaching_error(far, z, 0.0), torch.full((2,), math.sqrt(3.0)))
+    torch.testing.assert_close(teaching_reward(far, z, 0.0), torch.full((2,), math.exp(-(3**0.5))))
+    pred = near.clone().requires_grad_(True)
+    teaching_reward(pred, z, 0.0).sum().backward()  # differentiable for direct fine-tuning
+    assert (pred.grad < 0).all()  # moving pred towards z raises the reward
+
+
+def test_teaching_reward_transform_scores_the_taught_posture(nao):
+    models = toy_models(nao)
+    frames, scenes, index = toy_frames()
+    gen = torch.Generator().manual_seed(0)
+    q_taught = nao.random_q(len(frames), generator=gen).float()
+    env = make_env(nao, models, frames, scenes, index, num_envs=3, sim="kinematic",
+                   reward_skeleton="raw", critic="acyclic", normalize_obs=False, shuffle=False,
+                   io=None)  # fmt: skip
+    env.append_transform(TeachingReward(q_taught, None, noise_var=0.0))
+    check_env_specs(env)
+    td = env.reset()
+    rows = td["frame_id"]
+    from c3po.envs.transforms import LatentActionDecoding
+
+    # a latent action decodes to a posture; score it against the taught one by hand
+    nxt = env.step(td.set("action", torch.zeros(3, 7)))["next"]
+    want = teaching_reward(nxt["q"], q_taught[rows], 0.0)
+    torch.testing.assert_close(nxt["reward"][:, 0], want)
+    assert isinstance(env.transform[-2], LatentActionDecoding)
+    # the latent reward through rho_r, with a joint mask for the unseen joints
+    latent = TeachingReward(q_taught, models.robot, noise_var=0.0)
+    z_taught = models.robot.latent(q_taught, sample=False)
+    torch.testing.assert_close(latent.target, z_taught)
+    masked = TeachingReward(q_taught, None, joints=torch.arange(nao.n) < 2, noise_var=0.0)
+    assert masked.target.shape == (len(frames), 2)
+
+
+def test_split_holds_out_whole_scenes():
+    from c3po.phase3 import split_scenes
+    from c3po.teach import GroundTruth
+
+    scene = np.repeat(np.arange(10), 5).astype(np.int32)
+    gt = GroundTruth(
+        skeleton=np.zeros((50, 25, 3), np.float32), q=np.zeros((50, 2), np.float32),
+        keypoints=np.zeros((50, 6, 3), np.float32), scene=scene, cls=np.zeros(50, np.int64),
+        frame=np.tile(np.arange(5), 10).astype(np.int32), scenes=tuple(map(str, range(10))),
+        classes=("a",), robot="x", joint_names=("j0", "j1"),
+    )  # fmt: skip
+    tune, held = split_scenes(gt, 0.2, seed=1)
+    assert len(held) == 10 and len(tune) == 40
+    assert not set(scene[tune]) & set(scene[held])
+    assert split_scenes(gt, 0.2, seed=1)[1].tolist() == held.tolist()
+    assert len(split_scenes(gt, 0.0, seed=1)[1]) == 0
+    with pytest.raises(C3POError, match="holdout"):
+        split_scenes(gt, 1.0, seed=1)
+
+
+@pytest.fixture(scope="module")
+def direct_run(tmp_path_factory):
+    """The default NAO recipe (direct-gradient phase 2) through phases 1-3 at the smoke budget."""
+    run_dir = tmp_path_factory.mktemp("phase3") / "direct"
+    recipe = load_recipe("nao", ["phases=[1,2,3]", *SMOKE, f"run_dir={run_dir}"])
+    return run_dir, train(recipe, progress=False, echo=False)
+
+
+def test_direct_fine_tuning_raises_the_latent_reward(direct_run, nao):
+    from c3po.phase2 import load_policy
+    from c3po.teach import load_ground_truth
+
+    run_dir, summary = direct_run
+    fig = summary["phases"]["3"]
+    assert fig["algorithm"] == "direct" and fig["reward"] == "latent"
+    assert fig["tune_frames"] + fig["heldout_frames"] == 6 * 48
+    evals = fig["evals"]
+    assert [e["frames"] for e in evals][0] == 0 and evals[-1]["frames"] >= 1024
+    # the first evaluation is the phase-2 policy itself: the freed joints start at rest
+    assert evals[0]["phase3/eval_reward_raw"] == pytest.approx(
+        summary["phases"]["2"]["reward_raw"], abs=1e-6
+    )
+    gt = load_ground_truth(run_dir / "ground_truth.npz", nao)
+    assert gt.provenance["source"] == "teacher" and len(gt) == 6 * 48
+    # on the frames it was fine-tuned on, the latent error went down
+    before = _latent_error(load_policy(run_dir, nao, phase=2), gt, nao, run_dir)
+    after = _latent_error(load_policy(run_dir, nao, phase=3), gt, nao, run_dir)
+    assert after < before - 1e-3, (before, after)
+    assert load_policy(run_dir, nao).io.hold_unseen is False  # the latest phase: phase 3
+
+
+def _latent_error(method, gt, robot, run_dir) -> float:
+    from c3po.phase1 import load_phase1
+
+    models = load_phase1(run_dir / "phase1.pt", robot)
+    x = torch.as_tensor(gt.skeleton)
+    method.reset()
+    q = torch.cat([method.solve(x[i : i + 1]) for i in range(len(x))])
+    with torch.no_grad():
+        z, z_gt = models.robot.latent(q), models.robot.latent(torch.as_tensor(gt.q))
+    return float(teaching_error(z, z_gt, 0.0).mean())
+
+
+def test_joint_space_fine_tuning_continues_the_same_run(direct_run, tmp_path, nao):
+    run_dir, summary = direct_run
+    copy = tmp_path / "joint"
+    copy.mkdir()
+    for name in ("phase1.pt", "phase2.pt", "ground_truth.npz", "summary.json"):
+        shutil.copy(run_dir / name, copy / name)
+    recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={copy}", "phase3.reward=joint"])
+    out = train(recipe, progress=False, echo=False)
+    fig = out["phases"]["3"]
+    assert fig["reward"] == "joint"
+    first, last = fig["evals"][0], fig["evals"][-1]
+    assert last["phase3/reward_joint"] > first["phase3/reward_joint"]
+    assert out["phases"]["2"] == summary["phases"]["2"]  # phase 2's figures carried over
+
+
+def test_ppo_fine_tuning_of_the_paper_policy(direct_run, tmp_path, nao):
+    run_dir, _ = direct_run
+    paper = tmp_path / "paper"
+    paper.mkdir()
+    for name in ("phase1.pt", "ground_truth.npz"):
+        shutil.copy(run_dir / name, paper / name)
+    recipe = load_recipe("nao-paper", ["phases=[2,3]", *SMOKE, f"run_dir={paper}",
+                                       "phase2.frames=2048"])  # fmt: skip
+    out = train(recipe, progress=False, echo=False)
+    fig = out["phases"]["3"]
+    assert fig["algorithm"] == "ppo"
+    assert [e["frames"] for e in fig["evals"]][-1] == 1024
+    from c3po.checkpoint import load_checkpoint
+    from c3po.loggers import read_scalar
+
+    state = load_checkpoint(paper / "phase3.pt", kind="phase3").state
+    assert state["model"]["cyclic_input"] is True and "critic" in state
+    p2 = load_checkpoint(paper / "phase2.pt", kind="phase2").state
+    changed = [k for k, v in state["policy"].items() if not torch.equal(v, p2["policy"][k])]
+    assert changed  # PPO updated the actor
+    rewards = [v for _, v in read_scalar(paper, "phase3/train_reward")]
+    assert len(rewards) == 4 and all(0.0 <= r <= 1.0 for r in rewards)
+
+
+def test_phase3_needs_a_phase2_policy(tmp_path):
+    recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={tmp_path / 'empty'}"])
+    with pytest.raises(C3POError, match="phase 3 needs the phase-1 networks"):
+        train(recipe, progress=False, echo=False)
