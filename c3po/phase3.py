@@ -169,7 +169,15 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     policy = make_policy(net, s["action_dim"], model)
     policy.load_state_dict(s["policy"])
     old = PolicyIO.of(model)
-    io = dataclasses.replace(old, hold_unseen=False, cyclic_input=cfg.cyclic_input)
+    io = dataclasses.replace(old, hold_unseen=False, cyclic_input=cfg.cyclic_input,
+                             actor_input=cfg.actor_input or old.actor_input)  # fmt: skip
+    if io.actor_input != old.actor_input:
+        net = widen_input(net, old, io, ctx, models, s["standardize"])
+        wide = make_policy(net, s["action_dim"], model)
+        shapes = wide.state_dict()
+        wide.load_state_dict({k: v for k, v in policy.state_dict().items()
+                              if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
+        policy = wide
     if old.hold_unseen and old.action in ("joints", "residual"):
         offset = int(models.robot_latent_mean.shape[-1]) if old.action == "residual" else 0
         held = torch.nonzero(~seen_joints(ctx.robot))[:, 0] + offset
@@ -186,7 +194,42 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
         critic = make_critic(critic_in, CRITIC_KEYS[model.critic], model)
         if "critic" in s:
             critic.load_state_dict(s["critic"])
+    if io.actor_input != old.actor_input:
+        s = {**s, "actor_in": io.input_dim(int(models.skeleton.latent_dim), ctx.robot.n)}
     return StartPolicy(policy, net, critic, s, algorithm, io)
+
+
+def widen_input(
+    net: torch.nn.Sequential, old: PolicyIO, new: PolicyIO, ctx: RunContext,
+    models: Phase1Models, standardized: bool,
+) -> torch.nn.Sequential:  # fmt: skip
+    """The actor ``net`` for the input ``new.actor_input`` (``keypoints_hands``) from a
+    ``keypoints`` actor: the same function of the arm keypoints (their weights moved to their
+    columns of the wider input), the new inputs' weights 0 and their standardisation from the
+    training frames. History frames and ``q`` keep their places in each frame's block."""
+    from c3po.phase2 import Standardize, training_frames
+    from c3po.phase2_direct import DirectData
+
+    if old.actor_input != "keypoints" or new.actor_input != "keypoints_hands" or not standardized:
+        raise C3POError(
+            f"phase3.actor_input={new.actor_input}: widens a direct-trained actor of "
+            f"phase2.model.actor_input=keypoints only (this run's: {old.actor_input}"
+            f"{'' if standardized else ', trained by PPO'})"
+        )
+    latent, n = int(models.skeleton.latent_dim), ctx.robot.n
+    d_old, d_new, frames = old.frame_dim(latent), new.frame_dim(latent), old.history + 1
+    cols = [j * d_new + c for j in range(frames) for c in range(d_old)]
+    cols += [frames * d_new + i for i in range(old.input_dim(latent, n) - frames * d_old)]
+    data = DirectData(training_frames(ctx.recipe), models, new, "raw")
+    mean, std = data.input_stats(n)
+    mean[cols], std[cols] = net[0].mean, net[0].std
+    first = net[1]
+    wide = torch.nn.Linear(new.input_dim(latent, n), first.out_features)
+    with torch.no_grad():
+        wide.weight.zero_()
+        wide.weight[:, cols] = first.weight
+        wide.bias.copy_(first.bias)
+    return torch.nn.Sequential(Standardize(mean, std), wide, *list(net)[2:])
 
 
 # --------------------------------------------------------------------------------------------
@@ -440,7 +483,8 @@ def _finish(ctx, cfg3, start, evals, n_tune: int, n_held: int) -> dict[str, Any]
     state = {k: v for k, v in start.state.items() if k != "critic"}
     state["policy"] = start.policy.state_dict()
     state["model"] = {**start.state["model"], "hold_unseen": start.io.hold_unseen,
-                      "cyclic_input": start.io.cyclic_input}  # fmt: skip
+                      "cyclic_input": start.io.cyclic_input,
+                      "actor_input": start.io.actor_input}  # fmt: skip
     if start.critic is not None:
         state["critic"] = start.critic.state_dict()
     before, after = evals[0], evals[-1]

@@ -86,7 +86,7 @@ class ModelConfig:
     num_layers: int = 3
     init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
     # What the actor sees and what its action means (docs/phase2.md, "Actor options"):
-    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints
+    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints | keypoints_hands
     action: str = "latent"  # latent (paper) | joints | residual
     history: int = 0  # past frames' inputs the actor sees too (paper: 0)
     closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
@@ -184,6 +184,9 @@ class Phase3Config:
     data: str | None = None  # ground-truth file; None: produced by the built-in teacher
     holdout: float = 0.2  # share of the taught scenes kept out of fine-tuning, for evaluation
     cyclic_input: bool = False  # the actor sees rho_s(psi_s(rho_s(x))) (paper: yes, z_skel actors)
+    # None: the phase-2 input | keypoints_hands: a keypoints actor also sees the hands and head
+    # (its first layer widened, the new inputs' weights starting at 0)
+    actor_input: str | None = None
     retain: float = 0.0  # direct only: weight of the phase-2 reward on training frames (rehearsal)
     evals: int = field(default=10, metadata=NOT_RESULT)  # evaluations over the fine-tuning
 
@@ -239,7 +242,8 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase2.env.reward_skeleton": ("raw", "filtered"),
     "phase2.model.critic": ("acyclic", "cyclic"),
     "phase2.collector.kind": ("single", "multi_sync", "async"),
-    "phase2.model.actor_input": ("z_skel", "keypoints", "filtered_keypoints"),
+    "phase2.model.actor_input": ("z_skel", "keypoints", "filtered_keypoints", "keypoints_hands"),
+    "phase3.actor_input": ("keypoints_hands",),  # or null: the phase-2 input
     "phase2.model.action": ("latent", "joints", "residual"),
     "phase2.warm_start": ("none", "direct"),
     "phase3.reward": ("latent", "joint", "unseen"),

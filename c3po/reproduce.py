@@ -333,6 +333,7 @@ def reproduce(
     out: str | Path = "runs/reproduce", root: str | Path | None = None, *, train: bool = True,
     launcher: str = "basic", jobs: int | None = None, metric: str = "filtered",
     extra: Sequence[str] = (), rewards: Sequence[str] = FIG7_REWARDS, recipe: str | None = None,
+    run: str | Path | None = None,
 ) -> dict[str, Any]:  # fmt: skip
     """Train (unless ``train=False``) and report ``experiment``; returns what it wrote.
 
@@ -349,7 +350,7 @@ def reproduce(
         if budget not in CHOICES["budget"]:
             raise C3POError(f"--budget: {budget!r} is not one of {', '.join(CHOICES['budget'])}")
         return reproduce_fig7(robots, budget, out, train=train, extra=extra, rewards=rewards,
-                              recipe=recipe)  # fmt: skip
+                              recipe=recipe, run=run)  # fmt: skip
     check_options(experiment, robots, seeds, metric)
     if budget not in CHOICES["budget"]:
         raise C3POError(f"--budget: {budget!r} is not one of {', '.join(CHOICES['budget'])}")
@@ -383,21 +384,24 @@ def reproduce(
 # Fig. 7
 
 
+#: (keys drawn solid then dashed, title) of each panel
 FIG7_PANELS = (
-    ("phase3/reward", "phase-3 reward (held-out, Eq. 10)"),
-    ("phase3/eval_reward_raw", "phase-2 evaluation reward (raw)"),
-    ("phase3/wrist_deg", "wrist error to the taught posture (deg)"),
-    ("phase3/head_deg", "head error to the taught posture (deg)"),
-)
+    (("phase3/reward",), "phase-3 reward (held-out, Eq. 10)"),
+    (("phase3/eval_reward_raw", "phase3/eval_reward_clean"),
+     "phase-2 evaluation reward (raw; dashed: clean)"),
+    (("phase3/wrist_deg",), "wrist error to the taught posture (deg)"),
+    (("phase3/head_deg",), "head error to the taught posture (deg)"),
+)  # fmt: skip
 
 
 def reproduce_fig7(
     robots: Sequence[str], budget: str = "quick", out: str | Path = "runs/reproduce", *,
     train: bool = True, extra: Sequence[str] = (), rewards: Sequence[str] = FIG7_REWARDS,
-    recipe: str | None = None, seed: int = 0,
+    recipe: str | None = None, seed: int = 0, run: str | Path | None = None,
 ) -> dict[str, Any]:  # fmt: skip
     """Paper Fig. 7 per robot: one phase-1/2 run (``<out>/fig7/<robot>/phase2``, the robot's
-    recipe or ``recipe``), then one phase-3 run per reward on copies of it
+    recipe or ``recipe``; or the finished run folder ``run``, one robot), then one phase-3 run
+    per reward on copies of it
     (``<out>/fig7/<robot>/<reward>``, sharing the taught postures). Finished runs are kept
     (``resume=true``). Writes ``<out>/fig7.png`` and ``fig7.json`` (every evaluation)."""
     from c3po.objectives import TEACHING_REWARDS
@@ -408,14 +412,18 @@ def reproduce_fig7(
     if bad or not rewards:
         raise C3POError(f"--rewards: expected some of {', '.join(TEACHING_REWARDS)}, got {bad}")
     out = Path(out)
+    if run is not None and len(robots) != 1:
+        raise C3POError("--run: give one --robot, the robot of that run")
     data: dict[str, dict[str, Any]] = {}
     for robot in robots:
         name = recipe or robot
         base = out / "fig7" / robot
         common = [f"budget={budget}", f"seed={seed}", "resume=true", *extra]
-        phase2 = base / "phase2"
-        data[robot] = {"recipe": name, "runs": {}}
-        if train:
+        phase2 = Path(run) if run is not None else base / "phase2"
+        if run is not None and not (phase2 / "phase2.pt").is_file():
+            raise C3POError(f"--run {phase2}: no phase2.pt there (a finished phase-2 run)")
+        data[robot] = {"recipe": name, "runs": {}, "phase2_run": str(phase2)}
+        if train and run is None:
             run_recipe(load_recipe(name, ["phases=[1,2]", f"run_dir={phase2}", *common]))
         for reward in rewards:
             run_dir = base / reward
@@ -447,9 +455,9 @@ def _seed_phase3_run(phase2: Path, run_dir: Path, base: Path) -> None:
     for name in ("phase1.pt", "phase2.pt", "summary.json"):
         if not (run_dir / name).exists():
             shutil.copy(phase2 / name, run_dir / name)
-    gt = base / "ground_truth.npz"
-    if gt.is_file() and not (run_dir / "ground_truth.npz").exists():
-        shutil.copy(gt, run_dir / "ground_truth.npz")
+    for gt in (base / "ground_truth.npz", phase2 / "ground_truth.npz"):
+        if gt.is_file() and not (run_dir / "ground_truth.npz").exists():
+            shutil.copy(gt, run_dir / "ground_truth.npz")
 
 
 def plot_fig7(data: dict[str, dict[str, Any]], path: Path) -> Path:
@@ -468,12 +476,15 @@ def plot_fig7(data: dict[str, dict[str, Any]], path: Path) -> Path:
     colors = {"latent": "tab:blue", "joint": "tab:red", "unseen": "tab:green"}
     for row, robot in zip(axes, robots, strict=True):
         runs = data.get(robot, {}).get("runs", {})
-        for ax, (key, title) in zip(row, FIG7_PANELS, strict=True):
+        for ax, (keys, title) in zip(row, FIG7_PANELS, strict=True):
             for reward, fig3 in runs.items():
-                points = [(e["frames"], e[key]) for e in fig3["evals"] if key in e]
-                if points:
+                for key, style in zip(keys, ("-", "--"), strict=False):
+                    points = [(e["frames"], e[key]) for e in fig3["evals"] if key in e]
+                    if not points:
+                        continue
                     x, y = zip(*points, strict=True)
-                    ax.plot(x, y, marker=".", color=colors.get(reward), label=f"{reward} reward")
+                    label = f"{reward} reward" if style == "-" else None
+                    ax.plot(x, y, style, marker=".", color=colors.get(reward), label=label)
             ax.set_title(f"{robot}: {title}", fontsize=9)
             ax.set_xlabel("fine-tuning frames")
             ax.grid(alpha=0.3)

@@ -7,8 +7,10 @@ trainer (:mod:`c3po.phase2`) and the deployed map (:func:`c3po.envs.factory.make
 run the same code:
 
 - actor input (``actor_input``): ``z_skel`` (rho_s(x), the paper), ``keypoints`` (the six aligned
-  arm keypoints of the raw skeleton, 18 numbers) or ``filtered_keypoints`` (those of
-  psi_s(rho_s(x)), the skeleton VAE's reconstruction, i.e. through the learned pose prior);
+  arm keypoints of the raw skeleton, 18 numbers), ``filtered_keypoints`` (those of
+  psi_s(rho_s(x)), the skeleton VAE's reconstruction, i.e. through the learned pose prior) or
+  ``keypoints_hands`` (the arm keypoints, then the neck, head, hands, hand tips and thumbs:
+  42 numbers; what phase 3 needs to read the wrists and the head);
 - temporal context (``history = k``): the inputs of the last k frames too, newest first;
 - closed loop (``closed_loop``): the measured joint state ``q_t`` too, as offsets from the rest
   pose in units of :func:`joint_scale`;
@@ -36,6 +38,7 @@ from tensordict.utils import NestedKey
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
+from c3po.data.skeleton import JOINT
 from c3po.envs.retarget import ACTION_KEY, Q_KEY, SKELETON_KEY
 from c3po.envs.transforms import FILTERED_KEY, Z_SKEL_KEY, ActionDecoding, LatentActionDecoding
 from c3po.objectives.reward import arm_keypoints
@@ -44,12 +47,20 @@ if TYPE_CHECKING:
     from c3po.networks import VAE
     from c3po.robots.robot import Robot
 
-ACTOR_INPUTS: tuple[str, ...] = ("z_skel", "keypoints", "filtered_keypoints")
+ACTOR_INPUTS: tuple[str, ...] = ("z_skel", "keypoints", "filtered_keypoints", "keypoints_hands")
 ACTIONS: tuple[str, ...] = ("latent", "joints", "residual")
 ACTOR_OBS_KEY = "actor_obs"
 #: The residual action's joint correction, in units of :func:`joint_scale` per action unit.
 RESIDUAL_GAIN = 0.25
 KEYPOINT_DIM = 18  # six arm keypoints x 3
+#: The skeleton joints ``keypoints_hands`` adds to the arm keypoints: what the wrists' rotation
+#: and the head's direction can be read from (neck, head, each hand, hand tip and thumb).
+DETAIL_JOINTS: tuple[str, ...] = (
+    "Neck", "Head", "HandLeft", "HandTipLeft", "ThumbLeft", "HandRight", "HandTipRight",
+    "ThumbRight",
+)  # fmt: skip
+DETAIL_DIM = 3 * len(DETAIL_JOINTS)
+_DETAIL_INDEX = [JOINT[name] for name in DETAIL_JOINTS]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,7 +107,9 @@ class PolicyIO:
 
     def frame_dim(self, latent_dim: int) -> int:
         """Size of one frame's input (before history and ``q``)."""
-        return latent_dim if self.actor_input == "z_skel" else KEYPOINT_DIM
+        if self.actor_input == "z_skel":
+            return latent_dim
+        return KEYPOINT_DIM + (DETAIL_DIM if self.actor_input == "keypoints_hands" else 0)
 
     def input_dim(self, latent_dim: int, n_joints: int) -> int:
         """Size of the actor's input."""
@@ -142,9 +155,13 @@ def frame_features(
     ``[..., 25, 3]`` and psi_s(rho_s(x)) ``[..., 25, 3]``."""
     if actor_input == "z_skel":
         return z
-    source = skeleton if actor_input == "keypoints" else filtered
+    source = filtered if actor_input == "filtered_keypoints" else skeleton
     kp = arm_keypoints(source)
-    return kp.reshape(*kp.shape[:-2], KEYPOINT_DIM)
+    kp = kp.reshape(*kp.shape[:-2], KEYPOINT_DIM)
+    if actor_input != "keypoints_hands":
+        return kp
+    detail = skeleton[..., _DETAIL_INDEX, :]
+    return torch.cat([kp, detail.reshape(*detail.shape[:-2], DETAIL_DIM)], -1)
 
 
 class ActorObservation(Transform):

@@ -18,3 +18,13 @@ phase2:
     history: 2
   direct:
     window: 16
+# Phase 3 (direct teaching) beyond the paper (docs/phase3.md, "Fine-tuning"): the joint-space
+# error to the taught postures, the actor widened to see the hands and the head (which the arm
+# keypoints cannot show), and the phase-2 reward rehearsed on training frames so that the arm
+# skill stays; direct-gradient steps at a learning rate of 1e-3.
+phase3:
+  reward: joint
+  actor_input: keypoints_hands
+  retain: 1.0
+  actor_lr: 1.0e-3
+  evals: 4

@@ -77,4 +77,5 @@ phase3:
   data: null                   # the built-in simulated teacher
   holdout: 0.2                 # taught scenes kept for evaluation (not in the paper)
   cyclic_input: true           # Sec. IV-D: the actor sees rho_s(psi_s(rho_s(x)))
-  retain: 0.0
+  actor_input: null            # the phase-2 actor's input
+  retain: 0.0                  # no rehearsal of the phase-2 reward

@@ -94,60 +94,55 @@ def test_split_holds_out_whole_scenes():
 
 @pytest.fixture(scope="module")
 def direct_run(tmp_path_factory):
-    """The default NAO recipe (direct-gradient phase 2) through phases 1-3 at the smoke budget."""
+    """The default NAO recipe (direct-gradient phase 2) through phases 1-3 at the smoke budget:
+    phase 3 with its defaults (joint-space error, hands and head input, rehearsal)."""
     run_dir = tmp_path_factory.mktemp("phase3") / "direct"
     recipe = load_recipe("nao", ["phases=[1,2,3]", *SMOKE, f"run_dir={run_dir}"])
     return run_dir, train(recipe, progress=False, echo=False)
 
 
-def test_direct_fine_tuning_raises_the_latent_reward(direct_run, nao):
+def test_default_fine_tuning_corrects_the_wrists(direct_run, nao):
     from c3po.phase2 import load_policy
     from c3po.teach import load_ground_truth
 
     run_dir, summary = direct_run
     fig = summary["phases"]["3"]
-    assert fig["algorithm"] == "direct" and fig["reward"] == "latent"
-    assert fig["tune_frames"] + fig["heldout_frames"] == 6 * 48
+    assert fig["algorithm"] == "direct" and fig["reward"] == "joint"
+    assert fig["tune_frames"] + fig["heldout_frames"] == 6 * 48 and fig["heldout_frames"] > 0
     evals = fig["evals"]
-    assert [e["frames"] for e in evals][0] == 0 and evals[-1]["frames"] >= 1024
-    # the first evaluation is the phase-2 policy itself: the freed joints start at rest
+    assert evals[0]["frames"] == 0 and evals[-1]["frames"] >= 1024
+    # the first evaluation is the phase-2 policy itself: the freed joints start at rest and
+    # the hands and head inputs at weight 0
     assert evals[0]["phase3/eval_reward_raw"] == pytest.approx(
-        summary["phases"]["2"]["reward_raw"], abs=1e-6
+        summary["phases"]["2"]["reward_raw"], abs=1e-4
     )
+    # on held-out taught scenes the wrists moved towards the taught ones
+    assert fig["after"]["wrist_deg"] < fig["before"]["wrist_deg"] - 1.0, fig
+    assert fig["after"]["reward_joint"] > fig["before"]["reward_joint"]
     gt = load_ground_truth(run_dir / "ground_truth.npz", nao)
     assert gt.provenance["source"] == "teacher" and len(gt) == 6 * 48
-    # on the frames it was fine-tuned on, the latent error went down
-    before = _latent_error(load_policy(run_dir, nao, phase=2), gt, nao, run_dir)
-    after = _latent_error(load_policy(run_dir, nao, phase=3), gt, nao, run_dir)
-    assert after < before - 1e-3, (before, after)
-    assert load_policy(run_dir, nao).io.hold_unseen is False  # the latest phase: phase 3
+    policy = load_policy(run_dir, nao)  # the latest phase: phase 3
+    assert policy.io.hold_unseen is False and policy.io.actor_input == "keypoints_hands"
 
 
-def _latent_error(method, gt, robot, run_dir) -> float:
-    from c3po.phase1 import load_phase1
-
-    models = load_phase1(run_dir / "phase1.pt", robot)
-    x = torch.as_tensor(gt.skeleton)
-    method.reset()
-    q = torch.cat([method.solve(x[i : i + 1]) for i in range(len(x))])
-    with torch.no_grad():
-        z, z_gt = models.robot.latent(q), models.robot.latent(torch.as_tensor(gt.q))
-    return float(teaching_error(z, z_gt, 0.0).mean())
-
-
-def test_joint_space_fine_tuning_continues_the_same_run(direct_run, tmp_path, nao):
+def test_latent_fine_tuning_continues_the_same_run(direct_run, tmp_path):
+    """The paper's latent reward (Eq. 9-10) on a copy of the run: ``phases=[3]`` continues its
+    phase-2 checkpoint and lowers the latent error on the frames it is fine-tuned on (no
+    held-out scenes here, so the figures are those frames')."""
     run_dir, summary = direct_run
-    copy = tmp_path / "joint"
+    copy = tmp_path / "latent"
     copy.mkdir()
     for name in ("phase1.pt", "phase2.pt", "ground_truth.npz", "summary.json"):
         shutil.copy(run_dir / name, copy / name)
-    recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={copy}", "phase3.reward=joint"])
+    paper = ["phase3.reward=latent", "phase3.retain=0", "phase3.actor_input=null",
+             "phase3.actor_lr=2e-4", "phase3.holdout=0"]  # fmt: skip
+    recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={copy}", *paper])
     out = train(recipe, progress=False, echo=False)
     fig = out["phases"]["3"]
-    assert fig["reward"] == "joint"
-    first, last = fig["evals"][0], fig["evals"][-1]
-    assert last["phase3/reward_joint"] > first["phase3/reward_joint"]
+    assert fig["reward"] == "latent" and fig["heldout_frames"] == 0
     assert out["phases"]["2"] == summary["phases"]["2"]  # phase 2's figures carried over
+    assert fig["after"]["reward_latent"] > fig["before"]["reward_latent"] + 1e-3, fig
+    assert fig["after"]["reward"] == fig["after"]["reward_latent"]
 
 
 def test_ppo_fine_tuning_of_the_paper_policy(direct_run, tmp_path, nao):

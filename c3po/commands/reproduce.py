@@ -58,6 +58,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "latent,joint)",
     )  # fmt: skip
     p.add_argument("--recipe", help="fig7: the recipe of the runs (default: the robot's own)")
+    p.add_argument(
+        "--run", help="fig7: fine-tune this finished phase-2 run folder (one --robot) instead "
+        "of training one",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print what was written as one JSON object")
     p.set_defaults(func=run)
 
@@ -70,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         args.experiment, args.robot or PAPER_ROBOTS, budget=args.budget, seeds=args.seeds,
         out=args.out, root=args.root, train=not args.no_train, launcher=args.launcher,
         jobs=args.jobs, metric=args.metric, extra=args.overrides,
-        rewards=[r for r in args.rewards.split(",") if r], recipe=args.recipe,
+        rewards=[r for r in args.rewards.split(",") if r], recipe=args.recipe, run=args.run,
     )  # fmt: skip
     missing = result["runs"] - result["finished"]
     if missing:
