@@ -241,7 +241,9 @@ class Trajectory:
 
     ``time`` float64 ``[T]`` seconds; ``q`` float32 ``[T, n]`` in the robot's joint order
     (radians; NAO/Pepper hands: the fraction open, 0..1, as NAOqi takes them), within the
-    limits; ``frames`` float64 ``[T]``, the source frame each row stands for.
+    limits; ``frames`` float64 ``[T]``, the source frame each row stands for; ``skeleton``
+    float32 ``[T, 25, 3]``, the aligned skeleton (torso frame, paper Eq. 4-5) each row was
+    retargeted from (what ``--video`` draws and scores).
     """
 
     time: np.ndarray
@@ -254,6 +256,7 @@ class Trajectory:
     source: str
     timing: str
     seconds: float = 0.0  # processing time (alignment, method, clamping)
+    skeleton: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.time)
@@ -345,6 +348,7 @@ def retarget_recording(
         source=rec.source,
         timing=timing,
         seconds=seconds,
+        skeleton=aligned.numpy(),
     )
 
 

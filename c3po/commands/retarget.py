@@ -61,6 +61,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--start", type=float, default=None, metavar="SECONDS",
                    help="time of the first command (default 0; .json: 1, NAOqi needs times > 0 "
                    "and the robot moves to the first pose within it)")  # fmt: skip
+    p.add_argument("--video", default=None, metavar="V.mp4|V.gif",
+                   help="also write a video: the aligned input skeleton (left) beside the robot "
+                   "at the commanded joint values (right), one frame per command, the time and "
+                   "the reward (paper Eq. 6-7) written on each (.mp4 needs imageio-ffmpeg)")  # fmt: skip
+    p.add_argument("--video-size", default="640x360", metavar="WxH",
+                   help="the video's size in pixels, both panes together (default 640x360)")  # fmt: skip
+    p.add_argument("--video-fps", type=float, default=None, metavar="HZ",
+                   help="video frames per second (default: the trajectory's rate, one frame per "
+                   "command; another rate shows the command in force at each frame's time)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
 
@@ -94,6 +103,12 @@ def run(args: argparse.Namespace) -> int:
     )
 
     check_low_pass(args.lowpass)
+    video_size = None
+    if args.video is not None:  # checked before any work: a bad name or no plugin fails at once
+        from c3po.video import check_video, parse_size
+
+        video_size = parse_size(args.video_size)
+        check_video(args.video, video_size, args.video_fps)
     robot = resolve_robot(args.robot, args.run)
     suffix = check_output(args.out, robot)
     start = args.start if args.start is not None else (NAOQI_START_S if suffix == ".json" else 0.0)
@@ -107,6 +122,15 @@ def run(args: argparse.Namespace) -> int:
         f"{out}: {len(traj)} commands for {robot.name} ({name}), {duration:.2f} s of motion "
         f"({args.timing} timing); retargeted at {fps:,.0f} frames/s"
     )
+    video = None
+    if args.video is not None:
+        from c3po.video import write_video
+
+        video = write_video(traj, robot, args.video, video_size, args.video_fps)
+        print(
+            f"{video.path}: {video.frames} frames, {video.width}x{video.height} at "
+            f"{video.fps:g} fps; rendered in {video.seconds:.1f} s"
+        )
     if args.json:
         emit_json(
             {
@@ -124,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
                 "input": str(args.input),
                 "input_frames": len(recording),
                 "joint_names": traj.joint_names,
+                "video": video.summary() if video is not None else None,
             }
         )
     return 0
