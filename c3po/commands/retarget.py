@@ -17,7 +17,9 @@ DESCRIPTION = (
     "column then one column per joint; Baxter: the SDK's joint-trajectory file playback "
     "layout), .npz, or .json for NAO/Pepper (the arguments of NAOqi's "
     "ALMotion.angleInterpolation). Joints carry the manufacturer's names, in radians "
-    "(NAO/Pepper hands: fraction open). Formats and playback examples: docs/retarget.md."
+    "(NAO/Pepper hands: fraction open). --video V.mp4|V.gif also renders the aligned skeleton "
+    "beside the robot at the commanded joints, frame by frame, with each frame's reward. "
+    "Formats, playback examples and the video: docs/retarget.md."
 )
 
 
