@@ -166,7 +166,9 @@ class SkeletonPlacement:
     arm_length: float  # the robot's, metres (sets the drawn radii)
 
     @classmethod
-    def fit(cls, robot: Any, skeleton: np.ndarray, rot: np.ndarray, pos: np.ndarray) -> Any:
+    def fit(
+        cls, robot: Any, skeleton: np.ndarray, rot: np.ndarray, pos: np.ndarray
+    ) -> SkeletonPlacement:
         """Scale the recording's arms (median over frames) to the robot's at rest and put the
         mean shoulder midpoint on the robot's."""
         import torch
