@@ -40,6 +40,8 @@ phase2:
     action: latent             # the robot latent, decoded by psi_r
     history: 0                 # frame by frame
     closed_loop: false         # the actor does not see the robot's state
+    hold_unseen: true          # joint-space actions only (not the paper's)
+    cyclic_input: false        # phase 2 sees rho_s(x) (paper Sec. IV-C)
   warm_start: none
   ppo:
     estimator: gae             # what the authors' code ran as "TD" (docs/value_estimators.md)

@@ -173,3 +173,26 @@ def test_phase3_needs_a_phase2_policy(tmp_path):
     recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={tmp_path / 'empty'}"])
     with pytest.raises(C3POError, match="phase 3 needs the phase-1 networks"):
         train(recipe, progress=False, echo=False)
+
+
+def test_reproduce_fig7_from_a_finished_run(direct_run, tmp_path):
+    from c3po.reproduce import reproduce
+
+    run_dir, _ = direct_run
+    extra = SMOKE[1:]  # the budget is an argument
+    out = reproduce("fig7", ["nao"], budget="smoke", out=tmp_path, run=run_dir, extra=extra)
+    assert out["finished"] == 2 and (tmp_path / "fig7.png").stat().st_size > 10_000
+    runs = out["curves"]["nao"]["runs"]
+    assert set(runs) == {"latent", "joint"}
+    for reward, fig in runs.items():
+        assert fig["reward"] == reward and fig["evals"][0]["frames"] == 0
+    # one set of taught postures for both runs, the phase-2 run's own
+    assert runs["latent"]["heldout_frames"] == runs["joint"]["heldout_frames"]
+    same = ("wrist_deg", "head_deg", "reward_latent", "reward_joint", "eval_reward_raw")
+    assert {k: runs["latent"]["before"][k] for k in same} == {
+        k: runs["joint"]["before"][k] for k in same
+    }
+    again = reproduce("fig7", ["nao"], budget="smoke", out=tmp_path, run=run_dir, train=False)
+    assert again["curves"]["nao"]["runs"]["joint"] == runs["joint"]
+    with pytest.raises(C3POError, match="rewards"):
+        reproduce("fig7", ["nao"], out=tmp_path, run=run_dir, rewards=["angles"])
