@@ -115,6 +115,13 @@ def q_features(q: torch.Tensor, rest: torch.Tensor, scale: torch.Tensor) -> torc
     return (q - rest.to(q)) / scale.to(q)
 
 
+def stack_history(features: torch.Tensor, past: torch.Tensor) -> torch.Tensor:
+    """This frame's ``features [..., d]`` before the ``past [..., k, d]`` frames' (newest
+    first): ``[..., k + 1, d]``, the frames of the actor's input; its first ``k`` rows are the
+    next frame's ``past``."""
+    return torch.cat([features.unsqueeze(-2), past], -2)
+
+
 def frame_features(
     actor_input: str, z: torch.Tensor, skeleton: torch.Tensor, filtered: torch.Tensor
 ) -> torch.Tensor:
@@ -172,7 +179,7 @@ class ActorObservation(Transform):
                 self._fresh = torch.zeros(batch, dtype=torch.bool, device=features.device)
             frames = self._frames.to(features)
             fresh = self._fresh.to(features.device)
-            new = torch.cat([features.unsqueeze(-2), frames[..., :-1, :]], -2)
+            new = stack_history(features, frames[..., :-1, :])
             new = torch.where(fresh[..., None, None], features.unsqueeze(-2).expand_as(new), new)
             if push is not None:
                 push = push.reshape(batch).to(features.device)
