@@ -190,3 +190,28 @@ def test_choices_run_only_when_named(monkeypatch: pytest.MonkeyPatch) -> None:
     calls.clear()
     assert main(["bench", "--only", "phase2_choices"]) == 0
     assert calls == ["phase2_choices"]
+
+
+def test_inference_area_figures() -> None:
+    """Every way of running the deployed policy is timed (after its commands were checked
+    against the step function), with its ratio to RetargetPolicy's figure."""
+    from c3po.bench import inference
+
+    tiny = ["phase2.model.hidden_size=16", "phase2.model.num_layers=1"]
+    figures = inference.run(quick=True, overrides=tiny, small=(8, 1), batch=8, repeats=1)
+    ways = ["policy", "step", "jit", "onnx", "onnx_noopt"]
+    expected = {f"{w}_latency_ms" for w in ways}
+    expected |= {f"{w}_frames_per_s" for w in [*ways, "onnx_threads2", "step_threads2"]}
+    expected |= {f"small_{name}" for name in expected}
+    expected |= {f"{w}_latency_over_policy" for w in ways[1:]}
+    expected |= {
+        f"{w}_throughput_over_policy" for w in [*ways[1:], "onnx_threads2", "step_threads2"]
+    }
+    assert set(figures) == expected
+    assert all(v > 0 for v in figures.values())
+    assert figures["onnx_latency_over_policy"] == pytest.approx(
+        figures["policy_latency_ms"] / figures["onnx_latency_ms"]
+    )
+    assert figures["step_throughput_over_policy"] == pytest.approx(
+        figures["step_frames_per_s"] / figures["policy_frames_per_s"]
+    )

@@ -12,7 +12,8 @@ from collections.abc import Callable
 
 # The benchmark areas, in the order ``c3po bench`` runs them; a new module is added here.
 AREAS: tuple[str, ...] = (
-    "synth", "data", "robots", "phase1", "env", "phase2", "baselines", "phase2_choices",
+    "synth", "data", "robots", "phase1", "env", "phase2", "baselines", "inference",
+    "phase2_choices",
 )  # fmt: skip
 # Areas that run only when named (``c3po bench --only AREA``): long measurements for the docs.
 ON_REQUEST: tuple[str, ...] = ("phase2_choices",)
