@@ -279,6 +279,11 @@ def export_onnx(
     import logging
     import warnings
 
+    if step.encoding.sample and step.io.actor_input != "keypoints":
+        raise C3POError(
+            "phase1.latent=sample: the policy's input is a random draw at run time; "
+            "export a run trained with phase1.latent=mean"
+        )
     onnx = _require("onnx")
     _require("onnxscript")  # the dynamo exporter's op library
     path = Path(path)

@@ -13,6 +13,7 @@ from env_helpers import toy_frames, toy_models
 from c3po.cli import main
 from c3po.envs import make_env, make_inference, obs_norm_state
 from c3po.envs.actor_io import PolicyIO
+from c3po.errors import C3POError
 from c3po.export import PolicyStep, actor_mean, check_onnx, export_onnx, onnx_session, run_stream
 from c3po.phase2 import make_actor_net, make_policy
 from c3po.recipe import ModelConfig
@@ -132,6 +133,10 @@ def test_step_function_refuses_what_it_cannot_run(nao, models):
         PolicyStep.from_policy(filtered)
     with pytest.raises(ValueError, match="make_policy"):
         actor_mean(torch.nn.Linear(2, 2))
+    sampled = toy_models(nao, sample=True)  # phase1.latent=sample: a random input
+    step = PolicyStep.from_policy(_policy(nao, sampled, PolicyIO(), False, False))
+    with pytest.raises(C3POError, match="latent=sample"):
+        export_onnx(step, "unused.onnx", nao)
 
 
 def test_onnx_file_runs_the_step_function(nao, models, tmp_path):
