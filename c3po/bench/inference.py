@@ -38,7 +38,7 @@ from c3po.bench.env import load_bench_recipe, phase1_models
 from c3po.threads import torch_threads
 
 RECIPE = "nao"  # the default configuration (recipes/_default.yaml)
-BATCH = 4096
+BATCH = 1024  # the best rate of the sweep in docs/bench.md (256-1024; 4096 falls out of cache)
 SMALL = (256, 2)  # hidden units, layers of the smaller actor
 LATENCY_TARGET_MS = 0.5
 THROUGHPUT_TARGET = 100_000
@@ -262,9 +262,9 @@ def run(
     (recipe's actor only)."""
     repeats = repeats or (3 if quick else 5)
     kw = {
-        "batch": batch or (1024 if quick else BATCH),
+        "batch": batch or (256 if quick else BATCH),
         "latency_calls": 100 if quick else 200,
-        "batch_calls": 5 if quick else 10,
+        "batch_calls": 5 if quick else 20,
         "repeats": repeats,
         "compile": compile,
     }
