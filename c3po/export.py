@@ -77,6 +77,8 @@ def plain_obs_norm(norm: nn.Module) -> nn.Module:
 
     if not bool(norm.standard_normal):
         raise ValueError("obs_norm: expected a standard_normal ObservationNorm")
+    if bool((norm.scale < 1e-4).any()):
+        raise ValueError("obs_norm: a scale below 1e-4 (Standardize would floor it)")
     return Standardize(norm.loc.detach(), norm.scale.detach())
 
 
