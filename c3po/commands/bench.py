@@ -7,8 +7,9 @@ import argparse
 DESCRIPTION = (
     "Measure the performance figures of this machine, one area at a time: synthetic data "
     "generation, data preparation, robot kinematics and simulation, Phase-1 training, the "
-    "Phase-2 environment and training, retargeting inference and the baselines (analytic, IK, "
-    "oracle). Rates are medians over repeats, printed one figure per line; areas that are not "
+    "Phase-2 environment and training, the baselines (analytic, IK, oracle) and the deployed "
+    "policy's inference (latency at batch 1 and batched throughput: torch, the plain step "
+    "function, torch.jit, the ONNX file under onnxruntime). Rates are medians over repeats, printed one figure per line; areas that are not "
     "part of this build are skipped. The figures are measurements, never test assertions; "
     "docs/baselines.md and docs/robots.md quote them."
 )
