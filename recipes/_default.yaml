@@ -2,7 +2,9 @@
 # beyond the paper. The paper's own configuration is the <robot>-paper recipes (recipes/_paper.yaml).
 #
 # The actor sees the six aligned arm keypoints of the current and the two previous frames
-# (instead of the 7-d skeleton latent) and commands joint targets (instead of a robot latent);
+# (instead of the 7-d skeleton latent) and commands joint targets (instead of a robot latent),
+# through two 256-unit layers (as good as the paper's three 512-unit ones here, and 5-8x faster
+# at inference: docs/bench.md, "Inference");
 # it is trained by the reward's gradient through a differentiable model of the servo on 16-frame
 # windows (phase2.algorithm=direct), scored against the next raw frame. On the held-out
 # synthetic test split its reached poses beat every baseline against the clean skeleton
@@ -16,6 +18,8 @@ phase2:
     actor_input: keypoints
     action: joints
     history: 2
+    hidden_size: 256
+    num_layers: 2
   direct:
     window: 16
 # Phase 3 (direct teaching) beyond the paper (docs/phase3.md, "Fine-tuning"): the joint-space

@@ -14,7 +14,7 @@ def test_shipped_recipes_listed_and_load():
         assert listed[name]  # one-line description
         recipe = load_recipe(name)
         assert recipe.name == name and recipe.robot == name
-        assert list(recipe.phases) == [1, 2]  # the pipeline of this version
+        assert list(recipe.phases) == [1, 2, 3]  # the whole pipeline
         assert recipe.budget == "quick" and recipe.phase2.frames == 200_000
         assert recipe.phase1.epochs == 10 and recipe.phase1.batch_size == 128
         assert recipe.phase1.lr == 1e-4 and recipe.phase1.weight_decay == 1e-6
