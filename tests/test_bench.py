@@ -198,11 +198,11 @@ def test_inference_area_figures() -> None:
     from c3po.bench import inference
 
     tiny = ["phase2.model.hidden_size=16", "phase2.model.num_layers=1"]
-    figures = inference.run(quick=True, overrides=tiny, small=(8, 1), batch=8, repeats=1)
+    figures = inference.run(quick=True, overrides=tiny, other=(8, 1), batch=8, repeats=1)
     ways = ["policy", "step", "jit", "onnx", "onnx_noopt"]
     expected = {f"{w}_latency_ms" for w in ways}
     expected |= {f"{w}_frames_per_s" for w in [*ways, "onnx_threads2", "step_threads2"]}
-    expected |= {f"small_{name}" for name in expected}
+    expected |= {f"paper_{name}" for name in expected}
     expected |= {f"{w}_latency_over_policy" for w in ways[1:]}
     expected |= {
         f"{w}_throughput_over_policy" for w in [*ways[1:], "onnx_threads2", "step_threads2"]

@@ -18,9 +18,9 @@ layer; untrained weights of the right shapes, which do not change the cost, or a
 ``*_latency_ms``: milliseconds per frame of single-frame calls (one stream, the history fed
 back), median over repeats; ``*_frames_per_s``: frames/s of calls on ``batch`` streams at
 once; ``*_over_policy``: the ratio to ``policy`` (above 1: faster); ``*_threads2``: two
-threads (torch's or onnxruntime's) instead of one. The same figures follow for a smaller
-actor (``small``, default 2x256: ``small_*``). Targets (deployment): latency under 0.5 ms,
-throughput over 100,000 frames/s.
+threads (torch's or onnxruntime's) instead of one. The same figures follow for the actor at
+another size (``other``, default the paper's 3x512: ``paper_*``; the robots' recipes use
+2x256). Targets (deployment): latency under 0.5 ms, throughput over 100,000 frames/s.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from c3po.threads import torch_threads
 
 RECIPE = "nao"  # the default configuration (recipes/_default.yaml)
 BATCH = 1024  # the best rate of the sweep in docs/bench.md (256-1024; 4096 falls out of cache)
-SMALL = (256, 2)  # hidden units, layers of the smaller actor
+PAPER_SIZE = (512, 3)  # hidden units, layers of the paper's actor (the comparison's)
 LATENCY_TARGET_MS = 0.5
 THROUGHPUT_TARGET = 100_000
 
@@ -252,14 +252,14 @@ def run(
     recipe: str = RECIPE,
     overrides: Sequence[str] = (),
     run_dir: str | Path | None = None,
-    small: tuple[int, int] | None = SMALL,
+    other: tuple[int, int] | None = PAPER_SIZE,
     compile: bool = False,
     batch: int | None = None,
     repeats: int | None = None,
 ) -> dict[str, float]:
-    """The figures of the recipe's (or the run's) policy and, with ``small`` = (hidden units,
-    layers), of the same actor at that size (``small_*``); ``compile`` adds ``torch.compile``
-    (recipe's actor only)."""
+    """The figures of the recipe's (or the run's) policy and, with ``other`` = (hidden units,
+    layers), of the same actor at that size (``paper_*``: the paper's by default);
+    ``compile`` adds ``torch.compile`` (recipe's actor only)."""
     repeats = repeats or (3 if quick else 5)
     kw = {
         "batch": batch or (256 if quick else BATCH),
@@ -269,10 +269,10 @@ def run(
         "compile": compile,
     }
     figures = measure(*bench_policy(recipe, overrides, run_dir), **kw)
-    if small is not None:
-        hidden, layers = small
+    if other is not None:
+        hidden, layers = other
         sized = [*overrides, f"phase2.model.hidden_size={hidden}",
                  f"phase2.model.num_layers={layers}"]  # fmt: skip
         got = measure(*bench_policy(recipe, sized), **{**kw, "compile": False})
-        figures |= {f"small_{k}": v for k, v in got.items() if "_over_" not in k}
+        figures |= {f"paper_{k}": v for k, v in got.items() if "_over_" not in k}
     return figures
