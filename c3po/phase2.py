@@ -691,29 +691,73 @@ def make_policy_method(robot: Robot, inference: nn.Module, sim: str = "servo") -
     return cls(robot, inference, sim=sim)
 
 
-def load_policy(run_dir: str | Path, robot: Robot, phase: int | None = None) -> PolicyMethod:
-    """The policy of a run folder (its ``phase1.pt`` and ``phase2.pt``, or ``phase3.pt``: the
-    fine-tuned policy, in the same format), with the actor input and action it was trained
-    with (``phase2.model``). ``phase`` None: the latest (3 when the run has it, else 2)."""
-    from c3po.checkpoint import load_checkpoint
+#: The entries of a phase-1 checkpoint's state the deployed policy needs (the two VAEs and the
+#: robot latent's statistics; the optimisers and the rng of a partial checkpoint are not).
+PHASE1_INFERENCE_KEYS = ("skeleton_vae", "robot_vae", "latent", "robot_latent_mean",
+                         "robot_latent_std")  # fmt: skip
+#: The entries of a phase-2 checkpoint's state the deployed policy needs (the actor's weights,
+#: sizes and options, the observation statistics; not the critic, the optimiser, the rng).
+PHASE2_INFERENCE_KEYS = ("policy", "actor_in", "action_dim", "model", "obs_norm", "standardize",
+                         "sim")  # fmt: skip
+
+
+def policy_state(phase1: dict[str, Any], phase2: dict[str, Any]) -> dict[str, Any]:
+    """The inference state of a policy: what :func:`policy_from_state` reads, taken from the
+    states of a run's ``phase1.pt`` and ``phase2.pt`` (the one format a run folder and a
+    packaged pretrained policy, :mod:`c3po.pretrained`, are both read through)."""
+    missing = [k for k in ("skeleton_vae", "robot_vae", "robot_latent_mean", "robot_latent_std")
+               if k not in phase1]  # fmt: skip
+    missing += [k for k in ("policy", "actor_in", "action_dim", "model") if k not in phase2]
+    if missing:
+        raise C3POError(f"policy state: the checkpoints lack {missing[0]!r}")
+    state = {k: phase1[k] for k in PHASE1_INFERENCE_KEYS if k in phase1}
+    state.update({k: phase2[k] for k in PHASE2_INFERENCE_KEYS if k in phase2})
+    return state
+
+
+def policy_from_state(state: dict[str, Any], robot: Robot) -> PolicyMethod:
+    """The deployed policy of an inference state (:func:`policy_state`) for ``robot``: the
+    frozen VAEs, the actor with the input and action it was trained with (``phase2.model``),
+    its observation statistics, through :func:`c3po.envs.factory.make_inference`."""
     from c3po.envs.factory import make_inference
-    from c3po.phase1 import load_phase1
+    from c3po.networks import vae_from_state
+    from c3po.phase1 import Phase1Models
     from c3po.recipe import ModelConfig
 
-    run_dir = Path(run_dir)
-    if phase is None:
-        phase = 3 if (run_dir / "phase3.pt").is_file() else 2
-    ckpt = load_checkpoint(
-        run_dir / f"phase{phase}.pt", kind=f"phase{phase}", robot=robot.name,
-        joint_names=robot.joint_names,
-    )  # fmt: skip
-    models = load_phase1(run_dir / "phase1.pt", robot)
-    s, cfg = ckpt.state, ModelConfig(**ckpt.state["model"])
-    net = make_actor_net(s["actor_in"], s["action_dim"], cfg, standardize=s["standardize"])
+    s = state
+    skel = vae_from_state(s["skeleton_vae"]["spec"], s["skeleton_vae"]["state_dict"]).eval()
+    rob = vae_from_state(s["robot_vae"]["spec"], s["robot_vae"]["state_dict"]).eval()
+    models = Phase1Models(
+        skel, rob, s.get("latent") == "sample", s["robot_latent_mean"], s["robot_latent_std"]
+    )
+    cfg = ModelConfig(**s["model"])
+    net = make_actor_net(
+        s["actor_in"], s["action_dim"], cfg, standardize=s.get("standardize", False)
+    )
     policy = make_policy(net, s["action_dim"], cfg)
     policy.load_state_dict(s["policy"])
-    inference = make_inference(models, robot, policy, s["obs_norm"], io=PolicyIO.of(cfg))
+    inference = make_inference(models, robot, policy, s.get("obs_norm"), io=PolicyIO.of(cfg))
     return make_policy_method(robot, inference, sim=s.get("sim", "servo"))
+
+
+def latest_policy_phase(run_dir: str | Path) -> int:
+    """The phase whose policy a run folder deploys: 3 when it holds ``phase3.pt`` (the
+    fine-tuned policy), else 2."""
+    return 3 if (Path(run_dir) / "phase3.pt").is_file() else 2
+
+
+def load_policy(run_dir: str | Path, robot: Robot, phase: int | None = None) -> PolicyMethod:
+    """The policy of a run folder (its ``phase1.pt`` and ``phase2.pt``, or ``phase3.pt``: the
+    fine-tuned policy, in the same format; all checked to belong to ``robot``), with the actor
+    input and action it was trained with. ``phase`` None: :func:`latest_policy_phase`."""
+    from c3po.checkpoint import load_checkpoint
+
+    run_dir = Path(run_dir)
+    phase = latest_policy_phase(run_dir) if phase is None else int(phase)
+    checks = {"robot": robot.name, "joint_names": robot.joint_names}
+    phase2 = load_checkpoint(run_dir / f"phase{phase}.pt", kind=f"phase{phase}", **checks)
+    phase1 = load_checkpoint(run_dir / "phase1.pt", kind="phase1", **checks)
+    return policy_from_state(policy_state(phase1.state, phase2.state), robot)
 
 
 def policy_method(run_dir: str | Path, robot: Robot) -> Method:

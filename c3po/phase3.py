@@ -62,7 +62,7 @@ METRICS = (
     "phase3/train_reward", "phase3/reward", "phase3/reward_latent", "phase3/reward_joint",
     "phase3/reward_unseen",
     "phase3/wrist_deg", "phase3/head_deg", "phase3/eval_reward_raw", "phase3/eval_reward_clean",
-    "phase3/eval_reward_filtered",
+    "phase3/eval_reward_filtered", "phase3/eval_commanded_raw",
 )  # fmt: skip
 
 
@@ -360,7 +360,7 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held) -> dict[str, 
             with set_exploration_type(ExplorationType.DETERMINISTIC):
                 result = eval_scalars(evaluate_policy(method, ctx, stream, cfg2))
         scalars |= {f"phase3/{k.replace('/', '_')}": v for k, v in result.items()
-                    if k.startswith("eval/reward_") and k != "eval/reward_std"}  # fmt: skip
+                    if k != "eval/reward_std"}  # fmt: skip
         evals.append({"frames": frames, **scalars})
         log_metrics(ctx.logger, scalars, step=frames)
         return scalars

@@ -263,22 +263,41 @@ class Trajectory:
 
 
 def default_method(robot: Any, run: RunInfo | None) -> str:
-    """``policy`` with a run, else ``analytic`` where the robot has a closed form, else ``ik``."""
+    """``policy`` with a run, else ``pretrained`` where a policy ships for the robot
+    (:mod:`c3po.pretrained`), else ``analytic`` where the robot has a closed form, else ``ik``."""
     from c3po.baselines.analytic import has_closed_form
+    from c3po.evaluate.methods import has_pretrained
 
     if run is not None:
         return "policy"
+    if has_pretrained(robot):
+        return "pretrained"
     return "analytic" if has_closed_form(robot) else "ik"
 
 
 def load_method(name: str | None, robot: Any, run: str | os.PathLike | None) -> tuple[str, Method]:
-    """The method ``name`` (None: :func:`default_method`) built for ``robot`` and ``run``."""
-    from c3po.evaluate.methods import build_method
+    """The method ``name`` (None: :func:`default_method`; ``policy`` without a run: the
+    pretrained one, :func:`c3po.evaluate.methods.policy_name`) built for ``robot`` and ``run``."""
+    from c3po.evaluate.methods import build_method, policy_name
     from c3po.evaluate.runs import read_run
 
     info = read_run(run) if run is not None else None
     name = name or default_method(robot, info)
+    if name == "policy":
+        name = policy_name(robot, info)
     return name, build_method(name, robot, info)
+
+
+def policy_source(method: Method, run: str | os.PathLike | None) -> dict[str, Any] | None:
+    """Which policy ``method`` is, for the commands' output: the pretrained file and its
+    provenance (:func:`c3po.pretrained.load_pretrained`), ``{"run": DIR}`` for a run's
+    policy, None for a method that is no learned policy."""
+    pretrained = getattr(method, "pretrained", None)
+    if pretrained is not None:
+        return dict(pretrained)
+    if method.name == "policy" and run is not None:
+        return {"run": str(run)}
+    return None
 
 
 def check_low_pass(alpha: float | None) -> float | None:

@@ -118,14 +118,15 @@ def test_filtered_skeleton_from_a_phase1_run(small_data, phase1_run, capsys):
     assert not torch.allclose(stream.filtered, stream.raw)
 
 
-def test_policy_needs_a_phase2_run(phase1_run, capsys):
+def test_policy_needs_a_phase2_run(phase1_run, toy_robot_dir, capsys):
     assert main(["eval", "--run", str(phase1_run)]) == 2
     err = capsys.readouterr().err.strip()
     assert err == (
         f"c3po: error: --run: {phase1_run}: phase-2 policy not available in this run "
         "(no phase2.pt; --method policy needs one)"
     )
-    assert main(["eval", "--method", "policy", "--robot", "nao"]) == 2
+    # no pretrained policy ships for a user robot folder
+    assert main(["eval", "--method", "policy", "--robot", str(toy_robot_dir)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
         "c3po: error: --method policy: needs --run DIR (a run with a phase-2 checkpoint)"

@@ -65,14 +65,15 @@ def _eval_commanded(capsys, robot: str, method: str, data, frames: int, *extra: 
     return _last_json(capsys)["commanded"]["reward"]["raw"]["mean"]
 
 
-@pytest.mark.parametrize("robot_name", ["nao", "pepper", "baxter"])
-def test_skeleton_to_csv_replays_to_the_eval_reward(synth, tmp_path, capsys, robot_name):
+@pytest.mark.parametrize(
+    "robot_name, method", [("nao", "analytic"), ("pepper", "analytic"), ("baxter", "ik")]
+)
+def test_skeleton_to_csv_replays_to_the_eval_reward(synth, tmp_path, capsys, robot_name, method):
     robot = load_robot(robot_name)
     out = tmp_path / f"{robot_name}.csv"
     assert main(["retarget", str(synth["file"]), "--robot", robot_name, "--out", str(out),
-                 "--json"]) == 0  # fmt: skip
+                 "--method", method, "--json"]) == 0  # fmt: skip
     summary = _last_json(capsys)
-    method = "ik" if robot_name == "baxter" else "analytic"  # no --run: closed form, else IK
     assert summary["method"] == method and summary["frames"] == synth["frames"]
     assert summary["out"] == str(out) and summary["fps"] > 0 and summary["seconds"] > 0
     assert summary["rate_hz"] == FPS and summary["timing"] == "input"
@@ -98,7 +99,7 @@ def test_lowpass_matches_eval_low_pass(synth, tmp_path, capsys):
     plain = tmp_path / "plain.npz"
     for path, extra in ((out, ["--lowpass", "0.9"]), (plain, [])):
         assert main(["retarget", str(synth["file"]), "--robot", "nao", "--out", str(path),
-                     *extra]) == 0  # fmt: skip
+                     "--method", "analytic", *extra]) == 0  # fmt: skip
     capsys.readouterr()
     with np.load(out) as z, np.load(plain) as p:
         q, raw = z["q"], p["q"]
@@ -116,7 +117,7 @@ def test_lowpass_matches_eval_low_pass(synth, tmp_path, capsys):
 def test_npz_holds_the_trajectory_and_its_provenance(synth, tmp_path):
     out = tmp_path / "t.npz"
     assert main(["retarget", str(synth["file"]), "--robot", "nao", "--out", str(out),
-                 "--timing", "step", "--start", "0.5"]) == 0  # fmt: skip
+                 "--method", "analytic", "--timing", "step", "--start", "0.5"]) == 0  # fmt: skip
     robot = load_robot("nao")
     with np.load(out) as z:
         assert set(z.files) >= {"time", "q", "joint_names", "robot", "method", "source"}
@@ -197,7 +198,7 @@ def test_bad_inputs_are_one_line_errors(synth, tmp_path, capsys):
     cases = [
         (["--out", str(tmp_path / "o.txt")], "unknown format '.txt'"),
         (["--out", str(tmp_path / "o.csv"), "--lowpass", "1.5"], "--lowpass: alpha must be in"),
-        (["--out", str(tmp_path / "o.csv"), "--method", "policy"], "needs --run DIR"),
+        (["--out", str(tmp_path / "o.csv"), "--method", "latent_oracle"], "needs --run DIR"),
         (["--out", str(tmp_path / "o.csv"), "--body", "3"], "holds 1 body(ies)"),
     ]
     for extra, message in cases:

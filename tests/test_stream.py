@@ -70,7 +70,8 @@ def test_subprocess_answers_every_valid_line_in_order():
     assert [int(line.split(":")[1]) for line in reported] == sorted(BAD_LINES)
     assert all(line.endswith("(skipped)") for line in reported)
     assert f"{len(good)} frames answered, {len(BAD_LINES)} bad line(s)" in err[-1]
-    # the same commands as retargeting the whole recording (analytic, state carried over)
+    # the same commands as retargeting the whole recording (the default: the pretrained
+    # policy, its frame history carried over)
     name, method = load_method(None, robot, None)
     expected = commands_for(
         method, robot, torch.from_numpy(align(joints[: len(good)]).astype(np.float32))

@@ -57,7 +57,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="a training run: its policy (without --method), its phase-1 filter "
                    "and its data")  # fmt: skip
     p.add_argument("--method", default=None, metavar="|".join(method_names()),
-                   help=f"method to evaluate (default with --run: policy). {help_text()}")  # fmt: skip
+                   help="method to evaluate (default with --run: policy; policy without "
+                   f"--run: the pretrained one shipped for the robot). {help_text()}")  # fmt: skip
     p.add_argument("--robot", default=None, metavar="NAME|PATH",
                    help="robot (default: the run's robot)")  # fmt: skip
     add_protocol_arguments(p)
@@ -71,11 +72,17 @@ def run(args: argparse.Namespace) -> int:
     from c3po.evaluate.report import eval_report, frames_note
     from c3po.evaluate.session import evaluate_method, open_session
     from c3po.output import emit_json, note
+    from c3po.retarget import policy_source
 
     check_sim(args.sim)
     name = args.method or ("policy" if args.run else None)
     if name is None:
         raise C3POError(f"give --run DIR (a trained policy) or --method {'|'.join(method_names())}")
+    if name == "policy" and args.run is None and args.robot is not None:
+        from c3po.evaluate.methods import policy_name
+        from c3po.robots import load_robot
+
+        name = policy_name(load_robot(args.robot), None)  # the pretrained one, if it ships
     session = open_session(
         args.robot, args.run, args.data, args.frames, [name], args.oracle_target, args.input
     )
@@ -90,7 +97,14 @@ def run(args: argparse.Namespace) -> int:
         contacts=not args.no_contacts,
         progress=not args.no_progress,
     )
+    source = policy_source(session.methods[name], args.run)
+    if source is not None and "file" in source:
+        from c3po.pretrained import describe
+
+        print(f"method {name}: {describe(source)}")
     print(eval_report(result))
     if args.json:
+        if source is not None:
+            result = {**result, "policy": source}
         emit_json(result)
     return 0

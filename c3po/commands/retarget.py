@@ -30,10 +30,12 @@ def add_method_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default=None, metavar="NAME|PATH",
                    help="robot (default: the run's robot)")  # fmt: skip
     p.add_argument("--run", default=None, metavar="DIR",
-                   help="a training run (its phase-2 policy for --method policy)")  # fmt: skip
+                   help="a training run (its phase-2 policy for --method policy; without "
+                   "it, policy is the pretrained one shipped for the robot)")  # fmt: skip
     p.add_argument("--method", default=None, metavar="|".join(method_names()),
-                   help="retargeting method (default: policy with --run, else analytic where "
-                   f"the robot has a closed form, else ik). {help_text()}")  # fmt: skip
+                   help="retargeting method (default: policy with --run, else the pretrained "
+                   "policy where one ships for the robot, else analytic where the robot has a "
+                   f"closed form, else ik). {help_text()}")  # fmt: skip
     p.add_argument("--lowpass", type=float, default=None, metavar="A",
                    help="filter the commands y = A*y + (1-A)*q before clamping (0.9: the "
                    "authors' 0.9/0.1 filter; default off)")  # fmt: skip
@@ -99,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         check_low_pass,
         check_output,
         load_method,
+        policy_source,
         read_recording,
         retarget_recording,
         write_trajectory,
@@ -124,6 +127,11 @@ def run(args: argparse.Namespace) -> int:
         f"{out}: {len(traj)} commands for {robot.name} ({name}), {duration:.2f} s of motion "
         f"({args.timing} timing); retargeted at {fps:,.0f} frames/s"
     )
+    source = policy_source(method, args.run)
+    if source is not None and "file" in source:
+        from c3po.pretrained import describe
+
+        print(f"method {name}: {describe(source)}")
     video = None
     if args.video is not None:
         from c3po.video import write_video
@@ -144,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
                 "start_s": float(traj.time[0]),
                 "out": str(out),
                 "method": name,
+                "policy": source,
                 "robot": robot.name,
                 "timing": args.timing,
                 "lowpass": args.lowpass,

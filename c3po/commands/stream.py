@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
     from c3po.commands.retarget import resolve_robot
     from c3po.errors import C3POError
-    from c3po.retarget import check_low_pass, load_method
+    from c3po.retarget import check_low_pass, load_method, policy_source
     from c3po.stream import LiveRetargeter, run_stream
 
     check_low_pass(args.lowpass)
@@ -53,6 +53,11 @@ def run(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     robot = resolve_robot(args.robot, args.run)
     name, method = load_method(args.method, robot, args.run)
+    source = policy_source(method, args.run)
+    if source is not None and "file" in source and not args.quiet:
+        from c3po.pretrained import describe
+
+        print(f"stream: {robot.name} ({name}): {describe(source)}", file=sys.stderr, flush=True)
     stats = run_stream(LiveRetargeter(method, robot, args.lowpass), latency=args.latency)
     if not args.quiet:
         s = stats.summary()

@@ -8,7 +8,9 @@ checkpoint), the robots it applies to, and whether ``c3po compare`` runs it by d
 Built in: ``analytic``, ``ik`` and ``oracle`` (:mod:`c3po.baselines`, docs/baselines.md),
 ``analytic_1e`` and ``ik_1e`` (the same fed the One Euro-filtered skeleton, parameters tuned
 per robot on the training scenes: :mod:`c3po.baselines.one_euro`),
-``policy`` (a run's phase-2 policy, :func:`c3po.phase2.policy_method`) and ``latent_oracle``
+``policy`` (a run's phase-2 policy, :func:`c3po.phase2.policy_method`), ``pretrained`` (the
+policy shipped with the package for the robot, :func:`c3po.pretrained.load_pretrained`; what
+``--method policy`` means without ``--run``, :func:`policy_name`) and ``latent_oracle``
 (the per-frame reward maximum over a run's robot latent,
 :class:`c3po.baselines.latent_oracle.LatentOracle`).
 
@@ -235,6 +237,30 @@ def _policy(robot: Any, run: RunInfo | None) -> Method:
     return policy_method(run.path, robot)
 
 
+def _pretrained(robot: Any, run: RunInfo | None) -> Method:
+    """The policy shipped with the package for ``robot`` (checked to be for its joints)."""
+    from c3po.pretrained import load_pretrained
+
+    return load_pretrained(robot)
+
+
+def has_pretrained(robot: Any) -> bool:
+    """True when a pretrained policy ships for a robot of this name (:mod:`c3po.pretrained`)."""
+    from c3po.pretrained import available
+
+    name = robot if isinstance(robot, str) else robot.name
+    return name in available()
+
+
+def policy_name(robot: Any, run: RunInfo | None) -> str:
+    """What ``--method policy`` runs: the run's policy with ``--run``, else the pretrained
+    policy where one ships for ``robot`` (a name or a robot), else ``policy`` (whose check then
+    says it needs a run)."""
+    if run is None and has_pretrained(robot):
+        return "pretrained"
+    return "policy"
+
+
 def _latent_policy(kind: str) -> Factory:
     def factory(robot: Any, run: RunInfo | None) -> Method:
         from c3po.baselines.latent_oracle import LatentPolicy
@@ -290,4 +316,10 @@ register_method(
     "random_latent", _latent_policy("random"),
     "a random robot latent per frame from the run's latent statistics, decoded",
     requires="phase1", default=False,
+)  # fmt: skip
+register_method(
+    "pretrained", _pretrained,
+    "the phase-2 policy shipped with c3po for the robot (docs/retarget.md; --method policy "
+    "without --run)",
+    applies=has_pretrained, default=False,
 )  # fmt: skip
