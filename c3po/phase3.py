@@ -288,7 +288,7 @@ def make_commander(start: StartPolicy, inference: Any, decoding: Any):
 
 def taught_scalars(taught: TaughtFrames, rows: torch.Tensor, q: torch.Tensor, robot: Any,
                    reward: str) -> dict[str, float]:  # fmt: skip
-    """Noise-free phase-3 rewards (latent and joint) and wrist/head errors of commands ``q``
+    """Noise-free phase-3 rewards (latent, joint, unseen) and wrist/head errors of commands ``q``
     for taught rows ``rows``."""
     from c3po.objectives import teaching_reward
     from c3po.teach.frames import wrist_head_errors
