@@ -66,8 +66,10 @@ def _eval_commanded(capsys, robot: str, method: str, data, frames: int, *extra: 
 
 
 @pytest.mark.parametrize(
-    "robot_name, method", [("nao", "analytic"), ("pepper", "analytic"), ("baxter", "ik")]
-)
+    "robot_name, method",
+    [("nao", "analytic"), ("pepper", "analytic"), ("baxter", "ik"), ("c3po", "ik"),
+     ("nao", "pretrained"), ("baxter", "pretrained"), ("c3po", "pretrained")],
+)  # fmt: skip
 def test_skeleton_to_csv_replays_to_the_eval_reward(synth, tmp_path, capsys, robot_name, method):
     robot = load_robot(robot_name)
     out = tmp_path / f"{robot_name}.csv"
