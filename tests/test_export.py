@@ -142,8 +142,8 @@ def test_step_function_refuses_what_it_cannot_run(nao, models):
 def test_onnx_file_runs_the_step_function(nao, models, tmp_path):
     """The exported graph (history and q as inputs) under onnxruntime commands what torch
     commands, across frames and at other batch sizes; the metadata names robot and options."""
-    onnx = pytest.importorskip("onnx")
-    pytest.importorskip("onnxruntime")
+    import onnx  # the export extra, in the dev extra
+
     io = PolicyIO("filtered_keypoints", "residual", history=2, closed_loop=True)
     step = PolicyStep.from_policy(_policy(nao, models, io, True, True)).eval()
     path = export_onnx(step, tmp_path / "policy.onnx", nao)
@@ -190,7 +190,6 @@ def _write_run(run, nao, io: PolicyIO) -> None:
 
 
 def test_export_command_writes_and_checks_the_file(nao, tmp_path, capsys):
-    pytest.importorskip("onnxruntime")
     run = tmp_path / "run"
     run.mkdir()
     _write_run(run, nao, PolicyIO("keypoints", "joints", history=2))

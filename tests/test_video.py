@@ -95,9 +95,6 @@ def test_video_fps_shows_the_command_in_force(recording, tmp_path, capsys):
     assert iio.imread(video, index=None).shape == (4, 32, 64, 3)
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("imageio_ffmpeg") is None, reason="imageio-ffmpeg not installed"
-)
 def test_mp4_frame_count_size_and_rate(recording, tmp_path, capsys):
     video = tmp_path / "wave.mp4"
     argv = ["retarget", str(recording), "--robot", "nao", "--out", str(tmp_path / "w.csv"),
@@ -162,9 +159,7 @@ def test_mp4_without_the_ffmpeg_plugin_is_a_one_line_error(monkeypatch):
     assert check_video("v.gif", (64, 32), None) == ".gif"  # a GIF needs only Pillow
 
 
-def test_mp4_needs_an_even_height():
-    if importlib.util.find_spec("imageio_ffmpeg") is None:
-        pytest.skip("imageio-ffmpeg not installed")
+def test_mp4_needs_an_even_height():  # imageio-ffmpeg comes with the dev extra
     with pytest.raises(C3POError, match="an .mp4 needs an even height"):
         check_video("v.mp4", parse_size("64x33"), None)
     assert parse_size("64X33") == (64, 33)
