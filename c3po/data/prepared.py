@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import os
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -93,23 +94,10 @@ class PreparedData:
 def load_prepared(path: str | os.PathLike) -> PreparedData:
     """Load a file written by :func:`prepare`; a bad file raises InputFileError naming the key."""
     path = Path(path)
-    if not path.is_file():
-        raise InputFileError(path, "prepared dataset not found")
-    if not zipfile.is_zipfile(path):  # np.load would take a .npy, or try a pickle
-        raise InputFileError(path, "not a prepared dataset (.npz): not a complete zip archive")
-    try:
-        npz = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise InputFileError(path, f"not a prepared dataset (.npz): {exc}") from None
-    with npz:
-        names = set(npz.files)
-        for key in _REQUIRED:
-            if key not in names:
-                raise InputFileError(path, f"missing key '{key}' (not a prepared dataset?)")
-        if ("train_clean" in names) != ("test_clean" in names):
-            missing = "test_clean" if "train_clean" in names else "train_clean"
-            raise InputFileError(path, f"missing key '{missing}'")
-        arrays = {key: _member(npz, key, path) for key in sorted(names)}
+    arrays = read_archive(path, "prepared dataset", _REQUIRED)
+    if ("train_clean" in arrays) != ("test_clean" in arrays):
+        missing = "test_clean" if "train_clean" in arrays else "train_clean"
+        raise InputFileError(path, f"missing key '{missing}'")
     try:
         meta = json.loads(str(arrays["meta"]))
     except json.JSONDecodeError:
@@ -147,8 +135,28 @@ def load_prepared(path: str | os.PathLike) -> PreparedData:
     )
 
 
-def _member(npz: Any, key: str, path: Path) -> np.ndarray:
+def read_archive(path: Path, what: str, required: Sequence[str]) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``path`` (``what`` names its kind in the errors), read
+    without pickles; a missing file, something that is not a complete zip archive, a missing
+    ``required`` key or an unreadable member is an InputFileError naming the file and key."""
+    if not path.is_file():
+        raise InputFileError(path, f"{what} not found")
+    if not zipfile.is_zipfile(path):  # np.load would take a .npy, or try a pickle
+        raise InputFileError(path, f"not a {what} (.npz): not a complete zip archive")
     try:
-        return npz[key]
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
-        raise InputFileError(path, f"key '{key}' is unreadable (truncated file?): {exc}") from None
+        npz = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise InputFileError(path, f"not a {what} (.npz): {exc}") from None
+    with npz:
+        for key in required:
+            if key not in npz.files:
+                raise InputFileError(path, f"missing key '{key}' (not a {what}?)")
+        arrays = {}
+        for key in sorted(npz.files):
+            try:
+                arrays[key] = npz[key]
+            except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+                raise InputFileError(
+                    path, f"key '{key}' is unreadable (truncated file?): {exc}"
+                ) from None
+    return arrays

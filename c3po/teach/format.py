@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -178,25 +177,9 @@ def load_ground_truth(path: str | os.PathLike, robot: Any) -> GroundTruth:
 
 # ----------------------------------------------------------------------------------- helpers
 def _read(path: Path) -> dict[str, np.ndarray]:
-    if not path.is_file():
-        raise InputFileError(path, "ground-truth file not found")
-    if not zipfile.is_zipfile(path):
-        raise InputFileError(path, "not a ground-truth file (.npz): not a complete zip archive")
-    try:
-        npz = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise InputFileError(path, f"not a ground-truth file (.npz): {exc}") from None
-    with npz:
-        for key in _REQUIRED:
-            if key not in npz.files:
-                raise InputFileError(path, f"missing key '{key}' (not a ground-truth file?)")
-        out = {}
-        for key in npz.files:
-            try:
-                out[key] = npz[key]
-            except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-                raise InputFileError(path, f"key '{key}' is unreadable: {exc}") from None
-    return out
+    from c3po.data.prepared import read_archive
+
+    return read_archive(path, "ground-truth file", _REQUIRED)
 
 
 def _meta(arrays: dict[str, np.ndarray], fail: Any) -> dict[str, Any]:
