@@ -426,7 +426,13 @@ def load_phase1(path: str | Path, robot: Robot | None = None) -> Phase1Models:
         robot=None if robot is None else robot.name,
         joint_names=None if robot is None else robot.joint_names,
     )
-    s = ckpt.state
+    return phase1_models(ckpt.state)
+
+
+def phase1_models(state: dict[str, Any]) -> Phase1Models:
+    """The frozen networks of a phase-1 state (a ``phase1.pt``'s, or the inference state of a
+    shipped policy): both VAEs in eval mode, the latent mode and the robot latent's stats."""
+    s = state
     skel = vae_from_state(s["skeleton_vae"]["spec"], s["skeleton_vae"]["state_dict"]).eval()
     rob = vae_from_state(s["robot_vae"]["spec"], s["robot_vae"]["state_dict"]).eval()
     return Phase1Models(

@@ -126,12 +126,13 @@ def make_critic(in_dim: int, key: str, cfg: ModelConfig):
 # Data and evaluation
 
 
-def training_frames(recipe: Any) -> dict[str, torch.Tensor]:
+def training_frames(recipe: Any, prepared: Any = None) -> dict[str, torch.Tensor]:
     """The training split's frames as the environment streams them: aligned skeletons
-    ``[F, 25, 3]`` with their scene and frame indices (the clean skeleton is never used)."""
+    ``[F, 25, 3]`` with their scene and frame indices (the clean skeleton is never used), from
+    the recipe's dataset or the already open ``prepared`` one."""
     from c3po.phase1 import open_prepared
 
-    split = open_prepared(recipe.data).train
+    split = (prepared if prepared is not None else open_prepared(recipe.data)).train
     return {
         "skeleton": torch.as_tensor(split.x, dtype=torch.float32),
         "scene": torch.as_tensor(split.scene, dtype=torch.int64),
@@ -715,29 +716,32 @@ def policy_state(phase1: dict[str, Any], phase2: dict[str, Any]) -> dict[str, An
     return state
 
 
-def policy_from_state(state: dict[str, Any], robot: Robot) -> PolicyMethod:
-    """The deployed policy of an inference state (:func:`policy_state`) for ``robot``: the
-    frozen VAEs, the actor with the input and action it was trained with (``phase2.model``),
-    its observation statistics, through :func:`c3po.envs.factory.make_inference`."""
-    from c3po.envs.factory import make_inference
-    from c3po.networks import vae_from_state
-    from c3po.phase1 import Phase1Models
+def actor_from_state(state: dict[str, Any]) -> tuple[Any, nn.Sequential]:
+    """(the Gaussian policy, its deterministic network) of a policy state (``phase2.pt``'s,
+    ``phase3.pt``'s or :func:`policy_state`'s), with its trained weights."""
     from c3po.recipe import ModelConfig
 
     s = state
-    skel = vae_from_state(s["skeleton_vae"]["spec"], s["skeleton_vae"]["state_dict"]).eval()
-    rob = vae_from_state(s["robot_vae"]["spec"], s["robot_vae"]["state_dict"]).eval()
-    models = Phase1Models(
-        skel, rob, s.get("latent") == "sample", s["robot_latent_mean"], s["robot_latent_std"]
-    )
     cfg = ModelConfig(**s["model"])
     net = make_actor_net(
         s["actor_in"], s["action_dim"], cfg, standardize=s.get("standardize", False)
     )
     policy = make_policy(net, s["action_dim"], cfg)
     policy.load_state_dict(s["policy"])
-    inference = make_inference(models, robot, policy, s.get("obs_norm"), io=PolicyIO.of(cfg))
-    return make_policy_method(robot, inference, sim=s.get("sim", "servo"))
+    return policy, net
+
+
+def policy_from_state(state: dict[str, Any], robot: Robot) -> PolicyMethod:
+    """The deployed policy of an inference state (:func:`policy_state`) for ``robot``: the
+    frozen VAEs, the actor with the input and action it was trained with (``phase2.model``),
+    its observation statistics, through :func:`c3po.envs.factory.make_inference`."""
+    from c3po.envs.factory import make_inference
+    from c3po.phase1 import phase1_models
+
+    policy, _ = actor_from_state(state)
+    io = PolicyIO.of(state["model"])
+    inference = make_inference(phase1_models(state), robot, policy, state.get("obs_norm"), io=io)
+    return make_policy_method(robot, inference, sim=state.get("sim", "servo"))
 
 
 def latest_policy_phase(run_dir: str | Path) -> int:

@@ -51,6 +51,7 @@ from c3po.errors import C3POError
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
+    from c3po.data.prepared import PreparedData
     from c3po.phase1 import Phase1Models
     from c3po.recipe import Phase2Config, Phase3Config
     from c3po.teach import GroundTruth
@@ -70,18 +71,16 @@ METRICS = (
 # Ground truth
 
 
-def ground_truth(ctx: RunContext, cfg: Phase3Config) -> GroundTruth:
+def ground_truth(ctx: RunContext, cfg: Phase3Config, prepared: PreparedData) -> GroundTruth:
     """The taught postures: ``phase3.data`` when given, else the built-in teacher's on the
-    recipe's training split (kept as ``ground_truth.npz`` in the run folder and reused while its
-    settings match)."""
-    from c3po.phase1 import open_prepared
+    training split of ``prepared`` (the recipe's dataset; kept as ``ground_truth.npz`` in the
+    run folder and reused while its settings match)."""
     from c3po.teach import TeacherConfig, load_ground_truth, save_ground_truth, teach
 
     if cfg.data is not None:
         return load_ground_truth(cfg.data, ctx.robot)
     path = ctx.run_dir / GROUND_TRUTH_FILE
     config = TeacherConfig(frames_per_class=cfg.frames_per_class, seed=ctx.seed)
-    prepared = open_prepared(ctx.recipe.data)
     if path.is_file():
         gt = load_ground_truth(path, ctx.robot)
         made = gt.provenance
@@ -107,29 +106,30 @@ def split_scenes(gt: GroundTruth, holdout: float, seed: int) -> tuple[np.ndarray
     return np.flatnonzero(~is_held), np.flatnonzero(is_held)
 
 
-def context_frames(ctx: RunContext, gt: GroundTruth) -> tuple[dict[str, torch.Tensor], np.ndarray]:
-    """(frames, rows): the frames the actor's inputs are computed on (``skeleton``, ``scene``,
-    ``frame``) and the row of each taught frame among them. The prepared training split when
-    every taught frame is one of its frames (same scene name, frame index and skeleton), so a
-    history input holds the true earlier frames; else the taught frames themselves."""
-    from c3po.phase1 import open_prepared
-    from c3po.phase2 import training_frames
-
-    prepared = open_prepared(ctx.recipe.data)
+def training_rows(gt: GroundTruth, prepared: PreparedData) -> np.ndarray | None:
+    """The row of each taught frame in the training split of ``prepared`` when every taught
+    frame is one of its frames (same scene name, frame index and skeleton: the teacher's), so
+    that a history input holds the true earlier frames; None otherwise (a recording)."""
     split = prepared.train
     index = {(str(prepared.scenes[s]), int(f)): i for i, (s, f) in
              enumerate(zip(split.scene, split.frame, strict=True))}  # fmt: skip
     rows = [index.get((gt.scenes[s], int(f)), -1) for s, f in zip(gt.scene, gt.frame, strict=True)]
     rows = np.asarray(rows, dtype=np.int64)
     if len(rows) and (rows >= 0).all() and np.allclose(split.x[rows], gt.skeleton, atol=1e-5):
-        return training_frames(ctx.recipe), rows
+        return rows
+    return None
+
+
+def taught_frames(gt: GroundTruth) -> dict[str, torch.Tensor]:
+    """The taught frames as a frame set of their own (``skeleton``, ``scene``, ``frame``; an
+    unknown frame index is the row's position): a recording's history comes from its own
+    earlier frames of the same scene."""
     frame = np.where(gt.frame >= 0, gt.frame, np.arange(len(gt)))
-    frames = {
+    return {
         "skeleton": torch.as_tensor(gt.skeleton, dtype=torch.float32),
         "scene": torch.as_tensor(gt.scene, dtype=torch.int64),
         "frame": torch.as_tensor(frame, dtype=torch.int64),
     }
-    return frames, np.arange(len(gt))
 
 
 # --------------------------------------------------------------------------------------------
@@ -149,10 +149,11 @@ class StartPolicy:
 
 
 def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> StartPolicy:
-    """The phase-2 policy of the run, with the phase-3 input and the held joints freed (their
-    output rows zeroed, so the first commands are phase 2's)."""
+    """The phase-2 policy of the run with the phase-3 options (``io``: joints freed, cyclic
+    input and actor input as configured; a wider input is :func:`widen_start`'s) and the held
+    joints freed (their output rows zeroed, so the first commands are phase 2's)."""
     from c3po.checkpoint import load_checkpoint
-    from c3po.phase2 import CRITIC_KEYS, make_actor_net, make_critic, make_policy
+    from c3po.phase2 import CRITIC_KEYS, actor_from_state, make_critic
     from c3po.recipe import ModelConfig
 
     path = ctx.checkpoint_path(2)
@@ -164,20 +165,10 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     ckpt = load_checkpoint(path, kind="phase2", robot=ctx.robot.name,
                            joint_names=ctx.robot.joint_names)  # fmt: skip
     s = ckpt.state
-    model = ModelConfig(**s["model"])
-    net = make_actor_net(s["actor_in"], s["action_dim"], model, standardize=s["standardize"])
-    policy = make_policy(net, s["action_dim"], model)
-    policy.load_state_dict(s["policy"])
-    old = PolicyIO.of(model)
+    policy, net = actor_from_state(s)
+    old = PolicyIO.of(s["model"])
     io = dataclasses.replace(old, hold_unseen=False, cyclic_input=cfg.cyclic_input,
                              actor_input=cfg.actor_input or old.actor_input)  # fmt: skip
-    if io.actor_input != old.actor_input:
-        net = widen_input(net, old, io, ctx, models, s["standardize"])
-        wide = make_policy(net, s["action_dim"], model)
-        shapes = wide.state_dict()
-        wide.load_state_dict({k: v for k, v in policy.state_dict().items()
-                              if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
-        policy = wide
     if old.hold_unseen and old.action in ("joints", "residual"):
         offset = int(models.robot_latent_mean.shape[-1]) if old.action == "residual" else 0
         held = torch.nonzero(~seen_joints(ctx.robot))[:, 0] + offset
@@ -188,27 +179,49 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     critic = None
     algorithm = str(ckpt.extra.get("summary", {}).get("algorithm", "ppo"))
     if algorithm == "ppo":
+        model = ModelConfig(**s["model"])
         critic_in = int(models.skeleton.latent_dim)
         if model.critic == "cyclic":
             critic_in += int(models.robot_latent_mean.shape[-1])
         critic = make_critic(critic_in, CRITIC_KEYS[model.critic], model)
         if "critic" in s:
             critic.load_state_dict(s["critic"])
-    if io.actor_input != old.actor_input:
-        s = {**s, "actor_in": io.input_dim(int(models.skeleton.latent_dim), ctx.robot.n)}
     return StartPolicy(policy, net, critic, s, algorithm, io)
 
 
+def widen_start(
+    start: StartPolicy, train: Any, ctx: RunContext, models: Phase1Models
+) -> StartPolicy:
+    """``start`` with its actor widened to ``start.io.actor_input`` (:func:`widen_input`), the
+    new inputs standardised with the statistics of ``train`` (the training frames'
+    :class:`~c3po.phase2_direct.DirectData` in the phase-3 input); ``start`` itself when the
+    input is phase 2's."""
+    from c3po.phase2 import make_policy
+    from c3po.recipe import ModelConfig
+
+    s = start.state
+    old = PolicyIO.of(s["model"])
+    if start.io.actor_input == old.actor_input:
+        return start
+    net = widen_input(start.actor_net, old, start.io, train, ctx, models, s["standardize"])
+    wide = make_policy(net, s["action_dim"], ModelConfig(**s["model"]))
+    shapes = wide.state_dict()
+    wide.load_state_dict({k: v for k, v in start.policy.state_dict().items()
+                          if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
+    state = {**s, "actor_in": start.io.input_dim(int(models.skeleton.latent_dim), ctx.robot.n)}
+    return dataclasses.replace(start, policy=wide, actor_net=net, state=state)
+
+
 def widen_input(
-    net: torch.nn.Sequential, old: PolicyIO, new: PolicyIO, ctx: RunContext,
+    net: torch.nn.Sequential, old: PolicyIO, new: PolicyIO, train: Any, ctx: RunContext,
     models: Phase1Models, standardized: bool,
 ) -> torch.nn.Sequential:  # fmt: skip
     """The actor ``net`` for the input ``new.actor_input`` (``keypoints_hands``) from a
     ``keypoints`` actor: the same function of the arm keypoints (their weights moved to their
     columns of the wider input), the new inputs' weights 0 and their standardisation from the
-    training frames. History frames and ``q`` keep their places in each frame's block."""
-    from c3po.phase2 import Standardize, training_frames
-    from c3po.phase2_direct import DirectData
+    training frames (``train``, their DirectData in the ``new`` input). History frames and
+    ``q`` keep their places in each frame's block."""
+    from c3po.phase2 import Standardize
 
     if old.actor_input != "keypoints" or new.actor_input != "keypoints_hands" or not standardized:
         raise C3POError(
@@ -220,8 +233,7 @@ def widen_input(
     d_old, d_new, frames = old.frame_dim(latent), new.frame_dim(latent), old.history + 1
     cols = [j * d_new + c for j in range(frames) for c in range(d_old)]
     cols += [frames * d_new + i for i in range(old.input_dim(latent, n) - frames * d_old)]
-    data = DirectData(training_frames(ctx.recipe), models, new, "raw")
-    mean, std = data.input_stats(n)
+    mean, std = train.input_stats(n)
     mean[cols], std[cols] = net[0].mean, net[0].std
     first = net[1]
     wide = torch.nn.Linear(new.input_dim(latent, n), first.out_features)
@@ -237,21 +249,18 @@ def widen_input(
 
 
 class TaughtFrames:
-    """The taught frames as the actor and the reward see them: actor inputs (from
-    :class:`~c3po.phase2_direct.DirectData` on the context frames), taught joints and their
-    robot latents."""
+    """The taught frames as the actor and the reward see them: actor inputs (rows ``rows`` of
+    :class:`~c3po.phase2_direct.DirectData` ``data`` on the context ``frames``), taught joints
+    and their robot latents."""
 
-    def __init__(self, ctx: RunContext, gt: GroundTruth, models: Phase1Models, io: PolicyIO,
-                 reward_skeleton: str) -> None:  # fmt: skip
-        from c3po.phase2_direct import DirectData
-
-        frames, rows = context_frames(ctx, gt)
-        self.frames = frames
-        self.data = DirectData(frames, models, io, reward_skeleton)
+    def __init__(self, gt: GroundTruth, frames: dict[str, torch.Tensor], data: Any,
+                 rows: np.ndarray, models: Phase1Models, robot: Any) -> None:  # fmt: skip
+        self.frames = frames  # the context frames: the training split's or the taught ones
+        self.data = data  # their DirectData in the phase-3 input
         self.rows = torch.as_tensor(rows, dtype=torch.int64)
         self.q = torch.as_tensor(gt.q, dtype=torch.float32)
         self.robot_vae = models.robot
-        self.unseen = ~seen_joints(ctx.robot)
+        self.unseen = ~seen_joints(robot)
         with torch.no_grad():
             self.z = models.robot.latent(self.q, sample=False)
 
@@ -313,7 +322,9 @@ def taught_scalars(taught: TaughtFrames, rows: torch.Tensor, q: torch.Tensor, ro
 def run(ctx: RunContext) -> dict[str, Any]:
     """Phase-3 runner for :func:`c3po.train.train`: fine-tune the run's phase-2 policy on the
     taught postures, evaluate, write ``phase3.pt`` (the same policy format as ``phase2.pt``)."""
-    from c3po.phase1 import load_phase1
+    from c3po.phase1 import load_phase1, open_prepared
+    from c3po.phase2 import training_frames
+    from c3po.phase2_direct import DirectData
 
     cfg3: Phase3Config = ctx.config(3)
     cfg2: Phase2Config = ctx.config(2)
@@ -322,19 +333,33 @@ def run(ctx: RunContext) -> dict[str, Any]:
     models = load_phase1(ctx.checkpoint_path(1), ctx.robot)
     for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
         p.requires_grad_(False)
+    prepared = open_prepared(ctx.recipe.data)
     with torch_threads(cfg2.num_threads):
         start = load_start(ctx, cfg3, models)
-        gt = ground_truth(ctx, cfg3)
+        frames = training_frames(ctx.recipe, prepared)
+        # one view of the training frames: the widening's statistics, the taught frames'
+        # context (the teacher's), the rehearsal
+        train = DirectData(frames, models, start.io, cfg2.env.reward_skeleton)
+        start = widen_start(start, train, ctx, models)
+        gt = ground_truth(ctx, cfg3, prepared)
         tune, held = (torch.as_tensor(r) for r in split_scenes(gt, cfg3.holdout, ctx.seed))
         if len(tune) == 0:
             raise C3POError(f"phase 3: no taught frame left to fine-tune on ({len(gt)} frames)")
-        taught = TaughtFrames(ctx, gt, models, start.io, cfg2.env.reward_skeleton)
+        rows = training_rows(gt, prepared)
+        if rows is None:
+            context = taught_frames(gt)
+            taught = TaughtFrames(
+                gt, context, DirectData(context, models, start.io, cfg2.env.reward_skeleton),
+                np.arange(len(gt)), models, ctx.robot,
+            )  # fmt: skip
+        else:
+            taught = TaughtFrames(gt, frames, train, rows, models, ctx.robot)
         print(f"phase 3: {len(tune):,} taught frames to fine-tune on, {len(held):,} held out "
               f"({start.algorithm}, reward {cfg3.reward})", flush=True)  # fmt: skip
-        return _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held)
+        return _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train)
 
 
-def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held) -> dict[str, Any]:
+def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train) -> dict[str, Any]:
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from c3po.envs.actor_io import make_action_decoding
@@ -376,7 +401,8 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held) -> dict[str, 
                 ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evaluate_now, bar
             )
         else:
-            _train_direct(ctx, cfg2, cfg3, models, start, taught, tune, commands, steps, every,
+            rehearsal = train if cfg3.retain > 0 else None
+            _train_direct(ctx, cfg3, start, taught, tune, commands, rehearsal, steps, every,
                           evaluate_now, bar)  # fmt: skip
     finally:
         bar.close()
@@ -385,20 +411,15 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held) -> dict[str, 
     return _finish(ctx, cfg3, start, evals, len(tune), len(held))
 
 
-def _train_direct(ctx, cfg2, cfg3, models, start, taught, tune, commands, steps, every,
+def _train_direct(ctx, cfg3, start, taught, tune, commands, rehearsal, steps, every,
                   evaluate_now, bar) -> None:  # fmt: skip
-    """The direct-gradient fine-tuning (see the module docstring)."""
+    """The direct-gradient fine-tuning (see the module docstring); ``rehearsal``: the training
+    frames whose phase-2 reward ``phase3.retain`` weighs in (None: no rehearsal)."""
     from c3po.loggers import log_metrics
     from c3po.objectives import phase2_reward, teaching_reward
-    from c3po.phase2 import training_frames
-    from c3po.phase2_direct import DirectData
 
     gen = torch.Generator().manual_seed(ctx.seed)
     optim = torch.optim.Adam(start.actor_net.parameters(), lr=cfg3.actor_lr)
-    rehearsal = None
-    if cfg3.retain > 0:
-        rehearsal = DirectData(training_frames(ctx.recipe), models, start.io,
-                               cfg2.env.reward_skeleton)  # fmt: skip
     batch = cfg3.frames_per_batch
     for step in range(1, steps + 1):
         rows = tune[torch.randint(len(tune), (batch,), generator=gen)]
