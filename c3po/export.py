@@ -139,7 +139,8 @@ class PolicyStep(nn.Module):
 
     @property
     def frame_dim(self) -> int:
-        """``d``: one frame's actor input (7 for ``z_skel``, 18 for the keypoints)."""
+        """``d``: one frame's actor input (7 for ``z_skel``, 18 for the keypoints, 42 with the
+        hands and head)."""
         return self.io.frame_dim(self.latent_dim)
 
     @property
@@ -170,7 +171,7 @@ class PolicyStep(nn.Module):
         """This frame's actor input features ``[B, d]`` (before history and ``q``); the raw
         keypoints need no encoder pass."""
         z = filtered = None
-        if self.io.actor_input != "keypoints":
+        if self.io.reads_encoder:
             z, filtered = self.encoding.encode(skeleton)
         return frame_features(self.io.actor_input, z, skeleton, filtered).float()
 
@@ -281,7 +282,7 @@ def export_onnx(
     import logging
     import warnings
 
-    if step.encoding.sample and step.io.actor_input != "keypoints":
+    if step.encoding.sample and step.io.reads_encoder:
         raise C3POError(
             "phase1.latent=sample: the policy's input is a random draw at run time; "
             "export a run trained with phase1.latent=mean"

@@ -101,6 +101,12 @@ class PolicyIO:
         return self.actor_input == "z_skel" and self.history == 0 and not self.closed_loop
 
     @property
+    def reads_encoder(self) -> bool:
+        """True when the actor's input needs the skeleton VAE (``z_skel``, its reconstruction);
+        the keypoint inputs read the aligned skeleton itself."""
+        return self.actor_input in ("z_skel", "filtered_keypoints")
+
+    @property
     def key(self) -> str:
         """The observation key the actor reads."""
         return Z_SKEL_KEY if self.paper else ACTOR_OBS_KEY
