@@ -125,3 +125,19 @@ def write_toy_robot(folder: Path, motions: bool = True) -> Path:
 def toy_robot_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A user robot folder outside the package: two arms, eleven command joints."""
     return write_toy_robot(tmp_path_factory.mktemp("user_robots") / "toy")
+
+
+@pytest.fixture(scope="module")
+def nao():
+    """The packaged NAO robot (one per test module)."""
+    from c3po.robots import load_robot
+
+    return load_robot("nao")
+
+
+@pytest.fixture(scope="module")
+def models(nao):
+    """Untrained phase-1 networks for NAO (``env_helpers.toy_models``)."""
+    from env_helpers import toy_models
+
+    return toy_models(nao)

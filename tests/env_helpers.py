@@ -34,6 +34,22 @@ def toy_models(robot, seed: int = 0, sample: bool = False) -> Phase1Models:
     return untrained_models(robot, seed, sample)
 
 
+def untrained_phase1_state(robot, seed: int = 0) -> dict:
+    """The state of a ``phase1.pt`` with untrained VAEs (the global RNG seeded with ``seed``
+    first) and unit latent statistics: a run folder's phase 1 without training."""
+    from c3po.networks import robot_vae, skeleton_vae
+
+    torch.manual_seed(seed)
+    skel, rob = skeleton_vae(), robot_vae(robot.n)
+    return {
+        "skeleton_vae": {"spec": skel.spec.to_dict(), "state_dict": skel.state_dict()},
+        "robot_vae": {"spec": rob.spec.to_dict(), "state_dict": rob.state_dict()},
+        "latent": "mean",
+        "robot_latent_mean": torch.zeros(rob.latent_dim),
+        "robot_latent_std": torch.ones(rob.latent_dim),
+    }
+
+
 def skeleton_with_arms(arm_points: torch.Tensor) -> torch.Tensor:
     """A skeleton ``[..., 25, 3]``: zeros, with the six arm joints at ``arm_points [..., 6, 3]``."""
     out = torch.zeros(*arm_points.shape[:-2], 25, 3)

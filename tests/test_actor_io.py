@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-from env_helpers import toy_frames, toy_models
+from env_helpers import toy_frames
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
 from torch import nn
 from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration_type
@@ -25,17 +25,6 @@ from c3po.envs.actor_io import (
 from c3po.envs.servo_model import ServoModel
 from c3po.objectives.reward import arm_keypoints
 from c3po.phase2_direct import history_rows, window_starts
-from c3po.robots import load_robot
-
-
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
-
-
-@pytest.fixture(scope="module")
-def models(nao):
-    return toy_models(nao)
 
 
 def _env(nao, models, io, num_envs=3, **kw):

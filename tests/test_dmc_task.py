@@ -14,11 +14,6 @@ from c3po.envs import RetargetEnv, SkeletonEncoding, SkeletonReward, make_dmc_en
 from c3po.robots import load_robot
 
 
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
-
-
 def _batched_run(robot, frames, scenes, index, actions, sim, lag, models=None):
     base = RetargetEnv(
         robot, frames, scenes, index, num_envs=1, sim=sim, reward_lag=lag, shuffle=False,

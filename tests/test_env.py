@@ -32,11 +32,6 @@ from c3po.envs.retarget import KEYPOINT_NAMES
 from c3po.robots import list_robots, load_robot
 
 
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
-
-
 def _step(env, action):
     return env.step(TensorDict(action=action, batch_size=env.batch_size))["next"]
 

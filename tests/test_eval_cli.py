@@ -6,6 +6,7 @@ import json
 
 import pytest
 import torch
+from env_helpers import untrained_phase1_state
 
 from c3po.baselines import make_method
 from c3po.cli import main
@@ -37,19 +38,10 @@ def small_data(tmp_path_factory):
 def phase1_run(tmp_path_factory):
     """A run folder with an (untrained) phase-1 checkpoint, enough for the filtered path."""
     from c3po.checkpoint import save_checkpoint
-    from c3po.networks import robot_vae, skeleton_vae
 
     robot = load_robot("nao")
     run = tmp_path_factory.mktemp("run")
-    torch.manual_seed(0)
-    skel, rob = skeleton_vae(), robot_vae(robot.n)
-    state = {
-        "skeleton_vae": {"spec": skel.spec.to_dict(), "state_dict": skel.state_dict()},
-        "robot_vae": {"spec": rob.spec.to_dict(), "state_dict": rob.state_dict()},
-        "latent": "mean",
-        "robot_latent_mean": torch.zeros(rob.latent_dim),
-        "robot_latent_std": torch.ones(rob.latent_dim),
-    }
+    state = untrained_phase1_state(robot)
     save_checkpoint(
         run / "phase1.pt",
         kind="phase1",

@@ -17,19 +17,8 @@ from c3po.errors import C3POError
 from c3po.export import PolicyStep, actor_mean, check_onnx, export_onnx, onnx_session, run_stream
 from c3po.phase2 import make_actor_net, make_policy
 from c3po.recipe import ModelConfig
-from c3po.robots import load_robot
 
 STREAMS, FRAMES = 3, 6
-
-
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
-
-
-@pytest.fixture(scope="module")
-def models(nao):
-    return toy_models(nao)
 
 
 def _cfg(io: PolicyIO, hidden: int = 16) -> ModelConfig:

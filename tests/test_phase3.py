@@ -17,16 +17,10 @@ from c3po.envs.transforms import TeachingReward
 from c3po.errors import C3POError
 from c3po.objectives import teaching_error, teaching_reward
 from c3po.recipe import load_recipe
-from c3po.robots import load_robot
 from c3po.train import train
 
 SMOKE = ["budget=smoke", "phase1.epochs=3", "phase1.frames_per_class=2000",
          "phase2.eval.frames=300", "phase3.frames_per_class=48", "phase3.evals=2"]  # fmt: skip
-
-
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
 
 
 def test_teaching_reward_on_hand_made_latents():

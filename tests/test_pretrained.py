@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from env_helpers import untrained_phase1_state
 
 from c3po import pretrained
 from c3po.checkpoint import load_checkpoint, save_checkpoint
@@ -126,20 +127,11 @@ def _fake_run(run: Path, robot) -> None:
     and an optimiser state: what the builder must strip."""
     import yaml
 
-    from c3po.networks import robot_vae, skeleton_vae
     from c3po.phase2 import make_actor_net, make_policy
     from c3po.recipe import ModelConfig
 
-    torch.manual_seed(0)
     run.mkdir(parents=True)
-    skel, rob = skeleton_vae(), robot_vae(robot.n)
-    state1 = {
-        "skeleton_vae": {"spec": skel.spec.to_dict(), "state_dict": skel.state_dict()},
-        "robot_vae": {"spec": rob.spec.to_dict(), "state_dict": rob.state_dict()},
-        "latent": "mean",
-        "robot_latent_mean": torch.zeros(rob.latent_dim),
-        "robot_latent_std": torch.ones(rob.latent_dim),
-    }
+    state1 = untrained_phase1_state(robot)
     recipe = {"name": "nao", "robot": "nao", "seed": 0, "budget": "smoke", "data": None}
     (run / "recipe.yaml").write_text(yaml.safe_dump(recipe))
     common = {"robot": robot.name, "joint_names": robot.joint_names, "recipe": recipe}

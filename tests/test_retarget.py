@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from env_helpers import untrained_phase1_state
 
 from c3po.cli import main
 from c3po.data.align import align
@@ -235,22 +236,13 @@ def test_several_bodies_main_actor_or_body_k(tmp_path, capsys):
 def policy_run(tmp_path_factory):
     """A run with an untrained phase-1 model and a phase-2 policy (direct algorithm, smoke)."""
     from c3po.checkpoint import save_checkpoint
-    from c3po.networks import robot_vae, skeleton_vae
     from c3po.recipe import load_recipe
     from c3po.train import train
 
     robot = load_robot("nao")
     run = tmp_path_factory.mktemp("policy") / "run"
     run.mkdir()
-    torch.manual_seed(0)
-    skel, rob = skeleton_vae(), robot_vae(robot.n)
-    state = {
-        "skeleton_vae": {"spec": skel.spec.to_dict(), "state_dict": skel.state_dict()},
-        "robot_vae": {"spec": rob.spec.to_dict(), "state_dict": rob.state_dict()},
-        "latent": "mean",
-        "robot_latent_mean": torch.zeros(rob.latent_dim),
-        "robot_latent_std": torch.ones(rob.latent_dim),
-    }
+    state = untrained_phase1_state(robot)
     save_checkpoint(run / "phase1.pt", kind="phase1", robot=robot.name,
                     joint_names=robot.joint_names, recipe={"robot": "nao"}, state=state)  # fmt: skip
     overrides = ["phases=[2]", "budget=smoke", "phase2.algorithm=direct", f"run_dir={run}",

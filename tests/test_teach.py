@@ -32,11 +32,6 @@ FAST = {"starts": 3, "iters": 120, "wrist_iters": 100}
 
 
 @pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
-
-
-@pytest.fixture(scope="module")
 def small_data(tmp_path_factory):
     from c3po.data.prepare import prepare
     from c3po.data.prepared import load_prepared

@@ -23,17 +23,6 @@ from c3po.envs import (
     make_env,
     obs_norm_state,
 )
-from c3po.robots import load_robot
-
-
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
-
-
-@pytest.fixture(scope="module")
-def models(nao):
-    return toy_models(nao)
 
 
 def _base(robot, num_envs=3, sim="kinematic", lag=0, **kw):

@@ -15,7 +15,6 @@ from c3po.cli import main
 from c3po.data.align import align
 from c3po.data.skeleton import ARM_KEYPOINTS, BONES, FPS, JOINT
 from c3po.errors import C3POError
-from c3po.robots import load_robot
 from c3po.video import (
     SideBySide,
     SkeletonPlacement,
@@ -29,11 +28,6 @@ from c3po.video import (
 from tests.skeleton_fixtures import motion
 
 FRAMES = 12
-
-
-@pytest.fixture(scope="module")
-def nao():
-    return load_robot("nao")
 
 
 @pytest.fixture(scope="module")
