@@ -93,6 +93,16 @@ def test_filtered_keypoint_input_reads_the_reconstruction(nao, models):
     assert not torch.allclose(reset[ACTOR_OBS_KEY], _kp(reset["skeleton"]))
 
 
+def _toy_actor(key: str, in_dim: int, out_dim: int) -> ProbabilisticActor:
+    """A small Gaussian actor reading ``key`` (one 32-unit layer; seed the RNG first)."""
+    net = nn.Sequential(MLP(in_features=in_dim, out_features=out_dim, num_cells=[32]),
+                        AddStateIndependentNormalScale(out_dim))  # fmt: skip
+    return ProbabilisticActor(
+        TensorDictModule(net, in_keys=[key], out_keys=["loc", "scale"]),
+        in_keys=["loc", "scale"], distribution_class=IndependentNormal,
+    )  # fmt: skip
+
+
 def test_joint_action_at_reset_and_step(nao, models):
     env = _env(nao, models, PolicyIO(action="joints", hold_unseen=False))
     check_env_specs(env)
@@ -171,12 +181,7 @@ def test_inference_takes_the_path_of_the_environment(nao, models, io):
     torch.manual_seed(0)
     in_dim = env.observation_spec[io.key].shape[-1]
     out_dim = env.action_spec.shape[-1]
-    net = nn.Sequential(MLP(in_features=in_dim, out_features=out_dim, num_cells=[32]),
-                        AddStateIndependentNormalScale(out_dim))  # fmt: skip
-    actor = ProbabilisticActor(
-        TensorDictModule(net, in_keys=[io.key], out_keys=["loc", "scale"]),
-        in_keys=["loc", "scale"], distribution_class=IndependentNormal,
-    )  # fmt: skip
+    actor = _toy_actor(io.key, in_dim, out_dim)
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         td = env.rollout(6, actor, break_when_any_done=False)
     policy = make_inference(models, nao, actor, state, io=io)
@@ -273,12 +278,7 @@ def test_a_history_policy_batches_a_sequence_as_it_runs_frame_by_frame(nao, mode
     io = PolicyIO("keypoints", "joints", history=2)
     torch.manual_seed(0)
     in_dim, out_dim = io.input_dim(7, nao.n), nao.n
-    net = nn.Sequential(MLP(in_features=in_dim, out_features=out_dim, num_cells=[32]),
-                        AddStateIndependentNormalScale(out_dim))  # fmt: skip
-    actor = ProbabilisticActor(
-        TensorDictModule(net, in_keys=[io.key], out_keys=["loc", "scale"]),
-        in_keys=["loc", "scale"], distribution_class=IndependentNormal,
-    )  # fmt: skip
+    actor = _toy_actor(io.key, in_dim, out_dim)
     policy = make_inference(models, nao, actor, None, io=io)
     skeletons = toy_frames()[0][:9]
     one_by_one = torch.cat([policy(skeletons[t : t + 1]) for t in range(9)])
