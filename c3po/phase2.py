@@ -299,14 +299,20 @@ def make_ppo_parts(
     policy, critic = build_networks(ctx, cfg, models, env, warm=warm)
     policy, critic = policy.to(device), critic.to(device)
 
-    ppo = cfg.ppo
+    return PPOParts(env, policy, critic, *make_update(policy, critic, cfg.ppo, device))
+
+
+def make_update(policy: Any, critic: Any, ppo: Any, device: torch.device | str = "cpu") -> tuple:
+    """(``ClipPPOLoss``, fused Adam with the actor's and the critic's learning rates, rollout
+    buffer) of the PPO settings ``ppo`` for these networks (phase 2, and phase 3's PPO
+    fine-tuning with its own rates and rollout)."""
     loss = make_loss(policy, critic, ppo)
     optim = _optimizer(
         [{"params": policy.parameters(), "lr": ppo.actor_lr},
          {"params": critic.parameters(), "lr": ppo.critic_lr}],
-        ppo.adam_eps, device,
+        ppo.adam_eps, torch.device(device),
     )  # fmt: skip
-    return PPOParts(env, policy, critic, loss, optim, make_buffer(ppo, device))
+    return loss, optim, make_buffer(ppo, device)
 
 
 class WorkerEnv:

@@ -453,7 +453,7 @@ def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evalu
     from c3po.envs.factory import make_env
     from c3po.envs.transforms import TeachingReward
     from c3po.loggers import log_metrics
-    from c3po.phase2 import _optimizer, _ppo_update, make_buffer, make_loss, quiet_torchrl
+    from c3po.phase2 import _ppo_update, make_update, quiet_torchrl
 
     quiet_torchrl()
     ppo = dataclasses.replace(cfg2.ppo, frames_per_batch=cfg3.frames_per_batch,
@@ -476,12 +476,7 @@ def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evalu
     )  # fmt: skip
     env.append_transform(reward)
     policy, critic = start.policy, start.critic
-    loss = make_loss(policy, critic, ppo)
-    optim = _optimizer(
-        [{"params": policy.parameters(), "lr": ppo.actor_lr},
-         {"params": critic.parameters(), "lr": ppo.critic_lr}], ppo.adam_eps, torch.device("cpu"),
-    )  # fmt: skip
-    buffer = make_buffer(ppo)
+    loss, optim, buffer = make_update(policy, critic, ppo)
     collector = Collector(env, policy, frames_per_batch=ppo.frames_per_batch,
                           total_frames=steps * ppo.frames_per_batch,
                           auto_register_policy_transforms=False)  # fmt: skip
