@@ -282,7 +282,7 @@ def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> di
     finally:
         if recipe.logger == "wandb" and logger is not None:
             logger.experiment.finish()
-    if 2 in runners and ctx.config(2).eval.compare:
+    if _trains_policy(runners) and ctx.config(2).eval.compare:
         summary["comparison"] = compare_with_baselines(ctx)
     summary["seconds"] = round(time.perf_counter() - start, 3)
     write_text(run_dir / "summary.json", json.dumps(summary, indent=2, sort_keys=True))
@@ -301,8 +301,14 @@ def _keep_earlier_phases(path: Path, summary: dict[str, Any], runners: dict) -> 
     for phase, figures in dict(old.get("phases", {})).items():
         if str(phase).isdigit() and int(phase) not in runners:
             summary["phases"][str(phase)] = figures
-    if "comparison" in old and 2 not in runners:
+    if "comparison" in old and not _trains_policy(runners):
         summary["comparison"] = old["comparison"]
+
+
+def _trains_policy(runners: dict) -> bool:
+    """Whether the run changes the policy it deploys (phase 2 trains it, phase 3 fine-tunes it),
+    so the comparison with the baselines is made again."""
+    return 2 in runners or 3 in runners
 
 
 #: The comparison's columns: reward of the reached poses against the raw and the clean

@@ -137,6 +137,10 @@ def test_latent_fine_tuning_continues_the_same_run(direct_run, tmp_path):
     assert out["phases"]["2"] == summary["phases"]["2"]  # phase 2's figures carried over
     assert fig["after"]["reward_latent"] > fig["before"]["reward_latent"] + 1e-3, fig
     assert fig["after"]["reward"] == fig["after"]["reward_latent"]
+    # the end-of-run comparison scores the fine-tuned policy, not the one it continued
+    policy = out["comparison"]["policy"]
+    assert policy["reached_raw"] == pytest.approx(fig["after"]["eval_reward_raw"], abs=1e-4)
+    assert policy["reached_raw"] != summary["comparison"]["policy"]["reached_raw"]
 
 
 def test_ppo_fine_tuning_of_the_paper_policy(direct_run, tmp_path, nao):

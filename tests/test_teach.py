@@ -241,6 +241,35 @@ def test_head_joints_follow_the_head_direction(name):
     assert torch.rad2deg(angle(head, skeleton_head(skel))).max() < 1.0
 
 
+def _leaned_head(roll: float) -> np.ndarray:
+    """The standing pose with the head leaned sideways by ``roll`` (rad) about the forward axis."""
+    pose = standing_pose()
+    c, s = np.cos(roll), np.sin(roll)
+    neck = pose[JOINT["Neck"]]
+    rot = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    pose[JOINT["Head"]] = neck + rot @ (pose[JOINT["Head"]] - neck)
+    return pose
+
+
+def test_rest_prior_keeps_a_sideways_lean_from_turning_the_head(nao):
+    """A lean of 2 degrees barely moves the Neck-to-Head direction sideways; without the prior
+    the fit explains it by a large HeadYaw, with the teacher's default prior by a small one,
+    while a nod is followed as before."""
+    frames = RobotFrames(nao)
+    free = free_joint_mask(nao, frames)
+    skel = torch.as_tensor(np.stack([_leaned_head(np.radians(2.0)), _head_pose(0.0, 0.3)]),
+                           dtype=torch.float32)  # fmt: skip
+    neutral = neutral_head(standing_pose()[None])
+    yaw, pitch = (nao.joint_names.index(j) for j in ("HeadYaw", "HeadPitch"))
+    start = nao.rest.expand(2, -1).clone()
+    weights = (0.0, TeacherConfig().rest_weight)
+    fits = {w: fit_hands_head(nao, frames, start, skel, neutral, free, 150, rest_weight=w)
+            for w in weights}  # fmt: skip
+    free_yaw, damped_yaw = (abs(float(q[0, yaw])) for q in fits.values())
+    assert free_yaw > 0.1 and damped_yaw < 0.5 * free_yaw
+    assert abs(float(fits[TeacherConfig().rest_weight][1, pitch]) - 0.3) < 0.05
+
+
 def _forward_arm(roll: float) -> np.ndarray:
     """The standing pose with the left arm reaching forward, the elbow bent 30 degrees
     inwards, the thumb up, and the hand then rolled by ``roll`` about the forearm."""

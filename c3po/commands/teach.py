@@ -27,6 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--noise", type=float, default=0.01, metavar="RAD",
                    help="teaching noise: std of the Gaussian on each joint angle, rad "
                    "(default 0.01)")  # fmt: skip
+    p.add_argument("--rest-weight", type=float, default=None, metavar="W",
+                   help="rest-pose prior on the head joints, per rad^2 (default: the teacher's, "
+                   "2; 0: match the head direction alone)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of sampling, fit and noise (0)")
     p.add_argument("--data", default=None, metavar="FILE.npz",
                    help="prepared dataset (default: the embedded synthetic set)")  # fmt: skip
@@ -47,7 +50,11 @@ def run(args: argparse.Namespace) -> int:
     from c3po.teach import TeacherConfig, save_ground_truth, teach, teacher_quality
 
     config = TeacherConfig(
-        frames_per_class=args.frames_per_class, noise=args.noise, seed=args.seed, watch=args.watch
+        frames_per_class=args.frames_per_class,
+        noise=args.noise,
+        seed=args.seed,
+        watch=args.watch,
+        rest_weight=TeacherConfig.rest_weight if args.rest_weight is None else args.rest_weight,
     )
     config.check()
     if Path(args.out).is_dir():

@@ -60,6 +60,10 @@ class TeacherConfig:
         starts: random starts of the arm fit per frame.
         iters: Adam iterations of the arm fit.
         wrist_iters: Adam iterations of the wrist and head fit.
+        rest_weight: weight of the rest-pose prior on the head joints in the wrist and head fit
+            (per rad^2 of their distance to the zero pose): the Neck-to-Head direction shows
+            two angles, and its turn about a near-vertical neck (a yaw) barely moves it, so
+            without the prior the teacher reads large yaws off small sideways leans.
         chunk: frames fitted together.
     """
 
@@ -70,6 +74,7 @@ class TeacherConfig:
     starts: int = 6
     iters: int = 200
     wrist_iters: int = 150
+    rest_weight: float = 2.0
     chunk: int = 1024
 
     def check(self) -> None:
@@ -80,6 +85,8 @@ class TeacherConfig:
             raise C3POError(f"teaching noise must be a finite angle >= 0 (rad), got {self.noise}")
         if self.watch not in WATCH:
             raise C3POError(f"watch must be one of {', '.join(WATCH)}, got {self.watch!r}")
+        if not (self.rest_weight >= 0 and math.isfinite(self.rest_weight)):
+            raise C3POError(f"rest weight must be finite and >= 0, got {self.rest_weight}")
         if self.starts < 1 or self.iters < 1 or self.wrist_iters < 0 or self.chunk < 1:
             raise C3POError("starts, iters and chunk must be at least 1, wrist_iters at least 0")
 
@@ -155,6 +162,7 @@ def fit_hands_head(
     iters: int,
     lr: float = 0.05,
     arm_weight: float = 4.0,
+    rest_weight: float = 0.0,
 ) -> torch.Tensor:
     """``q_arm [B, n]`` (an arm fit) refined to match the hands and the head as well.
 
@@ -164,6 +172,9 @@ def fit_hands_head(
     thumb and of the head. The arm term keeps the arm directions; the arm joints still turn
     where that costs nothing (a straight elbow's yaw rolls the hand, as the wrist does). Hand
     tips act on the wrist joints only, so a wrist that cannot bend never bends the forearm.
+    ``rest_weight`` times the squared distance of the free head joints to the zero pose is
+    added to the loss: the least head turn that matches (a damped fit). The wrists get no such
+    prior: a hand's roll is well shown by its thumb, and a prior would trap large wrist turns.
     """
     q0 = q_arm.clone()
     q0[:, free] = frames.zero[free]
@@ -171,6 +182,9 @@ def fit_hands_head(
         return q0
     moving = torch.ones(robot.n, dtype=torch.bool)
     moving[robot.joints_in("hand")] = False
+    head = torch.zeros(robot.n, dtype=torch.bool)
+    head[robot.joints_in("head")] = True
+    head &= free
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     frac = ((q0 - lo) / (hi - lo)).clamp(1e-4, 1.0 - 1e-4)
     z = torch.logit(frac).requires_grad_(True)
@@ -189,7 +203,8 @@ def fit_hands_head(
             tip_q = torch.where(free, q, q.detach())
             scores = hand_head_scores(frames, q, skeleton, neutral, tip_q)
             arm = phase2_reward(target, robot.keypoints(q)) * 4.0
-            loss = -(
+            rest = (q[:, head] - q0[:, head]).pow(2).sum()
+            loss = rest_weight * rest - (
                 arm_weight * arm.sum() + sum(torch.exp(-2.0 * a).sum() for a in scores.values())
             )
             loss.backward()
@@ -230,9 +245,9 @@ def teach(
             skel = watched[start : start + config.chunk]
             fit = fit_directions(robot, arm_keypoints(skel), starts=config.starts,
                                  iters=config.iters, seed=config.seed + start)  # fmt: skip
-            out.append(
-                fit_hands_head(robot, frames, fit.q, skel, neutral, free, config.wrist_iters)
-            )
+            q_fit = fit_hands_head(robot, frames, fit.q, skel, neutral, free, config.wrist_iters,
+                                   rest_weight=config.rest_weight)  # fmt: skip
+            out.append(q_fit)
             bar.update(len(skel))
     q = torch.cat(out) if out else torch.zeros(0, robot.n)
     if config.noise > 0:

@@ -267,7 +267,7 @@ def plan_cheer_up(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> Motio
     return MotionPlan(
         pre + rise + active + fall + post + 0.12,
         arms,
-        head_pitch=-np.radians(d.uniform(2.0, 12.0, 6.0)),
+        head_pitch=-np.radians(d.uniform(10.0, 35.0, 20.0)),
         torso_pitch=-np.radians(d.uniform(0.0, 5.0, 2.0)),
         hand="both",
     )
@@ -323,8 +323,11 @@ def plan_pointing(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> Motio
         )
 
     duration, arms = _plan_one_arm(t, d, hold, make, lat, (0.45, 0.75))
-    pointed = np.arctan2(first[1] - lm.shoulder[lat][1], first[0])
-    return MotionPlan(duration, arms, head_yaw=0.4 * pointed, hand="left" if lat > 0 else "right")
+    reach = first - lm.shoulder[lat]
+    pointed = np.arctan2(reach[1], reach[0])
+    raised = np.arctan2(reach[2], np.hypot(reach[0], reach[1]))
+    return MotionPlan(duration, arms, head_pitch=-0.5 * raised, head_yaw=0.4 * pointed,
+                      hand="left" if lat > 0 else "right")  # fmt: skip
 
 
 def plan_wipe_face(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> MotionPlan:
@@ -358,7 +361,7 @@ def plan_wipe_face(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> Moti
         )
     hand_name = "both" if len(sides) == 2 else ("left" if sides[0] > 0 else "right")
     return MotionPlan(pre + rise + active + fall + post, arms,
-                      head_pitch=np.radians(d.uniform(3.0, 12.0, 7.0)),
+                      head_pitch=np.radians(d.uniform(10.0, 30.0, 18.0)),
                       torso_pitch=np.radians(d.uniform(0.0, 6.0, 2.0)), hand=hand_name)  # fmt: skip
 
 
@@ -379,7 +382,7 @@ def plan_salute(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) -> MotionP
                        hand=np.tile(unit(brow - wrist), (len(tau), 1)), thumb=np.array([0.0, 0.0, -1.0]))  # fmt: skip
 
     duration, arms = _plan_one_arm(t, d, hold, make, lat, (0.45, 0.8))
-    return MotionPlan(duration, arms, head_pitch=-np.radians(d.uniform(0.0, 5.0, 2.0)),
+    return MotionPlan(duration, arms, head_pitch=-np.radians(d.uniform(0.0, 10.0, 4.0)),
                       hand="left" if lat > 0 else "right")  # fmt: skip
 
 
@@ -404,7 +407,7 @@ def plan_palms_together(t: np.ndarray, lm: Landmarks, d: Draw, dominant: int) ->
             thumb=np.array([-1.0, 0.0, 0.3]),
         )
     return MotionPlan(pre + rise + hold + fall + post, arms,
-                      head_pitch=np.radians(d.uniform(0.0, 10.0, 4.0)),
+                      head_pitch=np.radians(d.uniform(5.0, 25.0, 12.0)),
                       torso_pitch=np.radians(d.uniform(0.0, 6.0, 2.0)), hand="both")  # fmt: skip
 
 
