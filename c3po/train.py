@@ -77,7 +77,12 @@ class RunContext:
         from c3po.recipe import result_settings, to_dict
 
         cfg = to_dict(self.recipe)
-        out = {"robot": cfg["robot"], "data": cfg["data"], "seed": cfg["seed"]}
+        data = cfg["data"]
+        if data is None:  # the embedded default dataset: its version, not just "default"
+            from c3po.data.default import default_dataset_key
+
+            data = default_dataset_key()
+        out = {"robot": cfg["robot"], "data": data, "seed": cfg["seed"]}
         for p in range(1, phase + 1):
             out[f"phase{p}"] = result_settings(p, cfg[f"phase{p}"])
         return out

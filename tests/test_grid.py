@@ -22,6 +22,7 @@ from c3po.grid import (
     run_name,
 )
 from c3po.recipe import load_recipe
+from c3po.train import RunContext
 
 # A grid job of a few seconds: smoke budget, shorter still.
 TINY = [
@@ -67,6 +68,23 @@ def test_shared_phase1_folder_depends_on_phase1_settings_only():
     c = phase1_folder("r", load_recipe("nao-paper", ["phase1.epochs=2"]))
     d = phase1_folder("r", load_recipe("nao-paper", ["seed=1"]))
     assert a == b and a != c and a.name.startswith("nao-s0-") and d.name.startswith("nao-s1-")
+
+
+def test_runs_on_another_version_of_the_default_data_are_not_reused(monkeypatch):
+    """The default dataset (``data: null``) enters the fingerprint by its version: a phase 1
+    trained on an older default set gets another shared folder, and a checkpoint of it does
+    not count as finished; an explicit dataset path is kept as given."""
+    import c3po.data.default as default
+
+    recipe = load_recipe("nao-paper", [])
+    ctx = RunContext(recipe=recipe, run_dir=Path(), robot=None)
+    assert ctx.fingerprint(1)["data"] == default.default_dataset_key()
+    before = phase1_folder("r", recipe)
+    monkeypatch.setattr(default, "pipeline_fingerprint", lambda: "0" * 12)
+    assert ctx.fingerprint(1)["data"].startswith("synth-") and phase1_folder("r", recipe) != before
+    given = RunContext(recipe=load_recipe("nao-paper", ["data=/d/x.npz"]), run_dir=Path(),
+                       robot=None)  # fmt: skip
+    assert given.fingerprint(2)["data"] == "/d/x.npz"
 
 
 def test_hydra_overrides_put_recipe_keys_under_train():

@@ -57,6 +57,15 @@ def pipeline_fingerprint() -> str:
     return digest.hexdigest()[:12]
 
 
+def default_dataset_key(
+    *, scenes_per_class: int = DEFAULT_SCENES_PER_CLASS, seed: int = DEFAULT_SEED
+) -> str:
+    """The default dataset's identity (its cache folder's name): package version, pipeline
+    source hash and generator parameters. Runs record it, so a checkpoint trained on another
+    version of the default data is not taken for a finished phase."""
+    return f"synth-v{__version__}-{pipeline_fingerprint()}-n{scenes_per_class}-s{seed}-clean"
+
+
 def default_dataset(
     cache_dir: str | os.PathLike | None = None,
     *,
@@ -72,7 +81,7 @@ def default_dataset(
     the raw files are not kept. Generating prints one line to stderr (it takes a while).
     """
     root = cache_root(cache_dir)
-    key = f"synth-v{__version__}-{pipeline_fingerprint()}-n{scenes_per_class}-s{seed}-clean"
+    key = default_dataset_key(scenes_per_class=scenes_per_class, seed=seed)
     final = root / key
     data = final / "data.npz"
     if data.is_file():
