@@ -26,7 +26,12 @@ from c3po.teach import (
     wrist_head_errors,
 )
 from c3po.teach.frames import angle, neutral_head, rotation_angle, skeleton_head
-from c3po.teach.teacher import fit_hands_head, free_joint_mask, sample_training_rows
+from c3po.teach.teacher import (
+    fit_hands_head,
+    free_joint_mask,
+    head_visibility,
+    sample_training_rows,
+)
 
 FAST = {"starts": 3, "iters": 120, "wrist_iters": 100}
 
@@ -254,20 +259,26 @@ def _leaned_head(roll: float) -> np.ndarray:
 def test_rest_prior_keeps_a_sideways_lean_from_turning_the_head(nao):
     """A lean of 2 degrees barely moves the Neck-to-Head direction sideways; without the prior
     the fit explains it by a large HeadYaw, with the teacher's default prior by a small one,
-    while a nod is followed as before."""
+    while nods, a large one too, are followed as before (a nod is fully visible: no prior)."""
     frames = RobotFrames(nao)
     free = free_joint_mask(nao, frames)
-    skel = torch.as_tensor(np.stack([_leaned_head(np.radians(2.0)), _head_pose(0.0, 0.3)]),
-                           dtype=torch.float32)  # fmt: skip
+    poses = [_leaned_head(np.radians(2.0)), _head_pose(0.0, 0.3), _head_pose(0.0, -0.6)]
+    skel = torch.as_tensor(np.stack(poses), dtype=torch.float32)
     neutral = neutral_head(standing_pose()[None])
     yaw, pitch = (nao.joint_names.index(j) for j in ("HeadYaw", "HeadPitch"))
-    start = nao.rest.expand(2, -1).clone()
+    seen = head_visibility(nao, frames, neutral)
+    lean = float(torch.linalg.norm(neutral[:2]))  # sine of the neutral direction's lean
+    assert float(seen[pitch]) == pytest.approx(1.0, abs=1e-4)
+    assert float(seen[yaw]) == pytest.approx(lean, abs=1e-3) and float(seen[yaw]) < 0.5
+    assert float(seen[nao.joints_in("arm", "wrist")].abs().sum()) == 0.0
+    start = nao.rest.expand(len(poses), -1).clone()
     weights = (0.0, TeacherConfig().rest_weight)
     fits = {w: fit_hands_head(nao, frames, start, skel, neutral, free, 150, rest_weight=w)
             for w in weights}  # fmt: skip
     free_yaw, damped_yaw = (abs(float(q[0, yaw])) for q in fits.values())
-    assert free_yaw > 0.1 and damped_yaw < 0.5 * free_yaw
-    assert abs(float(fits[TeacherConfig().rest_weight][1, pitch]) - 0.3) < 0.05
+    assert free_yaw > 0.1 and damped_yaw < 0.25 * free_yaw
+    damped = fits[TeacherConfig().rest_weight]
+    np.testing.assert_allclose(damped[1:, pitch].numpy(), [0.3, -0.6], atol=0.03)
 
 
 def _forward_arm(roll: float) -> np.ndarray:

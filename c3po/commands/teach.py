@@ -28,8 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="teaching noise: std of the Gaussian on each joint angle, rad "
                    "(default 0.01)")  # fmt: skip
     p.add_argument("--rest-weight", type=float, default=None, metavar="W",
-                   help="rest-pose prior on the head joints, per rad^2 (default: the teacher's, "
-                   "2; 0: match the head direction alone)")  # fmt: skip
+                   help="rest-pose prior on the head joints, per rad^2, scaled up for the joints "
+                   "the head direction barely shows, e.g. a yaw (default 0.1; 0: match the "
+                   "direction alone)")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of sampling, fit and noise (0)")
     p.add_argument("--data", default=None, metavar="FILE.npz",
                    help="prepared dataset (default: the embedded synthetic set)")  # fmt: skip

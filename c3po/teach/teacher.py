@@ -61,9 +61,10 @@ class TeacherConfig:
         iters: Adam iterations of the arm fit.
         wrist_iters: Adam iterations of the wrist and head fit.
         rest_weight: weight of the rest-pose prior on the head joints in the wrist and head fit
-            (per rad^2 of their distance to the zero pose): the Neck-to-Head direction shows
-            two angles, and its turn about a near-vertical neck (a yaw) barely moves it, so
-            without the prior the teacher reads large yaws off small sideways leans.
+            (per rad^2 of a joint's distance to the zero pose, times ``1/s^2 - 1`` where ``s``
+            is how far the joint turns the head direction per radian, :func:`head_visibility`):
+            a nod (``s`` near 1) gets none, a turn about a near-vertical neck (``s`` about
+            0.13) a strong one, so the teacher does not read large yaws off small sideways leans.
         chunk: frames fitted together.
     """
 
@@ -74,7 +75,7 @@ class TeacherConfig:
     starts: int = 6
     iters: int = 200
     wrist_iters: int = 150
-    rest_weight: float = 2.0
+    rest_weight: float = 0.1
     chunk: int = 1024
 
     def check(self) -> None:
@@ -152,6 +153,21 @@ def hand_head_scores(
     return out
 
 
+def head_visibility(robot: Any, frames: RobotFrames, neutral: torch.Tensor) -> torch.Tensor:
+    """Per joint ``[n]``: how fast the head direction turns (rad per rad) when the joint turns
+    from the zero pose; 0 for joints that do not move the head. A nod turns the Neck-to-Head
+    direction by its full angle (1), a yaw about a near-vertical neck by the sine of the
+    neutral direction's lean (about 0.13 on the synthetic set)."""
+    q = frames.zero.clone().unsqueeze(0).requires_grad_(True)
+    with torch.enable_grad():
+        v = frames.head_vector(q, neutral)
+        if v is None:
+            return torch.zeros(robot.n)
+        jac = torch.stack([torch.autograd.grad(v[0, k], q, retain_graph=True)[0][0]
+                           for k in range(3)])  # fmt: skip
+    return jac.norm(dim=0).detach()
+
+
 def fit_hands_head(
     robot: Any,
     frames: RobotFrames,
@@ -172,9 +188,10 @@ def fit_hands_head(
     thumb and of the head. The arm term keeps the arm directions; the arm joints still turn
     where that costs nothing (a straight elbow's yaw rolls the hand, as the wrist does). Hand
     tips act on the wrist joints only, so a wrist that cannot bend never bends the forearm.
-    ``rest_weight`` times the squared distance of the free head joints to the zero pose is
-    added to the loss: the least head turn that matches (a damped fit). The wrists get no such
-    prior: a hand's roll is well shown by its thumb, and a prior would trap large wrist turns.
+    Each free head joint's squared distance to the zero pose, weighted by ``rest_weight`` times
+    ``1/s^2 - 1`` (``s`` its :func:`head_visibility`), is added to the loss: the head turns
+    only as far as the direction shows. The wrists get no such prior: a hand's roll is well
+    shown by its thumb, and a prior would trap large wrist turns.
     """
     q0 = q_arm.clone()
     q0[:, free] = frames.zero[free]
@@ -182,9 +199,12 @@ def fit_hands_head(
         return q0
     moving = torch.ones(robot.n, dtype=torch.bool)
     moving[robot.joints_in("hand")] = False
-    head = torch.zeros(robot.n, dtype=torch.bool)
-    head[robot.joints_in("head")] = True
-    head &= free
+    prior = torch.zeros(robot.n)
+    if rest_weight > 0:
+        seen = head_visibility(robot, frames, neutral).clamp_min(1e-3)
+        head = torch.zeros(robot.n, dtype=torch.bool)
+        head[robot.joints_in("head")] = True
+        prior = torch.where(head & free, rest_weight * (seen.pow(-2) - 1.0), 0.0)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     frac = ((q0 - lo) / (hi - lo)).clamp(1e-4, 1.0 - 1e-4)
     z = torch.logit(frac).requires_grad_(True)
@@ -203,8 +223,8 @@ def fit_hands_head(
             tip_q = torch.where(free, q, q.detach())
             scores = hand_head_scores(frames, q, skeleton, neutral, tip_q)
             arm = phase2_reward(target, robot.keypoints(q)) * 4.0
-            rest = (q[:, head] - q0[:, head]).pow(2).sum()
-            loss = rest_weight * rest - (
+            rest = (prior * (q - q0).pow(2)).sum()
+            loss = rest - (
                 arm_weight * arm.sum() + sum(torch.exp(-2.0 * a).sum() for a in scores.values())
             )
             loss.backward()
