@@ -216,13 +216,16 @@ def test_sampling_is_reproducible_and_per_class(small_data):
     assert not np.array_equal(a, c) and len(np.unique(a)) == 60
 
 
-def _head_pose(yaw: float, pitch: float) -> np.ndarray:
-    """The standing pose with the head turned by ``yaw`` (left +) and nodded by ``pitch``
-    (down +) about the neck."""
+def _head_pose(yaw: float, pitch: float, roll: float = 0.0) -> np.ndarray:
+    """The standing pose with the head turned by ``yaw`` (left +), nodded by ``pitch``
+    (down +) and leaned sideways by ``roll`` (about the forward axis) about the neck."""
     pose = standing_pose()
     cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
-    rot = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array(
-        [[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]]
+    cr, sr = np.cos(roll), np.sin(roll)
+    rot = (
+        np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+        @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+        @ np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     )
     neck = pose[JOINT["Neck"]]
     pose[JOINT["Head"]] = neck + rot @ (pose[JOINT["Head"]] - neck)
@@ -246,23 +249,13 @@ def test_head_joints_follow_the_head_direction(name):
     assert torch.rad2deg(angle(head, skeleton_head(skel))).max() < 1.0
 
 
-def _leaned_head(roll: float) -> np.ndarray:
-    """The standing pose with the head leaned sideways by ``roll`` (rad) about the forward axis."""
-    pose = standing_pose()
-    c, s = np.cos(roll), np.sin(roll)
-    neck = pose[JOINT["Neck"]]
-    rot = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-    pose[JOINT["Head"]] = neck + rot @ (pose[JOINT["Head"]] - neck)
-    return pose
-
-
 def test_rest_prior_keeps_a_sideways_lean_from_turning_the_head(nao):
     """A lean of 2 degrees barely moves the Neck-to-Head direction sideways; without the prior
     the fit explains it by a large HeadYaw, with the teacher's default prior by a small one,
     while nods, a large one too, are followed as before (a nod is fully visible: no prior)."""
     frames = RobotFrames(nao)
     free = free_joint_mask(nao, frames)
-    poses = [_leaned_head(np.radians(2.0)), _head_pose(0.0, 0.3), _head_pose(0.0, -0.6)]
+    poses = [_head_pose(0.0, 0.0, np.radians(2.0)), _head_pose(0.0, 0.3), _head_pose(0.0, -0.6)]
     skel = torch.as_tensor(np.stack(poses), dtype=torch.float32)
     neutral = neutral_head(standing_pose()[None])
     yaw, pitch = (nao.joint_names.index(j) for j in ("HeadYaw", "HeadPitch"))
@@ -355,6 +348,7 @@ def test_teach_command_writes_an_importable_file(tmp_path, small_data, capsys, n
     ("args", "message"),
     [
         (["--noise", "-0.1"], "teaching noise must be a finite angle >= 0"),
+        (["--rest-weight", "-1"], "rest weight must be finite and >= 0, got -1.0"),
         (["--frames-per-class", "0"], "frames per class must be at least 1"),
         (["--robot", "nosuch"], "unknown robot 'nosuch'"),
     ],
