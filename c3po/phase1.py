@@ -25,7 +25,7 @@ import torch
 
 from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
-from c3po.networks import VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
+from c3po.networks import LATENT_DIM, VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
 from c3po.threads import torch_threads
 
 if TYPE_CHECKING:
@@ -132,6 +132,7 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
         seed=seed,
     )
     q_train, q_test = split_frames(torch.as_tensor(q, dtype=torch.float32), cfg.test_fraction, seed)
+    q_train = cover_joint_space(q_train, robot, float(cfg.get("joint_coverage", 0.0)), seed)
     hands = set(robot.groups.get("hand", []))
     return Phase1Data(
         skel_train, skel_test, skel_clean, q_train, q_test,
@@ -139,11 +140,29 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
     )  # fmt: skip
 
 
+def cover_joint_space(q: torch.Tensor, robot: Robot, share: float, seed: int = 0) -> torch.Tensor:
+    """``q`` ``[M, n]`` with a ``share`` of its frames (seeded choice) replaced by arm postures
+    drawn uniformly within the joint limits, the other joints (head, wrists, hands) kept from
+    the replaced frame: the robot VAE then also covers the arm postures the reference motions
+    never visit (``phase1.joint_coverage``; 0 returns ``q`` itself)."""
+    count = round(q.shape[0] * share)
+    if count == 0:
+        return q
+    g = torch.Generator().manual_seed(seed + 7919)
+    rows = torch.randperm(q.shape[0], generator=g)[:count]
+    arm = torch.as_tensor(robot.groups["arm"])
+    out = q.clone()
+    out[rows[:, None], arm] = robot.random_q(count, generator=g, dtype=q.dtype)[:, arm]
+    return out
+
+
 def make_models(
-    num_joints: int, normalize: bool, data: Phase1Data | None = None
-) -> tuple[VAE, VAE]:
-    """Fresh skeleton and robot VAEs, standardised on ``data`` when ``normalize``."""
-    skel, rob = skeleton_vae(), robot_vae(num_joints)
+    num_joints: int, normalize: bool, data: Phase1Data | None = None,
+    robot_latent_dim: int = LATENT_DIM,
+) -> tuple[VAE, VAE]:  # fmt: skip
+    """Fresh skeleton and robot VAEs (the robot's with a ``robot_latent_dim``-d latent),
+    standardised on ``data`` when ``normalize``."""
+    skel, rob = skeleton_vae(), robot_vae(num_joints, robot_latent_dim)
     if normalize and data is not None:
         skel.set_normalization(data.skeleton_train)
         rob.set_normalization(data.robot_train)
@@ -345,7 +364,7 @@ def run(ctx: RunContext) -> dict[str, Any]:
     robot = ctx.robot
     cfg: Phase1Config = ctx.config(1)
     data = load_data(ctx.recipe, robot)
-    skel, rob = make_models(robot.n, cfg.normalize, data)
+    skel, rob = make_models(robot.n, cfg.normalize, data, cfg.robot_latent_dim)
     trainers = tuple(
         VAETrainer(
             m, lr=cfg.lr, weight_decay=cfg.weight_decay, batch_size=cfg.batch_size, beta=cfg.beta
@@ -462,7 +481,7 @@ def measure(
             if data is None:
                 data = load_data(recipe, robot)
             torch.manual_seed(int(recipe.seed) + 1000)
-            skel, rob = make_models(robot.n, norm, data)
+            skel, rob = make_models(robot.n, norm, data, int(base.robot_latent_dim))
             t0 = time.perf_counter()
             fit(skel, rob, data, cfg, int(recipe.seed), progress=progress)
             row = {

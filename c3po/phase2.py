@@ -444,7 +444,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
             collect_s = time.perf_counter() - t_collect
             frames = data.numel()
             t_update = time.perf_counter()
-            stats = _ppo_update(data, parts.loss, optim, parts.buffer, policy, critic, ppo)
+            stats = _ppo_update(data, parts.loss, optim, parts.buffer, policy, critic, ppo,
+                                actor=done_frames >= ppo.critic_warmup)  # fmt: skip
             update_s = time.perf_counter() - t_update
             collector.update_policy_weights_()
             done_frames += frames
@@ -487,10 +488,14 @@ _LOSS_EXTRA_KEYS = ("advantage", "value_target")
 _STAT_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx")
 
 
-def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str, float]:
+def _ppo_update(
+    data, loss, optim, buffer, policy, critic, ppo: Any, *, actor: bool = True
+) -> dict[str, float]:  # fmt: skip
     """``ppo.epochs`` passes of minibatches over one rollout; the advantage is recomputed on
     the whole rollout (time dimension intact) before each pass. Only the entries the loss
-    reads go into the buffer (fewer tensors to index and copy per minibatch)."""
+    reads go into the buffer (fewer tensors to index and copy per minibatch). ``actor=False``
+    trains the critic alone (``ppo.critic_warmup``): the actor gets no gradient and Adam
+    leaves it as it is."""
     params = list(policy.parameters()) + list(critic.parameters())
     keys = [*loss.in_keys, *_LOSS_EXTRA_KEYS]
     sums, count = None, 0
@@ -501,7 +506,9 @@ def _ppo_update(data, loss, optim, buffer, policy, critic, ppo: Any) -> dict[str
         buffer.extend(data.select(*keys, strict=False).reshape(-1))
         for batch in buffer:
             out = loss(batch)
-            total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+            total = out["loss_critic"]
+            if actor:
+                total = total + out["loss_objective"] + out["loss_entropy"]
             optim.zero_grad(set_to_none=True)
             total.backward()
             torch.nn.utils.clip_grad_norm_(params, ppo.max_grad_norm)

@@ -43,6 +43,9 @@ RECIPE_SUFFIX = ".yaml"
 # such keys are left out of the phase's fingerprint (see c3po.train.RunContext), so changing
 # them never voids a resume.
 NOT_RESULT = {"result": False}
+# Field metadata marking an option added after run folders were recorded: at its default it is
+# left out of the fingerprint, so the folders made before it existed stay valid.
+NEW_OPTION = {"omit_at_default": True}
 
 
 @dataclass
@@ -61,6 +64,11 @@ class Phase1Config:
     noise_scale: float = 0.05  # rad: sigma (gaussian) or half-width (uniform)
     test_fraction: float = 0.1  # robot frames held out for the reconstruction error
     max_skeleton_frames: int | None = None  # subset of the training skeletons (None: all)
+    # The robot VAE (docs/walls.md, "The robot latent"): its latent size, and the share of its
+    # training frames drawn uniformly within the joint limits instead of from the reference
+    # motions (0: reference motions only, the paper's)
+    robot_latent_dim: int = field(default=7, metadata=NEW_OPTION)
+    joint_coverage: float = field(default=0.0, metadata=NEW_OPTION)
     # torch intra-op threads while training (1 is robust on shared CPUs)
     num_threads: int = field(default=1, metadata=NOT_RESULT)
 
@@ -113,6 +121,9 @@ class PPOConfig:
     entropy_coeff: float = 5e-3
     max_grad_norm: float = 0.5
     normalize_advantage: bool = True
+    # frames of value-only updates before the actor moves (0: none, the paper); for a
+    # warm-started actor, whose fresh critic would otherwise steer its first updates
+    critic_warmup: int = field(default=0, metadata=NEW_OPTION)
 
 
 @dataclass
@@ -475,6 +486,8 @@ def _validate_phase1(cfg) -> None:
             raise _fail(f"phase1.{key}", f"must be >= 0 and finite, got {value}")
     if p1.max_skeleton_frames is not None and p1.max_skeleton_frames < 1:
         raise _fail("phase1.max_skeleton_frames", "must be positive (or null)")
+    _check_positive(cfg, ("phase1.robot_latent_dim",))
+    _check_range(cfg, "phase1.joint_coverage", 0.0, 1.0)
 
 
 def _validate_phase2(cfg) -> None:
@@ -499,6 +512,8 @@ def _validate_phase2(cfg) -> None:
             "phase2.ppo.frames_per_batch",
             f"{ppo.frames_per_batch} is not a multiple of phase2.env.num_envs={env.num_envs}",
         )
+    if ppo.critic_warmup < 0:
+        raise _fail("phase2.ppo.critic_warmup", f"must be >= 0, got {ppo.critic_warmup}")
     if ppo.minibatch_size > ppo.frames_per_batch:
         raise _fail(
             "phase2.ppo.minibatch_size",
@@ -572,6 +587,8 @@ def result_settings(phase: int, group: dict[str, Any]) -> dict[str, Any]:
                 continue
             factory = f.default_factory if f.default_factory is not dataclasses.MISSING else None
             value = values[f.name]
+            if f.metadata.get("omit_at_default") and value == f.default:
+                continue
             if factory is not None and dataclasses.is_dataclass(factory):
                 value = keep(factory, value)
             out[f.name] = value

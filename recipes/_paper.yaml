@@ -21,6 +21,8 @@ phase1:
   noise_scale: 0.05
   test_fraction: 0.1
   max_skeleton_frames: null
+  robot_latent_dim: 7
+  joint_coverage: 0.0          # the robot VAE learns the reference motions only
 phase2:
   algorithm: ppo
   frames: 1000000            # Sec. V: 1M frames
@@ -59,6 +61,7 @@ phase2:
     entropy_coeff: 5.0e-3
     max_grad_norm: 0.5
     normalize_advantage: true
+    critic_warmup: 0
   direct:                      # phase2.algorithm=direct only (a yardstick, not the paper's)
     epochs: 20
     batch_size: 256

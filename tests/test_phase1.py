@@ -140,6 +140,41 @@ def test_cli_train_smoke(tiny_data, tmp_path, capsys):
     assert summary["seed"] == 3 and summary["phases"]["1"]["robot_err_deg"] > 0
 
 
+def test_robot_vae_options_latent_size_and_joint_coverage(tiny_data, tmp_path):
+    """``phase1.robot_latent_dim`` sizes the robot latent (and the phase-1 statistics of it);
+    ``phase1.joint_coverage`` replaces that share of the robot VAE's training frames with
+    uniform in-limit arm postures, the other joints and the held-out frames untouched."""
+    nao = load_robot("nao")
+    run_dir = tmp_path / "run"
+    extra = ("phase1.robot_latent_dim=4", "phase1.joint_coverage=0.5")
+    fig = train(_smoke(tiny_data, run_dir, *extra), progress=False, echo=False)["phases"]["1"]
+    assert len(fig["robot_latent_std"]) == 4
+    models = load_phase1(run_dir, robot=nao)
+    assert models.robot.latent_dim == 4 and models.robot_latent_mean.shape == (4,)
+    assert models.skeleton.latent_dim == 7
+    assert models.robot.reconstruct(torch.zeros(3, nao.n)).shape == (3, nao.n)
+
+    base = phase1.load_data(_smoke(tiny_data, run_dir), nao)
+    covered = phase1.load_data(_smoke(tiny_data, run_dir, *extra), nao)
+    torch.testing.assert_close(covered.robot_test, base.robot_test)
+    changed = (covered.robot_train != base.robot_train).any(-1)
+    assert changed.float().mean() == pytest.approx(0.5, abs=0.01)
+    arm = nao.groups["arm"]
+    others = [j for j in range(nao.n) if j not in arm]
+    torch.testing.assert_close(covered.robot_train[:, others], base.robot_train[:, others])
+    lo, hi = nao.limits[arm, 0], nao.limits[arm, 1]
+    drawn = covered.robot_train[changed][:, arm]
+    assert ((drawn >= lo) & (drawn <= hi)).all()
+    # the uniform draws span the limits; the reference motions do not
+    span = (drawn.max(0).values - drawn.min(0).values) / (hi - lo)
+    assert span.min() > 0.95
+    assert phase1.cover_joint_space(base.robot_train, nao, 0.0) is base.robot_train
+    with pytest.raises(C3POError, match="phase1.joint_coverage"):
+        _smoke(tiny_data, run_dir, "phase1.joint_coverage=1.5")
+    with pytest.raises(C3POError, match="phase1.robot_latent_dim"):
+        _smoke(tiny_data, run_dir, "phase1.robot_latent_dim=0")
+
+
 def _fake_data(n_joints=4, n=512):
     g = torch.Generator().manual_seed(0)
     skel = torch.randn(n, 75, generator=g) * 0.1

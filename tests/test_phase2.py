@@ -289,3 +289,50 @@ def test_actor_options_are_validated(tmp_path, field, message):
 def test_closed_loop_direct_actor_needs_trajectories(tmp_path):
     with pytest.raises(C3POError, match="phase2.direct.window"):
         _recipe(tmp_path / "x", "phase2.algorithm=direct", "phase2.model.closed_loop=true")
+
+
+def test_critic_warmup_moves_the_critic_alone(smoke_run):
+    """``phase2.ppo.critic_warmup``: an update during the warm-up changes the critic and leaves
+    the actor exactly as it was; after it both move."""
+    from types import SimpleNamespace
+
+    from c3po.phase1 import load_phase1
+    from c3po.recipe import phase_config
+
+    recipe = _recipe(smoke_run[0], "phase2.ppo.epochs=1", "phase2.ppo.minibatch_size=512")
+    robot = load_robot("nao")
+    models = load_phase1(smoke_run[0] / "phase1.pt", robot)
+    cfg = phase_config(recipe, 2)
+    ctx = SimpleNamespace(recipe=recipe, robot=robot)
+    parts = phase2.make_ppo_parts(ctx, cfg, models, seed=0)
+    collector = phase2.make_collector(ctx, cfg, models, parts, total_frames=2048)
+    data = next(iter(collector))
+    collector.shutdown()
+
+    def params(net):
+        return [p.detach().clone() for p in net.parameters()]
+
+    def moved(before, net):
+        return any(not torch.equal(a, b) for a, b in zip(before, net.parameters(), strict=True))
+
+    actor0, critic0 = params(parts.policy), params(parts.critic)
+    update = (data, parts.loss, parts.optim, parts.buffer, parts.policy, parts.critic, cfg.ppo)
+    stats = phase2._ppo_update(*update, actor=False)
+    assert not moved(actor0, parts.policy) and moved(critic0, parts.critic)
+    assert stats["train/loss_critic"] > 0
+    actor1 = params(parts.policy)
+    phase2._ppo_update(*update, actor=True)
+    assert moved(actor1, parts.policy)
+
+
+def test_critic_warmup_is_validated_and_fingerprinted(tmp_path):
+    from c3po.train import RunContext
+
+    with pytest.raises(C3POError, match="phase2.ppo.critic_warmup"):
+        _recipe(tmp_path / "x", "phase2.ppo.critic_warmup=-1")
+    # an option added later is left out of the fingerprint at its default (older run folders
+    # stay valid) and is part of it when set
+    ppo = RunContext(_recipe(tmp_path / "x"), tmp_path, None).fingerprint(2)["phase2"]["ppo"]
+    assert "critic_warmup" not in ppo and ppo["gamma"] == 0.98
+    set_ = _recipe(tmp_path / "x", "phase2.ppo.critic_warmup=4096")
+    assert RunContext(set_, tmp_path, None).fingerprint(2)["phase2"]["ppo"]["critic_warmup"] == 4096

@@ -68,7 +68,7 @@ def bench_policy(
     models = phase1_models(robot, seed=seed)
     io = PolicyIO.of(cfg.model)
     in_dim = io.input_dim(models.skeleton.latent_dim, robot.n)
-    out_dim = io.action_dim(models.skeleton.latent_dim, robot.n)
+    out_dim = io.action_dim(models.robot.latent_dim, robot.n)
     standardize = cfg.algorithm == "direct" or cfg.warm_start == "direct"
     with torch.random.fork_rng():
         torch.manual_seed(seed)
