@@ -180,8 +180,9 @@ def check_overrides(overrides: Sequence[str]) -> None:
 @contextlib.contextmanager
 def _locked(folder: Path) -> Iterator[None]:
     """An exclusive lock on ``folder`` (``flock`` on a lock file), so that parallel jobs of the
-    same robot and seed train their shared phase 1 once. Without ``fcntl`` (Windows) there is
-    no lock: jobs sharing a phase-1 folder should then not run at the same time."""
+    same robot and seed train their shared phase 1 once, and one job's run folder is trained by
+    one process at a time. Without ``fcntl`` (Windows) there is no lock: grids that share jobs
+    or a phase-1 folder should then not run at the same time."""
     try:
         import fcntl
     except ImportError:
@@ -250,12 +251,18 @@ def train_job(
         if echo:
             print(f"c3po grid: {run_dir}: skipped, finished", flush=True)
         return result
-    if share:
-        shared = phase1_folder(root, recipe).absolute()
-        _ensure_phase1(recipe_ref, overrides, shared, echo)
-        run_dir.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(shared / "phase1.pt", run_dir / "phase1.pt")
-    train(recipe, progress=False, echo=echo)
+    # under the run folder's lock: a grid running beside this one with the same job waits for
+    # it and then finds it finished, instead of training the same folder at the same time
+    with _locked(run_dir):
+        if finished(recipe):
+            if echo:
+                print(f"c3po grid: {run_dir}: skipped, finished by a job beside this one")
+            return result
+        if share:
+            shared = phase1_folder(root, recipe).absolute()
+            _ensure_phase1(recipe_ref, overrides, shared, echo)
+            shutil.copy2(shared / "phase1.pt", run_dir / "phase1.pt")
+        train(recipe, progress=False, echo=echo)
     result.status = "trained"
     result.seconds = round(time.perf_counter() - start, 3)
     return result

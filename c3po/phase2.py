@@ -247,7 +247,8 @@ def make_loss(
 
     loss = ClipPPOLoss(
         policy, critic, clip_epsilon=ppo.clip_epsilon, entropy_coeff=ppo.entropy_coeff,
-        critic_coeff=ppo.critic_coeff, normalize_advantage=ppo.normalize_advantage,
+        critic_coeff=ppo.critic_coeff,
+        normalize_advantage=ppo.normalize_advantage and ppo.advantage_scope == "minibatch",
         loss_critic_type="l2", functional=functional,
     )  # fmt: skip
     configure_estimator(
@@ -488,6 +489,18 @@ _LOSS_EXTRA_KEYS = ("advantage", "value_target")
 _STAT_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx")
 
 
+def normalize_rollout_advantage(data: Any) -> None:
+    """Standardise ``data["advantage"]`` in place over the whole rollout
+    (``ppo.advantage_scope=rollout``), from its valid steps only (the estimator's
+    ``shifted_valid`` mask where it writes one); masked steps keep advantage 0."""
+    adv = data["advantage"]
+    valid = data.get("shifted_valid", None)
+    valid = torch.ones_like(adv, dtype=torch.bool) if valid is None else valid.reshape(adv.shape)
+    values = adv[valid]
+    normed = (adv - values.mean()) / values.std().clamp_min(1e-6)
+    data["advantage"] = torch.where(valid, normed, torch.zeros_like(adv))
+
+
 def _ppo_update(
     data, loss, optim, buffer, policy, critic, ppo: Any, *, actor: bool = True
 ) -> dict[str, float]:  # fmt: skip
@@ -502,6 +515,8 @@ def _ppo_update(
     for _ in range(ppo.epochs):
         with torch.no_grad():
             loss.value_estimator(data)
+            if ppo.normalize_advantage and ppo.advantage_scope == "rollout":
+                normalize_rollout_advantage(data)
         buffer.empty()
         buffer.extend(data.select(*keys, strict=False).reshape(-1))
         for batch in buffer:

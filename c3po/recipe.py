@@ -124,6 +124,9 @@ class PPOConfig:
     # frames of value-only updates before the actor moves (0: none, the paper); for a
     # warm-started actor, whose fresh critic would otherwise steer its first updates
     critic_warmup: int = field(default=0, metadata=NEW_OPTION)
+    # what normalize_advantage standardises over: each minibatch (ClipPPOLoss's own) or the
+    # whole rollout once per epoch (the authors' script)
+    advantage_scope: str = field(default="minibatch", metadata=NEW_OPTION)
 
 
 @dataclass
@@ -257,6 +260,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase3.actor_input": ("keypoints_hands",),  # or null: the phase-2 input
     "phase2.model.action": ("latent", "joints", "residual"),
     "phase2.warm_start": ("none", "direct"),
+    "phase2.ppo.advantage_scope": ("minibatch", "rollout"),
     "phase3.reward": ("latent", "joint", "unseen"),
 }
 

@@ -150,6 +150,35 @@ def test_smoke_grid_trains_then_skips_finished_runs(tmp_path, capsys):
     assert len(list((tmp_path / "multirun").iterdir())) == 2  # one Hydra sweep folder each
 
 
+@pytest.mark.parametrize("done_meanwhile", [False, True])
+def test_a_job_trains_under_its_run_folder_lock(tmp_path, monkeypatch, done_meanwhile):
+    """Two grids with the same job: the second waits on the run folder's lock and, if the
+    first finished the run meanwhile, skips it instead of training the folder again."""
+    import contextlib
+
+    import c3po.grid as grid
+
+    events = []
+
+    @contextlib.contextmanager
+    def lock(folder):
+        events.append(("lock", Path(folder).name))
+        yield
+        events.append(("unlock", Path(folder).name))
+
+    checks = iter([False, done_meanwhile])  # before the lock; once it is held
+    monkeypatch.setattr(grid, "_locked", lock)
+    monkeypatch.setattr(grid, "finished", lambda recipe: next(checks))
+    monkeypatch.setattr("c3po.train.train", lambda recipe, **kw: events.append(("train", "")))
+    result = grid.train_job("nao-paper", ["budget=smoke"], tmp_path, share_phase1=False)
+    name = Path(result.run_dir).name
+    if done_meanwhile:
+        assert result.status == "skipped" and events == [("lock", name), ("unlock", name)]
+    else:
+        assert result.status == "trained"
+        assert events == [("lock", name), ("train", ""), ("unlock", name)]
+
+
 def test_failed_job_is_reported_and_the_grid_exits_1(tmp_path, capsys):
     # through a launcher config of the user's own (--config-dir), a copy of the basic one
     conf = tmp_path / "conf" / "launcher"

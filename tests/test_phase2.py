@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import shutil
 
 import pytest
@@ -323,6 +325,14 @@ def test_critic_warmup_moves_the_critic_alone(smoke_run):
     actor1 = params(parts.policy)
     phase2._ppo_update(*update, actor=True)
     assert moved(actor1, parts.policy)
+    # advantage_scope=rollout: the loss leaves the advantage as the update standardised it
+    rollout = dataclasses.replace(cfg.ppo, advantage_scope="rollout")
+    loss = phase2.make_loss(parts.policy, parts.critic, rollout)
+    assert loss.normalize_advantage is False and parts.loss.normalize_advantage is True
+    stats = phase2._ppo_update(data, loss, parts.optim, parts.buffer, parts.policy, parts.critic,
+                               rollout)  # fmt: skip
+    assert abs(float(data["advantage"].mean())) < 1e-5 and moved(actor1, parts.policy)
+    assert math.isfinite(stats["train/loss_objective"])
 
 
 def test_critic_warmup_is_validated_and_fingerprinted(tmp_path):
@@ -336,3 +346,24 @@ def test_critic_warmup_is_validated_and_fingerprinted(tmp_path):
     assert "critic_warmup" not in ppo and ppo["gamma"] == 0.98
     set_ = _recipe(tmp_path / "x", "phase2.ppo.critic_warmup=4096")
     assert RunContext(set_, tmp_path, None).fingerprint(2)["phase2"]["ppo"]["critic_warmup"] == 4096
+
+
+def test_rollout_advantage_normalisation_uses_the_valid_steps(tmp_path):
+    """``phase2.ppo.advantage_scope=rollout``: the advantage is standardised once over the
+    rollout's valid steps; masked steps stay 0; the loss then does not normalise again."""
+    from tensordict import TensorDict
+
+    adv = torch.tensor([[1.0, 2.0, 3.0, 100.0], [5.0, 6.0, 7.0, -100.0]])[..., None]
+    valid = torch.tensor([[True, True, True, False], [True, True, True, False]])[..., None]
+    data = TensorDict({"advantage": adv.clone(), "shifted_valid": valid}, batch_size=[2, 4])
+    phase2.normalize_rollout_advantage(data)
+    out = data["advantage"]
+    kept = adv[valid]
+    torch.testing.assert_close(out[valid], (kept - kept.mean()) / kept.std())
+    assert (out[~valid] == 0).all()
+    plain = TensorDict({"advantage": adv.clone()}, batch_size=[2, 4])
+    phase2.normalize_rollout_advantage(plain)
+    assert plain["advantage"].mean().abs() < 1e-6 and plain["advantage"].std() == pytest.approx(1)
+
+    with pytest.raises(C3POError, match="phase2.ppo.advantage_scope"):
+        _recipe(tmp_path / "x", "phase2.ppo.advantage_scope=epoch")
