@@ -256,7 +256,9 @@ def train_job(
     with _locked(run_dir):
         if finished(recipe):
             if echo:
-                print(f"c3po grid: {run_dir}: skipped, finished by a job beside this one")
+                print(
+                    f"c3po grid: {run_dir}: skipped, finished by a job beside this one", flush=True
+                )
             return result
         if share:
             shared = phase1_folder(root, recipe).absolute()

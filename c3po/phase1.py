@@ -132,7 +132,7 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
         seed=seed,
     )
     q_train, q_test = split_frames(torch.as_tensor(q, dtype=torch.float32), cfg.test_fraction, seed)
-    q_train = cover_joint_space(q_train, robot, float(cfg.get("joint_coverage", 0.0)), seed)
+    q_train = cover_joint_space(q_train, robot, float(cfg.joint_coverage), seed)
     hands = set(robot.groups.get("hand", []))
     return Phase1Data(
         skel_train, skel_test, skel_clean, q_train, q_test,

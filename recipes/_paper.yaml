@@ -62,6 +62,7 @@ phase2:
     max_grad_norm: 0.5
     normalize_advantage: true
     critic_warmup: 0
+    advantage_scope: minibatch   # ClipPPOLoss's, per minibatch
   direct:                      # phase2.algorithm=direct only (a yardstick, not the paper's)
     epochs: 20
     batch_size: 256

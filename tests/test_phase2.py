@@ -295,7 +295,8 @@ def test_closed_loop_direct_actor_needs_trajectories(tmp_path):
 
 def test_critic_warmup_moves_the_critic_alone(smoke_run):
     """``phase2.ppo.critic_warmup``: an update during the warm-up changes the critic and leaves
-    the actor exactly as it was; after it both move."""
+    the actor exactly as it was; after it both move. With ``advantage_scope=rollout`` the
+    update standardises the advantage itself and the loss does not."""
     from types import SimpleNamespace
 
     from c3po.phase1 import load_phase1
