@@ -207,6 +207,21 @@ _STYLE = {
 }
 
 
+def _frames_axis(ax: Any, label: str) -> None:
+    """Label an x axis of frame counts, its ticks in thousands or millions (50k, 1M), so that
+    six-digit ticks do not run into each other."""
+    from matplotlib.ticker import FuncFormatter
+
+    def short(value: float, _pos: int) -> str:
+        for scale, unit in ((1e6, "M"), (1e3, "k")):
+            if abs(value) >= scale:
+                return f"{value / scale:g}{unit}"
+        return f"{value:g}"
+
+    ax.xaxis.set_major_formatter(FuncFormatter(short))
+    ax.set_xlabel(label)
+
+
 def plot_fig5(data: dict[str, dict[str, dict[str, Any]]], path: Path, metric: str) -> Path:
     """The Fig. 5 PNG: one panel per robot, one curve per ablation with its seed band."""
     import matplotlib
@@ -230,7 +245,7 @@ def plot_fig5(data: dict[str, dict[str, dict[str, Any]]], path: Path, metric: st
             ax.plot(x, m, color=color, label=f"{label} (n={c['seeds']})")
             ax.fill_between(x, m - s, m + s, color=color, alpha=0.2, linewidth=0)
         ax.set_title(robot)
-        ax.set_xlabel("training frames")
+        _frames_axis(ax, "training frames")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel(f"evaluation reward, Eq. 6-7 ({metric})")
     axes[0][-1].legend(fontsize=8, loc="lower right")
@@ -486,7 +501,7 @@ def plot_fig7(data: dict[str, dict[str, Any]], path: Path) -> Path:
                     label = f"{reward} reward" if style == "-" else None
                     ax.plot(x, y, style, marker=".", color=colors.get(reward), label=label)
             ax.set_title(f"{robot}: {title}", fontsize=9)
-            ax.set_xlabel("fine-tuning frames")
+            _frames_axis(ax, "fine-tuning frames")
             ax.grid(alpha=0.3)
         row[0].legend(fontsize=8)
     fig.suptitle("Paper Fig. 7: fine-tuning by direct teaching, latent vs joint-space reward",

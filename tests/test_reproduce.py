@@ -137,3 +137,21 @@ def test_no_train_without_runs_is_a_one_line_error(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "fig5: none of its 12 runs is finished" in err
     assert len(err.splitlines()) == 1
+
+
+def test_frame_axes_tick_in_thousands_and_millions():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from c3po.reproduce import _frames_axis
+
+    fig, ax = plt.subplots()
+    _frames_axis(ax, "training frames")
+    short = ax.xaxis.get_major_formatter()
+    assert [short(v, 0) for v in (0, 500, 25_000, 200_000, 1_000_000, 1_500_000)] == [
+        "0", "500", "25k", "200k", "1M", "1.5M"
+    ]  # fmt: skip
+    assert ax.get_xlabel() == "training frames"
+    plt.close(fig)
