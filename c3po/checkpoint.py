@@ -134,3 +134,25 @@ def load_checkpoint(
             f"(checkpoint: {', '.join(ckpt.joint_names)})"
         )
     return ckpt
+
+
+def rng_state() -> dict[str, Any]:
+    """The global generators a run draws from: torch's CPU generator and, where CUDA is up,
+    every CUDA device's (:func:`set_rng_state` puts them back)."""
+    import torch
+
+    state: dict[str, Any] = {"torch": torch.get_rng_state()}
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: Any) -> None:
+    """Restore :func:`rng_state` (or a bare CPU generator state, as older checkpoints hold)."""
+    import torch
+
+    if torch.is_tensor(state):
+        state = {"torch": state}
+    torch.set_rng_state(state["torch"])
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])

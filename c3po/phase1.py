@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from c3po.checkpoint import rng_state, set_rng_state
 from c3po.data.skeleton import ARM_KEYPOINTS
 from c3po.errors import C3POError
 from c3po.networks import LATENT_DIM, VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
@@ -176,6 +177,7 @@ class VAETrainer:
         self, model: VAE, *, lr: float, weight_decay: float, batch_size: int, beta: float
     ) -> None:
         self.model = model
+        self.device = next(model.parameters()).device  # the data moves there once per epoch
         self.batch_size = int(batch_size)
         self.beta = float(beta)
         self.optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
@@ -191,8 +193,9 @@ class VAETrainer:
     ) -> dict[str, float]:
         """Train on every frame of ``x`` once; returns the frame-weighted mean loss, mse, kl."""
         self.model.train()
-        perm = torch.randperm(x.shape[0], generator=generator)
-        totals = torch.zeros(3, dtype=torch.float64)
+        x = x.to(self.device)
+        perm = torch.randperm(x.shape[0], generator=generator).to(self.device)
+        totals = torch.zeros(3, dtype=torch.float64, device=self.device)
         for start in range(0, x.shape[0], self.batch_size):
             batch = x[perm[start : start + self.batch_size]]
             loss, mse, kl = vae_loss(self.model, batch, beta=self.beta)
@@ -365,6 +368,8 @@ def run(ctx: RunContext) -> dict[str, Any]:
     cfg: Phase1Config = ctx.config(1)
     data = load_data(ctx.recipe, robot)
     skel, rob = make_models(robot.n, cfg.normalize, data, cfg.robot_latent_dim)
+    device = torch.device(ctx.recipe.device)  # training there; evaluated and saved on the CPU
+    skel, rob = skel.to(device), rob.to(device)
     trainers = tuple(
         VAETrainer(
             m, lr=cfg.lr, weight_decay=cfg.weight_decay, batch_size=cfg.batch_size, beta=cfg.beta
@@ -379,7 +384,7 @@ def run(ctx: RunContext) -> dict[str, Any]:
         rob.load_state_dict(state["robot_vae"]["state_dict"])
         for t, key in zip(trainers, ("skeleton_opt", "robot_opt"), strict=True):
             t.optimizer.load_state_dict(state[key])
-        torch.set_rng_state(state["rng"])
+        set_rng_state(state["rng"])
         start_epoch = int(progress["epoch"]) + 1
         print(f"phase 1: resuming after epoch {start_epoch}", flush=True)
 
@@ -390,7 +395,7 @@ def run(ctx: RunContext) -> dict[str, Any]:
         state.update(
             skeleton_opt=trainers[0].optimizer.state_dict(),
             robot_opt=trainers[1].optimizer.state_dict(),
-            rng=torch.get_rng_state(),
+            rng=rng_state(),
         )
         ctx.save_partial(1, state, {"epoch": epoch})
 
@@ -400,6 +405,7 @@ def run(ctx: RunContext) -> dict[str, Any]:
         start_epoch=start_epoch, trainers=trainers, after_epoch=save_partial,
     )  # fmt: skip
     train_seconds = time.perf_counter() - t0
+    skel, rob = skel.cpu(), rob.cpu()
     figures = evaluate(skel, rob, data, sample=cfg.latent == "sample")
     log_metrics(
         ctx.logger,

@@ -142,10 +142,11 @@ def training_frames(recipe: Any, prepared: Any = None) -> dict[str, torch.Tensor
 
 def build_env(
     ctx: RunContext, cfg: Phase2Config, models: Phase1Models, *, obs_norm: dict | None = None,
-    seed: int = 0, device: torch.device | str = "cpu", num_envs: int | None = None,
-    critic: str | None = None,
+    seed: int = 0, num_envs: int | None = None, critic: str | None = None,
+    obs_norm_shared: dict | None = None,
 ) -> Any:  # fmt: skip
-    """The training environment of a recipe (:func:`c3po.envs.factory.make_env`)."""
+    """The training environment of a recipe (:func:`c3po.envs.factory.make_env`), on the CPU
+    whatever the recipe's ``device`` (the networks go there, the simulation does not)."""
     from c3po.envs.factory import make_env
 
     frames, env = training_frames(ctx.recipe), cfg.env
@@ -153,8 +154,8 @@ def build_env(
         ctx.robot, models, frames["skeleton"], frames["scene"], frames["frame"],
         num_envs=num_envs or env.num_envs, sim=env.sim, reward_skeleton=env.reward_skeleton,
         reward_lag=env.reward_lag, critic=critic or cfg.model.critic,
-        normalize_obs=env.normalize_obs, obs_norm_state=obs_norm,
-        reward_scaling=env.reward_scaling, gamma=cfg.ppo.gamma, seed=seed, device=device,
+        normalize_obs=env.normalize_obs, obs_norm_state=obs_norm, obs_norm_shared=obs_norm_shared,
+        reward_scaling=env.reward_scaling, gamma=cfg.ppo.gamma, seed=seed,
         io=PolicyIO.of(cfg.model), normalize_actor=cfg.warm_start == "none",
     )  # fmt: skip
 
@@ -251,10 +252,25 @@ def make_loss(
         normalize_advantage=ppo.normalize_advantage and ppo.advantage_scope == "minibatch",
         loss_critic_type="l2", functional=functional,
     )  # fmt: skip
+    if ppo.estimator != "mc":
+        # V(s_t) and V(s_{t+1}) in one pass over the T + 1 observations (TorchRL inserts the
+        # true next observation after a reset): half the critic's work of each advantage pass
+        estimator.setdefault("shifted", True)
     configure_estimator(
         loss, ppo.estimator, gamma=ppo.gamma, lmbda=ppo.lmbda, n_steps=ppo.n_steps, **estimator
     )
     return loss
+
+
+def autocast(ppo: Any, device: torch.device | str) -> Any:
+    """The context of the minibatch losses' forward pass: bfloat16 autocast on ``device``
+    under ``ppo.autocast=bfloat16`` (the backward follows the forward's precisions, the
+    parameters, gradients and Adam stay float32), else nothing."""
+    from contextlib import nullcontext
+
+    if ppo.autocast != "bfloat16":
+        return nullcontext()
+    return torch.autocast(device_type=torch.device(device).type, dtype=torch.bfloat16)
 
 
 def _optimizer(groups: list[dict], eps: float, device: torch.device) -> torch.optim.Adam:
@@ -295,8 +311,8 @@ def make_ppo_parts(
     :func:`c3po.phase2_direct.fit_direct` reads under ``phase2.warm_start=direct``); ``warm``
     as in :func:`build_networks`."""
     device = torch.device(device)
-    env = build_env(ctx, cfg, models, obs_norm=obs_norm, seed=seed, device=device,
-                    num_envs=num_envs)  # fmt: skip
+    # the simulation runs on the CPU; the networks, the loss and the buffer on ``device``
+    env = build_env(ctx, cfg, models, obs_norm=obs_norm, seed=seed, num_envs=num_envs)
     policy, critic = build_networks(ctx, cfg, models, env, warm=warm)
     policy, critic = policy.to(device), critic.to(device)
 
@@ -307,7 +323,9 @@ def make_update(policy: Any, critic: Any, ppo: Any, device: torch.device | str =
     """(``ClipPPOLoss``, fused Adam with the actor's and the critic's learning rates, rollout
     buffer) of the PPO settings ``ppo`` for these networks (phase 2, and phase 3's PPO
     fine-tuning with its own rates and rollout)."""
-    loss = make_loss(policy, critic, ppo)
+    loss = make_loss(policy, critic, ppo, device=torch.device(device))
+    if ppo.compile:
+        loss.compile(dynamic=False)  # the module's own calls go through torch.compile
     optim = _optimizer(
         [{"params": policy.parameters(), "lr": ppo.actor_lr},
          {"params": critic.parameters(), "lr": ppo.critic_lr}],
@@ -326,25 +344,18 @@ class WorkerEnv:
     stays shared; the factory itself goes through cloudpickle, which would copy them."""
 
     def __init__(
-        self, ctx: Any, cfg: Phase2Config, models: Phase1Models, *, seed: int, num_envs: int,
-        device: torch.device,
-    ) -> None:  # fmt: skip
+        self, ctx: Any, cfg: Phase2Config, models: Phase1Models, *, seed: int, num_envs: int
+    ) -> None:
         from types import SimpleNamespace
 
         self.ctx = SimpleNamespace(recipe=ctx.recipe, robot=ctx.robot)
         self.cfg, self.models, self.seed, self.num_envs = cfg, models, seed, num_envs
-        self.device = device
 
     def __call__(self, shared_norm: dict | None = None) -> Any:
-        from c3po.envs.factory import attach_obs_norm
-
         torch.set_num_threads(self.cfg.num_threads)
         torch.manual_seed(self.seed)  # the worker's action sampling, from the run's seed
-        env = build_env(self.ctx, self.cfg, self.models, seed=self.seed, device=self.device,
-                        num_envs=self.num_envs)  # fmt: skip
-        if shared_norm is not None:
-            attach_obs_norm(env, shared_norm)
-        return env
+        return build_env(self.ctx, self.cfg, self.models, seed=self.seed,
+                         num_envs=self.num_envs, obs_norm_shared=shared_norm)  # fmt: skip
 
 
 def make_collector(
@@ -367,12 +378,14 @@ def make_collector(
     from c3po.envs.factory import share_obs_norm
 
     col, fpb = cfg.collector, cfg.ppo.frames_per_batch
-    common = {"frames_per_batch": fpb, "total_frames": total_frames, "device": device}
+    # the environments step on the CPU; the policy runs and the rollouts are stored on device
+    common = {"frames_per_batch": fpb, "total_frames": total_frames, "env_device": "cpu",
+              "policy_device": device, "storing_device": device}  # fmt: skip
     if col.kind == "single":
         return Collector(parts.env, parts.policy, auto_register_policy_transforms=False, **common)
     split = col.workers if col.kind == "multi_sync" else 1
     envs = [
-        WorkerEnv(ctx, cfg, models, seed=seed + 100_003 * (i + 1), device=torch.device(device),
+        WorkerEnv(ctx, cfg, models, seed=seed + 100_003 * (i + 1),
                   num_envs=cfg.env.num_envs // split)
         for i in range(col.workers)
     ]  # fmt: skip
@@ -394,7 +407,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     """PPO on the batched servo environment (paper Sec. V); see the module docstring."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from c3po.envs.factory import obs_norm_state
+    from c3po.checkpoint import set_rng_state
+    from c3po.envs.factory import obs_norm_state, restore_training_state, training_state
     from c3po.loggers import log_metrics, trim_scalars
     from c3po.progress import progress
 
@@ -410,11 +424,13 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     parts = make_ppo_parts(ctx, cfg, models, obs_norm=None if state is None else state["obs_norm"],
                            seed=ctx.seed + done_frames, device=device, warm=state is None)  # fmt: skip
     env, policy, critic, optim = parts.env, parts.policy, parts.critic, parts.optim
+    in_process = cfg.collector.kind == "single"  # the environment that steps is this one
     if state is not None:
         policy.load_state_dict(state["policy"])
         critic.load_state_dict(state["critic"])
         optim.load_state_dict(state["optim"])
-        torch.set_rng_state(state["rng"])
+        if in_process and "env" in state:
+            restore_training_state(env, state["env"])
     trim_scalars(ctx.run_dir, TRAIN_METRICS + EVAL_METRICS, after_step=done_frames)
 
     stream = evaluation_stream(ctx, cfg.eval.frames, models)
@@ -423,7 +439,7 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     remaining *= ppo.frames_per_batch
 
     def evaluate_now() -> dict[str, float]:
-        method = policy_as_method(ctx, cfg, models, policy, obs_norm_state(env))
+        method = policy_as_method(ctx, cfg, models, on_cpu(policy), obs_norm_state(env))
         with set_exploration_type(ExplorationType.DETERMINISTIC):
             scalars = eval_scalars(evaluate_policy(method, ctx, stream, cfg))
         evals.append({"frames": done_frames, **scalars})
@@ -433,6 +449,8 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     if remaining:
         collector = make_collector(ctx, cfg, models, parts, total_frames=remaining,
                                    seed=ctx.seed + done_frames, device=device)  # fmt: skip
+    if state is not None:  # after the collector's start, which may draw from the generators
+        set_rng_state(state["rng"])
     bar = None
     try:
         if done_frames == 0:  # the initial policy: the curves start at frame 0
@@ -461,8 +479,10 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
                 scalars = evaluate_now()
                 row.update(scalars)
                 bar.set_postfix(eval=f"{scalars['eval/reward_raw']:.3f}")
-                ctx.save_partial(2, _ppo_state(policy, critic, optim, env),
-                                 {"frames": done_frames, "evals": evals})  # fmt: skip
+                saved = _ppo_state(policy, critic, optim, env)
+                if in_process:
+                    saved["env"] = training_state(env, data)
+                ctx.save_partial(2, saved, {"frames": done_frames, "evals": evals})
             log_metrics(ctx.logger, row, step=done_frames)
             t_collect = time.perf_counter()
     finally:
@@ -470,23 +490,46 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
             bar.close()
         if collector is not None:
             collector.shutdown()
-    return _finish(ctx, cfg, models, policy, obs_norm_state(env), stream, evals,
-                   algorithm="ppo", extra={"critic": critic.state_dict()})  # fmt: skip
+    return _finish(ctx, cfg, models, on_cpu(policy), obs_norm_state(env), stream, evals,
+                   algorithm="ppo", extra={"critic": on_cpu(critic).state_dict()})  # fmt: skip
+
+
+def on_cpu(module: nn.Module) -> nn.Module:
+    """``module`` itself when its parameters are on the CPU, else a CPU copy (the evaluation
+    and the checkpoints run and load on the CPU)."""
+    import copy
+
+    if all(p.device.type == "cpu" for p in module.parameters()):
+        return module
+    return copy.deepcopy(module).cpu()
 
 
 def _ppo_state(policy, critic, optim, env) -> dict[str, Any]:
+    from c3po.checkpoint import rng_state
     from c3po.envs.factory import obs_norm_state
 
     return {
         "policy": policy.state_dict(), "critic": critic.state_dict(),
-        "optim": optim.state_dict(), "obs_norm": obs_norm_state(env),
-        "rng": torch.get_rng_state(),
+        "optim": optim.state_dict(), "obs_norm": obs_norm_state(env), "rng": rng_state(),
     }  # fmt: skip
 
 
 # what ClipPPOLoss reads of a rollout besides its networks' inputs (set by the value estimator)
 _LOSS_EXTRA_KEYS = ("advantage", "value_target")
 _STAT_KEYS = ("loss_objective", "loss_critic", "loss_entropy", "entropy", "kl_approx")
+
+
+def loss_keys(loss: Any) -> list:
+    """Every entry ``loss`` reads of a rollout: its networks' inputs, the advantage and value
+    target the value estimator writes, and the validity masks its ``loss_mask_key`` names
+    (``"auto"``: TorchRL's :data:`~torchrl.objectives.common.AUTO_LOSS_MASK_KEYS`, among them
+    the n-step estimator's ``"shifted_valid"``), so that masked steps stay out of the minibatch
+    losses and of the advantage normalisation."""
+    from torchrl.objectives.common import AUTO_LOSS_MASK_KEYS
+
+    mask = loss.loss_mask_key
+    masks = () if mask is None else AUTO_LOSS_MASK_KEYS if mask == "auto" else (mask,)
+    return [*loss.in_keys, *_LOSS_EXTRA_KEYS, *masks]
 
 
 def normalize_rollout_advantage(data: Any) -> None:
@@ -506,11 +549,12 @@ def _ppo_update(
 ) -> dict[str, float]:  # fmt: skip
     """``ppo.epochs`` passes of minibatches over one rollout; the advantage is recomputed on
     the whole rollout (time dimension intact) before each pass. Only the entries the loss
-    reads go into the buffer (fewer tensors to index and copy per minibatch). ``actor=False``
+    reads go into the buffer (:func:`loss_keys`: fewer tensors to index and copy per minibatch,
+    the n-step estimator's validity mask among them). ``actor=False``
     trains the critic alone (``ppo.critic_warmup``): the actor gets no gradient and Adam
     leaves it as it is."""
     params = list(policy.parameters()) + list(critic.parameters())
-    keys = [*loss.in_keys, *_LOSS_EXTRA_KEYS]
+    keys = loss_keys(loss)
     sums, count = None, 0
     for _ in range(ppo.epochs):
         with torch.no_grad():
@@ -520,7 +564,8 @@ def _ppo_update(
         buffer.empty()
         buffer.extend(data.select(*keys, strict=False).reshape(-1))
         for batch in buffer:
-            out = loss(batch)
+            with autocast(ppo, batch.device or "cpu"):
+                out = loss(batch)
             total = out["loss_critic"]
             if actor:
                 total = total + out["loss_objective"] + out["loss_entropy"]

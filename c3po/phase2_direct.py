@@ -23,6 +23,7 @@ actor meets at one frame in a scene's length.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -96,6 +97,11 @@ class DirectData:
     def __len__(self) -> int:
         return len(self.features)
 
+    def to(self, device: torch.device) -> DirectData:
+        """The actor's inputs and the reward targets on ``device`` (the rows stay on the CPU)."""
+        self.features, self.target = self.features.to(device), self.target.to(device)
+        return self
+
     def static_obs(self, rows: torch.Tensor) -> torch.Tensor:
         """The actor's input without ``q`` for frames ``rows`` ``[B]`` -> ``[B, d (1 + k)]``."""
         return self.features[self.hist[rows]].flatten(-2)
@@ -121,9 +127,12 @@ def fit_direct(
     from c3po.progress import progress
 
     robot, d, io = ctx.robot, cfg.direct, PolicyIO.of(cfg.model)
+    device = torch.device(ctx.recipe.device)  # trained there, returned on the CPU
     data = DirectData(training_frames(ctx.recipe), models, io, cfg.env.reward_skeleton)
     latent_dim = int(models.robot_latent_mean.shape[-1])
     decoding = make_action_decoding(io, models, robot)
+    if device.type != "cpu":  # a copy: the decoder is the run's phase-1 network
+        decoding = copy.deepcopy(decoding).to(device)
     with torch.random.fork_rng(devices=[]):  # the same start whatever ran before (warm start)
         torch.manual_seed(ctx.seed)
         net = make_actor_net(
@@ -133,6 +142,7 @@ def fit_direct(
     mean, std = data.input_stats(robot.n)
     net[0].mean.copy_(mean)
     net[0].std.copy_(std)
+    net, data = net.to(device), data.to(device)
     for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
         p.requires_grad_(False)
     optim = torch.optim.Adam(net.parameters(), lr=d.lr)
@@ -156,7 +166,7 @@ def fit_direct(
                 log_metrics(ctx.logger, {"train/reward": total / max(frames, 1)}, step=epoch + 1)
     finally:
         bar.close()
-    return net
+    return net.cpu()
 
 
 def _batches(data: DirectData, d: Any, lag: int, gen: torch.Generator, count_only: bool = False):
@@ -199,13 +209,14 @@ def _window_step(
     from c3po.objectives import phase2_reward
 
     order, starts = batch
-    servo = ServoModel(robot)
+    device = data.features.device
+    servo = ServoModel(robot).to(device)
     positions = starts[:, None] + torch.arange(window)  # [B, W]
     rows = order[positions]
     if not data.io.closed_loop:  # the commands do not depend on q: one batched actor call
         commands = decoding.joints(net(data.static_obs(rows.reshape(-1))))
         commands = commands.reshape(len(starts), window, -1)
-    rest, scale = robot.rest.float(), joint_scale(robot)
+    rest, scale = robot.rest.float().to(device), joint_scale(robot).to(device)
     q_seen = rest.expand(len(starts), robot.n)  # what a closed-loop actor sees at frame 0
     q, reached = None, []
     for j in range(window):

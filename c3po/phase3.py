@@ -38,6 +38,7 @@ else from the file's own earlier frames of the same scene (a recording).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from pathlib import Path
@@ -475,11 +476,23 @@ def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evalu
         noise_var=cfg3.teacher_noise, seed=ctx.seed,
     )  # fmt: skip
     env.append_transform(reward)
-    policy, critic = start.policy, start.critic
-    loss, optim, buffer = make_update(policy, critic, ppo)
+    # the simulation on the CPU, the networks, loss and rollouts on the recipe's device (a copy
+    # of the networks there, whose weights the CPU policy takes before each evaluation)
+    device = torch.device(ctx.recipe.device)
+    on_device = device.type != "cpu"
+    policy = copy.deepcopy(start.policy).to(device) if on_device else start.policy
+    critic = copy.deepcopy(start.critic).to(device) if on_device else start.critic
+    loss, optim, buffer = make_update(policy, critic, ppo, device)
     collector = Collector(env, policy, frames_per_batch=ppo.frames_per_batch,
-                          total_frames=steps * ppo.frames_per_batch,
+                          total_frames=steps * ppo.frames_per_batch, env_device="cpu",
+                          policy_device=device, storing_device=device,
                           auto_register_policy_transforms=False)  # fmt: skip
+
+    def sync() -> None:
+        if on_device:
+            start.policy.load_state_dict(policy.state_dict())
+            start.critic.load_state_dict(critic.state_dict())
+
     try:
         for step, data in enumerate(collector, start=1):
             stats = _ppo_update(data, loss, optim, buffer, policy, critic, ppo)
@@ -489,9 +502,11 @@ def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evalu
             log_metrics(ctx.logger, row | {k.replace("train/", "phase3/"): v for k, v in
                                            stats.items()}, step=step * ppo.frames_per_batch)  # fmt: skip
             if step % every == 0 or step == steps:
+                sync()
                 evaluate_now(step * ppo.frames_per_batch)
     finally:
         collector.shutdown()
+        sync()
 
 
 def _finish(ctx, cfg3, start, evals, n_tune: int, n_held: int) -> dict[str, Any]:

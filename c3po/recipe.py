@@ -127,6 +127,12 @@ class PPOConfig:
     # what normalize_advantage standardises over: each minibatch (ClipPPOLoss's own) or the
     # whole rollout once per epoch (the authors' script)
     advantage_scope: str = field(default="minibatch", metadata=NEW_OPTION)
+    # the precision of the minibatch losses' forward pass: float32, or bfloat16 autocast
+    # (fast where the hardware has bfloat16 matrix units: CUDA, CPUs with AMX; docs/bench.md)
+    autocast: str = field(default="none", metadata=NEW_OPTION)
+    # torch.compile the loss (forward and backward): one graph, fewer small ops per minibatch;
+    # the first update compiles for about a minute (docs/bench.md)
+    compile: bool = field(default=False, metadata=NEW_OPTION)
 
 
 @dataclass
@@ -261,6 +267,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase2.model.action": ("latent", "joints", "residual"),
     "phase2.warm_start": ("none", "direct"),
     "phase2.ppo.advantage_scope": ("minibatch", "rollout"),
+    "phase2.ppo.autocast": ("none", "bfloat16"),
     "phase3.reward": ("latent", "joint", "unseen"),
 }
 
@@ -518,6 +525,10 @@ def _validate_phase2(cfg) -> None:
         )
     if ppo.critic_warmup < 0:
         raise _fail("phase2.ppo.critic_warmup", f"must be >= 0, got {ppo.critic_warmup}")
+    _check_n_steps(cfg, "phase2.ppo.frames_per_batch", ppo.frames_per_batch, env.num_envs)
+    if 3 in cfg.phases and cfg.phase2.algorithm == "ppo":  # phase 3's PPO rollout
+        fpb3 = cfg.phase3.frames_per_batch
+        _check_n_steps(cfg, "phase3.frames_per_batch", fpb3, math.gcd(env.num_envs, fpb3))
     if ppo.minibatch_size > ppo.frames_per_batch:
         raise _fail(
             "phase2.ppo.minibatch_size",
@@ -539,6 +550,20 @@ def _validate_phase2(cfg) -> None:
     lowpass = cfg.phase2.eval.lowpass
     if lowpass is not None and not 0.0 <= lowpass < 1.0:
         raise _fail("phase2.eval.lowpass", f"must lie in [0, 1) (or null), got {lowpass}")
+
+
+def _check_n_steps(cfg, key: str, frames: int, num_envs: int) -> None:
+    """The n-step Monte-Carlo window (``phase2.ppo.n_steps``) must fit in each environment's
+    rollout (``frames / num_envs`` steps): a longer one is cut short at every step, every step
+    is masked and the update trains on nothing."""
+    ppo = cfg.phase2.ppo
+    steps = frames // max(num_envs, 1)
+    if ppo.estimator == "mc" and ppo.n_steps > steps:
+        raise _fail(
+            "phase2.ppo.n_steps",
+            f"{ppo.n_steps} exceeds the {steps} steps of each environment's rollout ({key}="
+            f"{frames} over {num_envs} environments): every step would be masked",
+        )
 
 
 def _validate_collector(cfg) -> None:

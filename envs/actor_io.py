@@ -205,6 +205,13 @@ class ActorObservation(Transform):
         """Forget the history: the next frame fills it."""
         self._frames, self._fresh = None, None
 
+    def carried_state(self) -> dict:
+        """The history of each row and the rows whose history starts again (resume)."""
+        return {"frames": self._frames, "fresh": self._fresh}
+
+    def load_carried_state(self, state: dict) -> None:
+        self._frames, self._fresh = state["frames"], state["fresh"]
+
     def observe(
         self, features: torch.Tensor, q: torch.Tensor | None, push: torch.Tensor | None = None
     ) -> torch.Tensor:

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
-from tensordict import TensorDict
+from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torch import nn
 from torchrl.envs import Compose, ObservationNorm, TransformedEnv, VecNormV2
@@ -94,30 +94,34 @@ class LeanVecNorm(VecNormV2):
     running statistics, update and normalisation, computed key by key on plain tensors instead
     of through TensorDict operations (a third of the cost of an environment step at N = 8,
     docs/bench.md). Its state, ``freeze``, sharing between processes and checkpoints are
-    VecNormV2's; it falls back to VecNormV2's own step before the statistics exist (the first
-    reset initialises them), on missing keys and across devices."""
+    VecNormV2's: the step reads and updates the statistics VecNormV2 reports as its module
+    state (``get_extra_state``, the live tensors), and falls back to VecNormV2's own step
+    before they exist (the first reset initialises them), on missing keys and across devices."""
 
     def _step(self, tensordict, next_tensordict):
-        loc_td = self._loc
-        if loc_td is None or not self.reduce_batch_dims or self.out_keys != self.in_keys:
+        stats = _stats(self)
+        if not stats or not self.reduce_batch_dims or self.out_keys != self.in_keys:
             return super()._step(tensordict, next_tensordict)
-        values = [next_tensordict.get(k, None) for k in self.in_keys]
+        sep = self.SEP
+        keys = [str(k) for k in self.in_keys]
+        values = [next_tensordict.get(k, None) for k in keys]
         if any(
-            v is None or v.device != loc_td.get(k).device or not v.dtype.is_floating_point
-            for k, v in zip(self.in_keys, values, strict=True)
+            v is None or v.device != stats[f"loc{sep}{k}"].device or not v.dtype.is_floating_point
+            for k, v in zip(keys, values, strict=True)
         ):
             return super()._step(tensordict, next_tensordict)
         dims = tuple(range(next_tensordict.ndim))
         n = next_tensordict.batch_size.numel()
         with self.lock:
-            for key, x in zip(self.in_keys, values, strict=True):
-                loc, var, count = loc_td.get(key), self._var.get(key), self._count.get(key)
-                if not self.frozen:  # VecNormV2._stateful_update with reduce_batch_dims
+            for key, x in zip(keys, values, strict=True):
+                loc, var = stats[f"loc{sep}{key}"], stats[f"var{sep}{key}"]
+                count = stats[f"count{sep}{key}"]
+                if not self.frozen:  # VecNormV2's stateful update with reduce_batch_dims
                     count += n
                     weight = 1 - self.decay**n if self.decay != 1.0 else n / count
                     var.lerp_(end=x.pow(2).mean(dim=dims), weight=weight)
                     loc.lerp_(end=x.mean(dim=dims), weight=weight)
-                # VecNormV2._norm
+                # VecNormV2's normalisation
                 if self.decay < 1.0:
                     correction = (1 - (count * math.log(self.decay)).exp()).to(x.dtype)
                 else:
@@ -128,13 +132,86 @@ class LeanVecNorm(VecNormV2):
         return next_tensordict
 
 
-def _obs_norm(keys: list[str], state: dict | None, decay: float) -> VecNormV2:
+def _stats(norm: VecNormV2) -> dict:
+    """VecNormV2's running statistics as its module state reports them (the live tensors, keyed
+    ``loc.-|-.<key>``, ``var...``, ``count...``); empty before they exist."""
+    return norm.get_extra_state() if bool(norm.initialized) else {}
+
+
+def _obs_norm(
+    keys: list[str], state: dict | None, decay: float, shared: dict | None = None
+) -> VecNormV2:
     if state is not None:
         keys = list(state["keys"])
         decay = float(state["decay"])
+    kwargs = {} if shared is None else {"shared_data": shared["data"], "lock": shared["lock"]}
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=_BATCHED_NORM_WARNING, category=UserWarning)
-        return LeanVecNorm(in_keys=keys, decay=decay, eps=OBS_NORM_EPS, reduce_batch_dims=True)
+        return LeanVecNorm(
+            in_keys=keys, decay=decay, eps=OBS_NORM_EPS, reduce_batch_dims=True, **kwargs
+        )
+
+
+class TrainingEnv(TransformedEnv):
+    """The phase-2 environment with its transform chain (:func:`make_env`), resumable: after
+    :func:`restore_training_state` its next reset returns the saved last observation instead of
+    starting new scenes, so a collector built on it continues the interrupted rollout stream."""
+
+    _resume: TensorDictBase | None = None
+
+    def resume_from(self, observation: TensorDictBase) -> None:
+        """Make the next reset return ``observation`` (what a reset returns: the observations
+        and done flags) and leave every state as it is."""
+        self._resume = observation
+
+    def reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
+        pending, self._resume = self._resume, None
+        if pending is not None and tensordict is None:
+            return pending.clone()
+        return super().reset(tensordict, **kwargs)
+
+
+def _parts(env: TransformedEnv) -> list:
+    """The transforms of ``env``'s chain, in order."""
+    transform = env.transform
+    return list(transform) if isinstance(transform, Compose) else [transform]
+
+
+def training_state(env: TransformedEnv, rollout: TensorDictBase) -> dict:
+    """Everything the next step of ``env`` depends on after ``rollout`` (the collector's last
+    batch ``[N, T]``), as plain tensors (``torch.load(weights_only=True)`` safe): the
+    transforms' state dict (observation and reward-scaling statistics), the state they carry
+    between steps (frame history, command smoothing, running return), the streams and
+    simulators (:meth:`RetargetEnv.carried_state`, their generators included) and the last
+    observation, which the next rollout starts from. :func:`restore_training_state` puts it
+    back on an environment built with the same settings."""
+    from torchrl.envs.utils import step_mdp
+
+    last = step_mdp(rollout[..., -1], keep_other=False, exclude_reward=True)
+    # what a reset returns (the update may have written values next to the observations)
+    last = last.select(*env.observation_spec.keys(True, True), *env.done_keys, strict=False)
+    return {
+        "transform": _copied(env.transform.state_dict()),
+        "carried": [
+            _copied(t.carried_state()) if hasattr(t, "carried_state") else None for t in _parts(env)
+        ],  # fmt: skip
+        "base": _copied(env.base_env.carried_state()),
+        "observation": _copied(last.to_dict()),
+    }
+
+
+def restore_training_state(env: TrainingEnv, state: dict) -> None:
+    """Put :func:`training_state` back on ``env`` (resume): statistics, carried state, streams
+    and simulators now; the saved last observation at the next reset (a collector's first)."""
+    env.transform.load_state_dict(state["transform"])
+    parts = _parts(env)
+    if len(parts) != len(state["carried"]):
+        raise ValueError("training state: the transform chain differs from the saved one")
+    for transform, carried in zip(parts, state["carried"], strict=True):
+        if carried is not None:
+            transform.load_carried_state(carried)
+    env.base_env.load_carried_state(state["base"])
+    env.resume_from(TensorDict(state["observation"], batch_size=env.batch_size, device=env.device))
 
 
 def make_env(
@@ -151,6 +228,7 @@ def make_env(
     critic: str = "cyclic",
     normalize_obs: bool = True,
     obs_norm_state: dict | None = None,
+    obs_norm_shared: dict | None = None,
     obs_norm_decay: float = OBS_NORM_DECAY,
     frozen: bool = False,
     reward_scaling: bool = False,
@@ -175,6 +253,9 @@ def make_env(
         normalize_obs: running normalisation of the actor and critic inputs.
         obs_norm_state: statistics from :func:`obs_norm_state` to start from (resume,
             evaluation); they also fix the normalised keys and the decay.
+        obs_norm_shared: the shared statistics of another environment (:func:`share_obs_norm`)
+            to normalise with and update (collector workers; VecNormV2's ``shared_data`` and
+            ``lock``).
         obs_norm_decay: memory of the running statistics (``VecNormV2``'s ``decay``).
         frozen: freeze every running statistic (evaluation); see :func:`set_frozen`.
         reward_scaling: divide the reward by the running std of the discounted return
@@ -209,7 +290,7 @@ def make_env(
                 f"obs_norm_state: statistics of {list(obs_norm_state['keys'])} do not fit "
                 f"critic={critic!r} (which normalises {keys})"
             )
-        norm = _obs_norm(keys, obs_norm_state, obs_norm_decay)
+        norm = _obs_norm(keys, obs_norm_state, obs_norm_decay, obs_norm_shared)
         chain.append(norm)
     checked = [SKELETON_KEY, Q_KEY, io.key] + ([CYCLIC_KEY] if critic == "cyclic" else [])
     chain.append(FiniteCheck([*checked, REWARD_KEY]))
@@ -220,7 +301,7 @@ def make_env(
     chain.append(make_action_decoding(io, models, robot))
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=_BATCHED_NORM_WARNING, category=UserWarning)
-        env = TransformedEnv(base, Compose(*chain))
+        env = TrainingEnv(base, Compose(*chain))
     if norm is not None and obs_norm_state is not None:
         norm.load_state_dict(_copied(obs_norm_state["state_dict"]))
     if frozen:
@@ -269,9 +350,7 @@ def make_eval_env(
 
 
 def _find(env: TransformedEnv, kind: type) -> list:
-    transform = env.transform
-    parts = list(transform) if isinstance(transform, Compose) else [transform]
-    return [t for t in parts if isinstance(t, kind)]
+    return [t for t in _parts(env) if isinstance(t, kind)]
 
 
 def set_frozen(env: TransformedEnv, frozen: bool = True) -> None:
@@ -299,35 +378,29 @@ def obs_norm_state(env: TransformedEnv) -> dict | None:
 
 def share_obs_norm(env: TransformedEnv) -> dict | None:
     """The running statistics of a :func:`make_env` env moved to shared memory, for the
-    environments of collector worker processes (:func:`attach_obs_norm`): one set of
+    environments of collector worker processes (``make_env(obs_norm_shared=...)``): one set of
     statistics that every worker updates and the training process reads (checkpoints,
     evaluation). None without normalisation.
 
     Returns ``{"data": TensorDict(loc=..., var=..., count=...), "lock": ...}``, VecNormV2's
-    ``shared_data`` and its lock. Statistics of no frame yet start from one reset of ``env``,
-    as with a single-process collector, whose first reset does the same.
+    ``shared_data`` and ``lock``. The env's own transform loads the shared copy of its state
+    (``load_state_dict``) and takes the lock, so it updates the same tensors. Statistics of no
+    frame yet start from one reset of ``env``, as with a single-process collector, whose first
+    reset does the same.
     """
     found = _find(env, VecNormV2)
     if not found:
         return None
     norm = found[0]
-    if norm._count is None or not any(int(c) for c in norm._count.values()):
+    counts = [v for k, v in _stats(norm).items() if k.startswith("count")]
+    if not any(int(c) for c in counts):
         env.reset()
-    data = TensorDict(loc=norm._loc, var=norm._var, count=norm._count).share_memory_()
-    norm._loc, norm._var, norm._count = data["loc"], data["var"], data["count"]
+    state = _copied(norm.state_dict())
+    data = TensorDict(state["_extra_state"]).unflatten_keys(VecNormV2.SEP).share_memory_()
+    norm.load_state_dict(state)  # the same tensors, now in shared memory
     # a lock of the start method TorchRL's collectors use for their workers (spawn)
     norm.lock = torch.multiprocessing.get_context("spawn").Lock()
     return {"data": data, "lock": norm.lock}
-
-
-def attach_obs_norm(env: TransformedEnv, shared: dict) -> None:
-    """Make a :func:`make_env` env normalise with, and update, the shared statistics of
-    :func:`share_obs_norm` (VecNormV2's ``shared_data``) under their lock."""
-    norm = _find(env, VecNormV2)[0]
-    data = shared["data"]
-    norm._loc, norm._var, norm._count = data["loc"], data["var"], data["count"]
-    norm.initialized.fill_(True)
-    norm.lock = shared["lock"]
 
 
 def _copied(tree: Any) -> Any:
@@ -423,7 +496,7 @@ class RetargetPolicy(nn.Module):
             td = self.actor(td)
         td = self.decoding(td)
         if self.smoothing is not None:
-            td = self.smoothing._inv_call(td)
+            td = self.smoothing.inv(td)
         return td.get(ACTION_KEY)
 
 

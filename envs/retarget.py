@@ -195,6 +195,17 @@ class RetargetEnv(EnvBase):
         obs[REWARD_KEY] = arm_reward(scored, obs[KEYPOINTS_KEY]).unsqueeze(-1)
         return self._pack(obs)
 
+    def carried_state(self) -> dict:
+        """The streams' and the simulators' state (:meth:`SkeletonStream.carried_state`,
+        :meth:`RobotSim.carried_state`): with the transforms' state and the last observation,
+        everything the next step depends on (:func:`c3po.envs.factory.training_state`)."""
+        return {"stream": self.stream.carried_state(), "sim": self.sim.carried_state()}
+
+    def load_carried_state(self, state: dict) -> None:
+        """Restore :meth:`carried_state`."""
+        self.stream.load_carried_state(state["stream"])
+        self.sim.load_carried_state(state["sim"])
+
     def _set_seed(self, seed: int | None) -> None:
         stream_seed, sim_seed = split_seed(seed, 2)
         self.stream.seed(stream_seed)

@@ -13,6 +13,8 @@ gathered from one torch tensor.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import torch
 
@@ -79,6 +81,24 @@ class SkeletonStream:
     @property
     def num_frames(self) -> int:
         return self.frames.shape[0]
+
+    def carried_state(self) -> dict:
+        """What the next frames depend on: each stream's scene order, position and offset and
+        the shuffling generator (plain tensors and a string, ``torch.load(weights_only=True)``
+        safe); :meth:`load_carried_state` puts it back (resume)."""
+        return {
+            "rng": json.dumps(self._rng.bit_generator.state),
+            "order": torch.from_numpy(self._order.copy()),
+            "pos": torch.from_numpy(self._pos.copy()),
+            "offset": torch.from_numpy(self._offset.copy()),
+        }
+
+    def load_carried_state(self, state: dict) -> None:
+        """Restore :meth:`carried_state` (streams of the same frames and count)."""
+        self._rng.bit_generator.state = json.loads(state["rng"])
+        self._order[...] = state["order"].numpy()
+        self._pos[...] = state["pos"].numpy()
+        self._offset[...] = state["offset"].numpy()
 
     def seed(self, seed: int | None) -> None:
         """Reseed the scene shuffling (takes effect at the next reset or reshuffle)."""

@@ -218,8 +218,9 @@ class ActionDecoding:
         return tensordict_reset
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        """Decode the action of a plain TensorDict in place (what the environment would do)."""
-        return self._inv_call(tensordict)
+        """A plain TensorDict with its action decoded (what the environment would do), through
+        the transform's public inverse (a shallow copy of ``tensordict``)."""
+        return self.inv(tensordict)
 
     def transform_action_spec(self, action_spec: TensorSpec) -> TensorSpec:
         """The policy's action: ``Unbounded [..., action_dim]`` (a Gaussian policy)."""
@@ -371,6 +372,15 @@ class DiscountedReturnScaling(Transform):
         self.frozen = False
         return self
 
+    def carried_state(self) -> dict:
+        """The running discounted return of each environment (its statistics are in the state
+        dict); :meth:`load_carried_state` puts it back (resume)."""
+        return {"returns": None if self._returns is None else self._returns.clone()}
+
+    def load_carried_state(self, state: dict) -> None:
+        returns = state["returns"]
+        self._returns = None if returns is None else returns.clone()
+
     @property
     def scale(self) -> torch.Tensor:
         """The current divisor ``sqrt(var + eps)``."""
@@ -437,6 +447,13 @@ class CommandSmoothing(Transform):
         self._previous = None
         self._fresh = None
 
+    def carried_state(self) -> dict:
+        """The last command and the rows with none yet (resume)."""
+        return {"previous": self._previous, "fresh": self._fresh}
+
+    def load_carried_state(self, state: dict) -> None:
+        self._previous, self._fresh = state["previous"], state["fresh"]
+
     def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
         batch = action.shape[:-1]
         if self._previous is None or self._previous.shape != action.shape:
@@ -479,9 +496,15 @@ class FiniteCheck(Transform):
     def _check(self, tensordict: TensorDictBase, where: str) -> TensorDictBase:
         from c3po.errors import C3POError
 
-        for key in self.keys:
-            value = tensordict.get(key, None)
-            if value is not None and not torch.isfinite(value).all():
+        present = [(k, v) for k in self.keys if (v := tensordict.get(k, None)) is not None]
+        if not present:
+            return tensordict
+        # one reduction and one read per step (one host synchronisation on a device); the
+        # key is looked for only when something is wrong
+        if bool(torch.stack([torch.isfinite(v).all() for _, v in present]).all()):
+            return tensordict
+        for key, value in present:
+            if not torch.isfinite(value).all():
                 rows = (~torch.isfinite(value.reshape(*tensordict.batch_size, -1))).any(-1)
                 envs = torch.nonzero(rows.reshape(-1))[:, 0].tolist()
                 name = "/".join(key) if isinstance(key, tuple) else key

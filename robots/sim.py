@@ -187,6 +187,23 @@ class RobotSim:
         """MuJoCo full-physics states ``[N, nstate]`` (servo mode; a copy)."""
         return self._state.copy() if self.sim == "servo" else None
 
+    def carried_state(self) -> dict:
+        """What the next step depends on: the joint state, the servo's physics state and
+        setpoint, the reset-noise generator (tensors); :meth:`load_carried_state` puts it back."""
+        state = {"q": self._q.clone(), "generator": self.generator.get_state()}
+        if self.sim == "servo":
+            state["physics"] = torch.from_numpy(self._state.copy())
+            state["setpoint"] = torch.from_numpy(self._setpoint.copy())
+        return state
+
+    def load_carried_state(self, state: dict) -> None:
+        """Restore :meth:`carried_state` (a simulator of the same robot, batch and mode)."""
+        self._q = state["q"].clone()
+        self.generator.set_state(state["generator"])
+        if self.sim == "servo":
+            self._state = state["physics"].numpy().copy()
+            self._setpoint = state["setpoint"].numpy().copy()
+
     def reset_noise(self, count: int) -> torch.Tensor:
         """``count`` noisy start poses: the authors' reset noise around zero, clamped."""
         noise = self.robot.spec.reset_noise

@@ -160,6 +160,8 @@ def test_phase2_choices_figures() -> None:
         ("update_frames_per_s", "threads1", ["threads2"]),
         ("update_frames_per_s", "fused", ["foreach", "forloop"]),
         ("update_frames_per_s", "nonfunctional", ["functional"]),
+        ("update_frames_per_s", "unshifted", ["shifted"]),
+        ("update_frames_per_s", "float32", ["bfloat16"]),
         ("update_frames_per_s", "torchrl", ["bare"]),
         ("collect_frames_per_s", "n8", ["n32"]),
     ]

@@ -12,7 +12,7 @@ from torchrl.envs import VecNormV2
 
 from c3po.bench.env import load_bench_recipe
 from c3po.bench.phase2 import make_trainer
-from c3po.envs.factory import LeanVecNorm, attach_obs_norm, obs_norm_state, share_obs_norm
+from c3po.envs.factory import LeanVecNorm, obs_norm_state, share_obs_norm
 
 TINY = (
     "phase2.ppo.frames_per_batch=32", "phase2.ppo.minibatch_size=16", "phase2.ppo.epochs=1",
@@ -22,6 +22,17 @@ TINY = (
 
 def _count(env) -> int:
     return int(obs_norm_state(env)["state_dict"]["_extra_state"]["count.-|-.z_skel"])
+
+
+def _env(overrides, **kwargs):
+    """The training environment of the paper recipe with ``overrides`` (untrained networks)."""
+    from c3po.bench.env import bench_context, phase1_models
+    from c3po.phase2 import build_env
+    from c3po.recipe import phase_config
+
+    recipe = load_bench_recipe("nao-paper", overrides)
+    ctx = bench_context(recipe)
+    return build_env(ctx, phase_config(recipe, 2), phase1_models(ctx.robot), seed=1, **kwargs)
 
 
 def test_lean_vecnorm_is_vecnormv2_to_the_bit() -> None:
@@ -41,10 +52,10 @@ def test_lean_vecnorm_is_vecnormv2_to_the_bit() -> None:
         out_ref, out_lean = ref._step(td.clone(), td.clone()), lean._step(td.clone(), td.clone())
         for key in ("a", "b", "c"):
             assert torch.equal(out_ref[key], out_lean[key]), (step, key)
-    assert int(lean._count["a"]) == 40 * 8
-    for name in ("_loc", "_var"):
-        for key in ("a", "b"):
-            assert torch.equal(getattr(ref, name)[key], getattr(lean, name)[key])
+    mine, theirs = lean.state_dict()["_extra_state"], ref.state_dict()["_extra_state"]
+    assert int(mine["count.-|-.a"]) == 40 * 8
+    for key, value in theirs.items():
+        assert torch.equal(value, mine[key]), key
 
 
 def test_shared_statistics_are_one_set() -> None:
@@ -52,8 +63,7 @@ def test_shared_statistics_are_one_set() -> None:
     trainer = make_trainer(load_bench_recipe("nao-paper", TINY))
     shared = share_obs_norm(trainer.env)  # initialises them with one reset (4 frames)
     assert _count(trainer.env) == 4 and shared["data"].is_shared()
-    other = make_trainer(load_bench_recipe("nao-paper", TINY), seed=1).env
-    attach_obs_norm(other, shared)
+    other = _env(TINY, obs_norm_shared=shared)
     other.rollout(5, break_when_any_done=False)
     assert _count(trainer.env) == 4 + 4 + 5 * 4  # + the other's reset and 5 steps of 4 envs
     mine, theirs = obs_norm_state(trainer.env), obs_norm_state(other)

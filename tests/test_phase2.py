@@ -81,37 +81,6 @@ def test_same_seed_same_figures(smoke_run, tmp_path):
     assert second["phases"]["2"]["evals"] == summary["phases"]["2"]["evals"]
 
 
-def test_interrupted_run_resumes_from_its_checkpoint(smoke_run, tmp_path, monkeypatch):
-    run_dir, summary = smoke_run
-    resumed = tmp_path / "resumed"
-    resumed.mkdir()
-    shutil.copy(run_dir / "phase1.pt", resumed / "phase1.pt")
-    calls = {"n": 0}
-    real = phase2.evaluate_policy
-
-    def interrupt_on_third(*args, **kwargs):  # initial, first periodic (saved), then stop
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(phase2, "evaluate_policy", interrupt_on_third)
-    with pytest.raises(KeyboardInterrupt):
-        train(_recipe(resumed, "resume=true"), progress=False, echo=False)
-    partial = torch.load(resumed / "phase2_last.pt", weights_only=False)
-    saved_at = partial["extra"]["progress"]["frames"]
-    assert 0 < saved_at < 8192
-    monkeypatch.undo()
-    finished = train(_recipe(resumed, "resume=true"), progress=False, echo=False)
-    fig = finished["phases"]["2"]
-    assert [e["frames"] for e in fig["evals"]] == [
-        e["frames"] for e in summary["phases"]["2"]["evals"]
-    ]
-    assert (resumed / "phase2.pt").is_file() and not (resumed / "phase2_last.pt").exists()
-    steps = [s for s, _ in read_scalar(resumed, "eval/reward_raw")]
-    assert steps == sorted(set(steps))  # resumed metrics continue, nothing logged twice
-
-
 def test_nan_in_an_observation_stops_with_one_line(smoke_run, tmp_path, monkeypatch):
     run_dir, _ = smoke_run
     bad = tmp_path / "nan"
@@ -368,3 +337,115 @@ def test_rollout_advantage_normalisation_uses_the_valid_steps(tmp_path):
 
     with pytest.raises(C3POError, match="phase2.ppo.advantage_scope"):
         _recipe(tmp_path / "x", "phase2.ppo.advantage_scope=epoch")
+
+
+def _mc_parts(*extra):
+    """PPO parts of the paper recipe with untrained phase-1 networks and one collected rollout
+    of 2 environments x 32 steps."""
+    from types import SimpleNamespace
+
+    from c3po.phase1 import untrained_models
+    from c3po.recipe import phase_config
+
+    recipe = load_recipe("nao-paper", ["phase2.env.num_envs=2", "phase2.ppo.frames_per_batch=64",
+                                       *extra])  # fmt: skip
+    robot = load_robot("nao")
+    models, cfg = untrained_models(robot, 0), phase_config(recipe, 2)
+    ctx = SimpleNamespace(recipe=recipe, robot=robot)
+    torch.manual_seed(0)
+    parts = phase2.make_ppo_parts(ctx, cfg, models, seed=0)
+    collector = phase2.make_collector(ctx, cfg, models, parts, total_frames=64)
+    data = next(iter(collector))
+    collector.shutdown()
+    return cfg, parts, data
+
+
+def test_the_n_step_mask_reaches_the_minibatch_loss():
+    """With ``value=mc3`` the last two steps of each environment's rollout have no complete
+    window: the update's minibatches carry the estimator's mask, so the loss they train on is
+    the masked loss of the whole rollout (one minibatch of all 64 frames, stats before the
+    step), not the loss with the masked steps' zero advantages and V(s_t) targets in it."""
+    from c3po.objectives import VALID_KEY
+
+    cfg, parts, data = _mc_parts("value=mc3", "phase2.ppo.epochs=1",
+                                 "phase2.ppo.minibatch_size=64")  # fmt: skip
+    assert data.batch_size == (2, 32)
+    with torch.no_grad():
+        ref_data = data.clone()
+        parts.loss.value_estimator(ref_data)
+        assert int((~ref_data[VALID_KEY]).sum()) == 4  # 2 environments x (n - 1) steps
+        masked = parts.loss(ref_data)
+        unmasked = parts.loss(ref_data.exclude(VALID_KEY))
+    assert VALID_KEY in phase2.loss_keys(parts.loss)
+    assert abs(float(masked["loss_critic"]) - float(unmasked["loss_critic"])) > 1e-3
+    stats = phase2._ppo_update(data, parts.loss, parts.optim, parts.buffer, parts.policy,
+                               parts.critic, cfg.ppo)  # fmt: skip
+    assert stats["train/loss_critic"] == pytest.approx(float(masked["loss_critic"]), rel=1e-5)
+
+
+def test_n_steps_longer_than_the_rollout_is_a_load_error(tmp_path):
+    """n-step windows longer than each environment's rollout would all be masked: nothing
+    would train. 16 frames over 8 environments are 2 steps each, 24 are 3."""
+    with pytest.raises(C3POError, match="phase2.ppo.n_steps"):
+        _recipe(tmp_path / "x", "value=mc3", "phase2.env.num_envs=8",
+                "phase2.ppo.frames_per_batch=16", "phase2.ppo.minibatch_size=8")  # fmt: skip
+    _recipe(
+        tmp_path / "x",
+        "value=mc3",
+        "phase2.env.num_envs=8",
+        "phase2.ppo.frames_per_batch=24",
+        "phase2.ppo.minibatch_size=8",
+    )
+
+
+# every option whose state carries from one step to the next: the servo simulator (default),
+# the running observation statistics (default), reward scaling (statistics and each
+# environment's running return), a history of frames and a closed-loop actor (the measured q)
+CARRIED = [
+    "phase2.env.reward_scaling=true", "phase2.model.actor_input=keypoints",
+    "phase2.model.action=joints", "phase2.model.history=2", "phase2.model.closed_loop=true",
+    "phase2.frames=6144", "phase2.eval.every=2048", "phase2.eval.frames=100",
+    "phase2.model.hidden_size=64", "phase2.model.num_layers=2",
+]  # fmt: skip
+
+
+def test_resume_continues_the_uninterrupted_run_exactly(smoke_run, tmp_path, monkeypatch):
+    """Interrupted after the checkpoints at 2048 and at 4096 frames and resumed each time, a
+    run with every carried state on ends with the uninterrupted run's figures and weights:
+    the checkpoint holds the networks, Adam, the generators, the transforms' statistics and
+    carried state, the streams, the simulators and the last observation."""
+    folders = {}
+    for name in ("straight", "resumed"):
+        folders[name] = tmp_path / name
+        folders[name].mkdir()
+        shutil.copy(smoke_run[0] / "phase1.pt", folders[name] / "phase1.pt")
+    straight = train(_recipe(folders["straight"], "resume=true", *CARRIED), progress=False,
+                     echo=False)["phases"]["2"]  # fmt: skip
+    real = phase2.evaluate_policy
+    for stop_at in (3, 2):  # evaluations: 0, 2048 (saved), 4096 -> stop; 4096 (saved), 6144
+        calls = {"n": 0}
+
+        def interrupt(*args, _stop=stop_at, _calls=calls, **kwargs):
+            _calls["n"] += 1
+            if _calls["n"] == _stop:
+                raise KeyboardInterrupt
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(phase2, "evaluate_policy", interrupt)
+        with pytest.raises(KeyboardInterrupt):
+            train(_recipe(folders["resumed"], "resume=true", *CARRIED), progress=False,
+                  echo=False)  # fmt: skip
+        partial = torch.load(folders["resumed"] / "phase2_last.pt", weights_only=True)
+        assert partial["extra"]["progress"]["frames"] == {3: 2048, 2: 4096}[stop_at]
+        assert "env" in partial["state"]
+    monkeypatch.undo()
+    resumed = train(_recipe(folders["resumed"], "resume=true", *CARRIED), progress=False,
+                    echo=False)["phases"]["2"]  # fmt: skip
+    assert resumed["evals"] == straight["evals"]
+    assert (folders["resumed"] / "phase2.pt").is_file()
+    assert not (folders["resumed"] / "phase2_last.pt").exists()
+    steps = [s for s, _ in read_scalar(folders["resumed"], "eval/reward_raw")]
+    assert steps == sorted(set(steps))  # resumed metrics continue, nothing logged twice
+    a, b = (torch.load(folders[n] / "phase2.pt", weights_only=True)["state"] for n in folders)
+    for key, value in a["policy"].items():
+        assert torch.equal(value, b["policy"][key]), key

@@ -62,7 +62,8 @@ class Trainer:
         from c3po.phase2 import make_collector
 
         frames = self.cfg.ppo.frames_per_batch
-        return make_collector(self.ctx, self.cfg, self.models, self, total_frames=count * frames)
+        return make_collector(self.ctx, self.cfg, self.models, self, total_frames=count * frames,
+                              device=self.ctx.recipe.device)  # fmt: skip
 
     def batches(self, count: int) -> Iterator[tuple[Any, float]]:
         """``count`` rollouts of the collector, each with the seconds this process waited for
@@ -129,7 +130,8 @@ def make_trainer(
     models = models if models is not None else phase1_models(ctx.robot, seed=seed)
     with torch.random.fork_rng():
         torch.manual_seed(seed)
-        parts = make_ppo_parts(ctx, cfg, models, seed=seed, num_envs=num_envs)
+        parts = make_ppo_parts(ctx, cfg, models, seed=seed, num_envs=num_envs,
+                               device=recipe.device)  # fmt: skip
     fields = {f.name: getattr(parts, f.name) for f in dataclasses.fields(parts)}
     trainer = Trainer(cfg, **fields, ctx=ctx, models=models)
     if compile_nets:
@@ -177,6 +179,7 @@ def run(
     recipe: str = RECIPE,
     overrides: Sequence[str] = (),
     collectors: Sequence[tuple[str, int]] = COLLECTORS,
+    device: str | None = None,
 ) -> dict[str, float]:
     """``phase2_collect_frames_per_s``, ``phase2_update_frames_per_s`` and
     ``phase2_frames_per_s`` of the recipe's collector (medians over ``rollouts`` rollouts +
@@ -186,9 +189,12 @@ def run(
     seconds the training process waited for the rollout) with its end-to-end ratio to the
     recipe's (``phase2_{kind}_over_{recipe's kind}``). Each round runs every collector in turn
     (a fresh one, after one warm-up rollout + update, so that the workers' start is not
-    counted), so that a change of the machine's load hits them alike."""
+    counted), so that a change of the machine's load hits them alike. ``device``: the recipe's
+    ``device`` for the networks, the loss and the rollouts (the simulation stays on the CPU)."""
     from c3po.recipe import phase_config
 
+    if device is not None:
+        overrides = [*overrides, f"device={device}"]
     rec = load_bench_recipe(recipe, overrides)
     rollouts = rollouts or (1 if quick else 3)
     base = phase_config(rec, 2).collector
@@ -366,6 +372,13 @@ def run_choices(
         figures |= ratio_figures("update_frames_per_s", r, "fused")
         r = compare({k: variant(loss=k) for k in losses}, repeats)
         figures |= ratio_figures("update_frames_per_s", r, "nonfunctional")
+        shifted = {"unshifted": make_loss(trainer, shifted=False), "shifted": trainer.loss}
+        r = compare({k: lambda k=k: _with_loss(trainer, shifted[k], data) for k in shifted},
+                    repeats)  # fmt: skip
+        figures |= ratio_figures("update_frames_per_s", r, "unshifted")
+        r = compare({"float32": variant(), "bfloat16": lambda: _bfloat16_rate(trainer, data)},
+                    repeats)  # fmt: skip
+        figures |= ratio_figures("update_frames_per_s", r, "float32")
         r = compare(
             {"torchrl": variant(), "bare": lambda: bare_update_rate(trainer, data)}, repeats
         )
@@ -379,10 +392,31 @@ def run_choices(
     return figures
 
 
+def _with_loss(trainer: Trainer, loss: Any, data: Any) -> float:
+    """The update rate with ``loss`` in place of the trainer's (put back afterwards)."""
+    mine, trainer.loss = trainer.loss, loss
+    try:
+        return update_rate(trainer, data)
+    finally:
+        trainer.loss = mine
+
+
+def _bfloat16_rate(trainer: Trainer, data: Any) -> float:
+    """The update rate with ``phase2.ppo.autocast=bfloat16`` (the recipe's networks)."""
+    cfg = trainer.cfg
+    trainer.cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, autocast="bfloat16"))
+    try:
+        return update_rate(trainer, data)
+    finally:
+        trainer.cfg = cfg
+
+
 def compile_figures(recipe: Any, data: Any, repeats: int, rollouts: int) -> dict[str, float]:
     """Update and collection rates with the actor and critic MLPs under ``torch.compile``
     against eager ones, the seconds of the first compiled update (the compilation, shorter
-    where inductor's cache holds the graphs) and the number of graphs it compiled.
+    where inductor's cache holds the graphs) and the number of graphs it compiled; then the
+    update with the whole ``ClipPPOLoss`` compiled (``phase2.ppo.compile``) against the eager
+    one, and its first update's seconds.
 
     Both use GAE without ``vmap``: TorchRL's GAE calls the critic under ``torch.func.vmap``,
     which a compiled module cannot run from eager code; dynamo then skips the compiled
@@ -408,9 +442,25 @@ def compile_figures(recipe: Any, data: Any, repeats: int, rollouts: int) -> dict
         repeats,
     )
     c = {"eager": collect_rate(eager, rollouts), "compiled": collect_rate(compiled, rollouts)}
+    # the whole loss, forward and backward (phase2.ppo.compile), against the recipe's eager one
+    plain, whole = make_trainer(recipe), make_trainer(recipe)
+    whole.loss.compile(dynamic=False)
+    plain.update(data)
+    start = time.perf_counter()
+    whole.update(data)
+    loss_first = time.perf_counter() - start
+    loss_r = compare(
+        {
+            "eager": lambda: update_rate(plain, data),
+            "loss_compiled": lambda: update_rate(whole, data),
+        },
+        repeats,
+    )
     return {
         **ratio_figures("update_frames_per_s", r, "eager"),
         **ratio_figures("collect_frames_per_s", c, "eager"),
         "compile_first_update_s": first,
         "compile_graphs": float(graphs),  # 0: the networks ran eagerly after all
+        "update_frames_per_s_loss_compiled_over_eager": loss_r["loss_compiled"] / loss_r["eager"],
+        "compile_loss_first_update_s": loss_first,
     }

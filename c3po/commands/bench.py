@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 
 DESCRIPTION = (
     "Measure the performance figures of this machine, one area at a time: synthetic data "
@@ -26,6 +27,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"run only this area (repeatable): {', '.join(AREAS)} "
                         f"({', '.join(ON_REQUEST)}: only when named)")  # fmt: skip
     p.add_argument("--quick", action="store_true", help="fewer repeats, smaller sizes")
+    p.add_argument("--device", choices=("cpu", "cuda"), default=None,
+                   help="where the areas that train networks put them (phase2: the networks, "
+                        "loss and rollouts; the simulation stays on the CPU)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
 
@@ -44,9 +48,17 @@ def run(args: argparse.Namespace) -> int:
             f"--only: benchmark area {missing[0]!r} is not part of this build "
             f"(have {', '.join(benches)})"
         )
+    if args.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise C3POError("--device cuda: CUDA is not available on this machine")
     results = {}
     for area in wanted:
-        figures = benches[area](quick=args.quick)
+        kwargs = {}
+        if args.device is not None and "device" in inspect.signature(benches[area]).parameters:
+            kwargs["device"] = args.device
+        figures = benches[area](quick=args.quick, **kwargs)
         results[area] = figures
         for key, value in figures.items():
             print(f"{area:>10}  {key:<40} {value:>14.4g}")
