@@ -2,7 +2,7 @@
 
 Contract (README.md, "A tour of the command line"): a subcommand that reports figures accepts
 ``--json`` and then prints exactly one JSON object as the last line of stdout
-(:func:`c3po.output.emit_json`); bad input exits with status 2 and one line on stderr.
+(:func:`c3po.commands.output.emit_json`); bad input exits with status 2 and one line on stderr.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from c3po import __version__
 from c3po.commands import COMMANDS
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 
 class _Parser(argparse.ArgumentParser):

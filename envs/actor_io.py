@@ -3,7 +3,7 @@
 The paper's actor reads the 7-d skeleton latent and acts in the 7-d robot latent (Sec. IV-C).
 :class:`PolicyIO` names the alternatives, and this module holds the transforms that implement
 them, so the training environment (:func:`c3po.envs.factory.make_env`), the direct-gradient
-trainer (:mod:`c3po.phase2`) and the deployed map (:func:`c3po.envs.factory.make_inference`)
+trainer (:mod:`c3po.train.phase2`) and the deployed map (:func:`c3po.envs.factory.make_inference`)
 run the same code:
 
 - actor input (``actor_input``): ``z_skel`` (rho_s(x), the paper), ``keypoints`` (the six aligned
@@ -44,7 +44,7 @@ from c3po.envs.transforms import FILTERED_KEY, Z_SKEL_KEY, ActionDecoding, Laten
 from c3po.objectives.reward import arm_keypoints
 
 if TYPE_CHECKING:
-    from c3po.networks import VAE
+    from c3po.policies.networks import VAE
     from c3po.robots.robot import Robot
 
 ACTOR_INPUTS: tuple[str, ...] = ("z_skel", "keypoints", "filtered_keypoints", "keypoints_hands")

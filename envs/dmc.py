@@ -52,7 +52,7 @@ from c3po.envs.stream import SkeletonStream
 from c3po.robots.sim import CONTROL_DT, RobotSim, _calibrated_alpha, _ServoCore
 
 if TYPE_CHECKING:
-    from c3po.networks import VAE
+    from c3po.policies.networks import VAE
     from c3po.robots.robot import Robot
 
 

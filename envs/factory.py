@@ -58,7 +58,7 @@ from c3po.envs.transforms import (
 )
 
 if TYPE_CHECKING:
-    from c3po.phase1 import Phase1Models
+    from c3po.policies.phase1_models import Phase1Models
     from c3po.robots.robot import Robot
 
 CRITICS: tuple[str, ...] = ("acyclic", "cyclic")

@@ -45,7 +45,7 @@ from c3po.envs.retarget import (
 )
 
 if TYPE_CHECKING:
-    from c3po.networks import VAE
+    from c3po.policies.networks import VAE
     from c3po.robots.robot import Robot
 
 Z_SKEL_KEY = "z_skel"
@@ -494,7 +494,7 @@ class FiniteCheck(Transform):
         self.keys = list(keys)
 
     def _check(self, tensordict: TensorDictBase, where: str) -> TensorDictBase:
-        from c3po.errors import C3POError
+        from c3po.utils.errors import C3POError
 
         present = [(k, v) for k in self.keys if (v := tensordict.get(k, None)) is not None]
         if not present:

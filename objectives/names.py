@@ -6,7 +6,7 @@ live in :mod:`c3po.objectives.value`, which imports TorchRL. See docs/value_esti
 
 from __future__ import annotations
 
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 #: Estimators selectable by name: TorchRL's TD(0) (paper Eq. 3), GAE (what the authors' code ran
 #: as "TD"), TD(lambda), and the n-step Monte-Carlo estimator of paper Eq. 12.

@@ -23,7 +23,6 @@ from tensordict.nn import TensorDictModuleBase, set_skip_existing
 from torchrl.objectives.utils import hold_out_net
 from torchrl.objectives.value import GAE, TD0Estimator, TDLambdaEstimator, ValueEstimatorBase
 
-from c3po.errors import C3POError
 from c3po.objectives.names import (
     DEFAULT_GAMMA,
     DEFAULT_LMBDA,
@@ -31,6 +30,7 @@ from c3po.objectives.names import (
     TAIL_MODES,
     check_estimator_name,
 )
+from c3po.utils.errors import C3POError
 
 #: The entry where ``tail="mask"`` marks the steps whose n-step window is complete. It is the
 #: validity mask TorchRL's losses already honour: ``ClipPPOLoss`` (``loss_mask_key="auto"``, the

@@ -15,9 +15,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from c3po.atomic import atomic_path
 from c3po.data.skeleton import CONTROL_DT
-from c3po.errors import C3POError
+from c3po.utils.atomic import atomic_path
+from c3po.utils.errors import C3POError
 
 if TYPE_CHECKING:
     import mujoco

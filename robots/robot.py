@@ -19,7 +19,6 @@ import numpy as np
 import torch
 
 from c3po.data.skeleton import KEYPOINT_NAMES
-from c3po.errors import C3POError, InputFileError
 from c3po.robots.kinematics import TorchFK
 from c3po.robots.spec import (
     MotionsSpec,
@@ -28,6 +27,7 @@ from c3po.robots.spec import (
     parse_motions_yaml,
     parse_robot_yaml,
 )
+from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
     from dm_control.mujoco import Physics

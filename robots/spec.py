@@ -2,7 +2,7 @@
 
 Everything that can be checked from the YAML alone is checked here; checks that need the MJCF
 model (joint and body names, limits) happen in :mod:`c3po.robots.robot` at load time. Every error
-is an :class:`~c3po.errors.InputFileError` whose message names the file and the field, e.g.
+is an :class:`~c3po.utils.errors.InputFileError` whose message names the file and the field, e.g.
 ``robots/toy/robot.yaml: keypoints: expected 6 entries LS, LE, LW, RS, RE, RW``.
 """
 
@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from c3po.data.skeleton import CLASSES, CONTROL_DT, KEYPOINT_NAMES
-from c3po.errors import InputFileError
-from c3po.yamlio import read_yaml
+from c3po.utils.errors import InputFileError
+from c3po.utils.yamlio import read_yaml
 
 GROUPS: tuple[str, ...] = ("head", "arm", "wrist", "hand")
 # What a joint's value measures, by group: hand joints are openings (0 closed, 1 open), modelled

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from c3po.data.skeleton import ARM_KEYPOINTS
-from c3po.phase1 import Phase1Models, untrained_models
+from c3po.policies.phase1_models import Phase1Models, untrained_models
 
 
 def toy_frames(
@@ -37,7 +37,7 @@ def toy_models(robot, seed: int = 0, sample: bool = False) -> Phase1Models:
 def untrained_phase1_state(robot, seed: int = 0) -> dict:
     """The state of a ``phase1.pt`` with untrained VAEs (the global RNG seeded with ``seed``
     first) and unit latent statistics: a run folder's phase 1 without training."""
-    from c3po.networks import robot_vae, skeleton_vae
+    from c3po.policies.networks import robot_vae, skeleton_vae
 
     torch.manual_seed(seed)
     skel, rob = skeleton_vae(), robot_vae(robot.n)

@@ -24,7 +24,7 @@ from c3po.envs.actor_io import (
 )
 from c3po.envs.servo_model import ServoModel
 from c3po.objectives.reward import arm_keypoints
-from c3po.phase2_direct import history_rows, window_starts
+from c3po.train.phase2_direct import history_rows, window_starts
 
 
 def _env(nao, models, io, num_envs=3, **kw):
@@ -242,9 +242,8 @@ def test_direct_windows_score_the_servo_model_poses(nao, models):
     """One window step of the direct-gradient actor: its commands played through the servo
     model from rest at the first command, each reached pose scored against its frame."""
     from c3po.objectives import phase2_reward
-    from c3po.phase2 import make_actor_net
-    from c3po.phase2_direct import DirectData, _window_step
-    from c3po.recipe import ModelConfig
+    from c3po.policies.actor import ModelConfig, make_actor_net
+    from c3po.train.phase2_direct import DirectData, _window_step
 
     frames, scenes, index = toy_frames()
     io = PolicyIO("keypoints", "joints", history=1)
@@ -273,7 +272,7 @@ def test_a_history_policy_batches_a_sequence_as_it_runs_frame_by_frame(nao, mode
     """:meth:`RetargetPolicy.sequence` (one batched call per sequence, what the evaluation's
     PolicyMethod uses) gives the frame-by-frame commands, with the history carried from one
     call to the next and forgotten at reset."""
-    from c3po.phase2 import PolicyMethod
+    from c3po.policies.deployed import PolicyMethod
 
     io = PolicyIO("keypoints", "joints", history=2)
     torch.manual_seed(0)

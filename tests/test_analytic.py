@@ -164,8 +164,8 @@ def test_a_user_folder_named_nao_with_other_arms_is_refused(tmp_path):
     from c3po.baselines.analytic import has_closed_form
     from c3po.baselines.oracle import Oracle
     from c3po.commands.compare import default_methods
-    from c3po.errors import C3POError
     from c3po.robots import load_robot
+    from c3po.utils.errors import C3POError
 
     folder = tmp_path / "nao"
     shutil.copytree(Path(__file__).resolve().parents[1] / "robots" / "nao", folder)

@@ -3,7 +3,7 @@ import stat
 
 import pytest
 
-from c3po.atomic import atomic_path, write_text
+from c3po.utils.atomic import atomic_path, write_text
 
 
 def test_write_replaces_whole_file_with_normal_permissions(tmp_path):
@@ -29,7 +29,7 @@ def test_failed_write_keeps_the_previous_file_and_leaves_no_temporary(tmp_path):
 
 
 def test_unusable_targets_are_user_errors(tmp_path):
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     (tmp_path / "dir").mkdir()
     with pytest.raises(C3POError, match="is a folder"):

@@ -3,9 +3,9 @@ import pickle
 import pytest
 import torch
 
-from c3po.checkpoint import load_checkpoint, package_versions, save_checkpoint
-from c3po.errors import C3POError, InputFileError
-from c3po.networks import robot_vae, vae_from_state
+from c3po.policies.checkpoint import load_checkpoint, package_versions, save_checkpoint
+from c3po.policies.networks import robot_vae, vae_from_state
+from c3po.utils.errors import C3POError, InputFileError
 
 NAO_JOINTS = ["HeadYaw", "HeadPitch", "LShoulderPitch"]
 

@@ -9,7 +9,6 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.cli import main
-from c3po.errors import C3POError
 from c3po.evaluate import evaluate, per_frame_reward, protocol_stream
 from c3po.evaluate.scoring import (
     closed_loop_rollout,
@@ -20,6 +19,7 @@ from c3po.evaluate.scoring import (
     tracking_over_velocity,
 )
 from c3po.robots import load_robot
+from c3po.utils.errors import C3POError
 
 
 class StepFeedback(Method):

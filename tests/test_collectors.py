@@ -27,8 +27,8 @@ def _count(env) -> int:
 def _env(overrides, **kwargs):
     """The training environment of the paper recipe with ``overrides`` (untrained networks)."""
     from c3po.bench.env import bench_context, phase1_models
-    from c3po.phase2 import build_env
-    from c3po.recipe import phase_config
+    from c3po.train.phase2 import build_env
+    from c3po.train.recipe import phase_config
 
     recipe = load_bench_recipe("nao-paper", overrides)
     ctx = bench_context(recipe)
@@ -105,7 +105,7 @@ def test_multi_sync_collector_joins_the_workers_rollouts() -> None:
     ],
 )  # fmt: skip
 def test_collector_settings_are_checked(setting, field) -> None:
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     with pytest.raises(C3POError, match=field.replace(".", r"\.")):
         load_bench_recipe("nao-paper", setting)

@@ -9,10 +9,10 @@ from types import SimpleNamespace
 import pytest
 import torch
 
-from c3po import phase2
-from c3po.phase1 import untrained_models
-from c3po.recipe import load_recipe, phase_config
+from c3po.policies.phase1_models import untrained_models
 from c3po.robots import load_robot
+from c3po.train import phase2
+from c3po.train.recipe import load_recipe, phase_config
 
 DEVICES = [
     "cpu",
@@ -80,7 +80,7 @@ def test_bfloat16_autocast_trains_the_float32_parameters(device):
 
 @pytest.mark.parametrize("device", DEVICES)
 def test_direct_actor_trains_on_the_device_and_returns_on_the_cpu(device):
-    from c3po.phase2_direct import fit_direct
+    from c3po.train.phase2_direct import fit_direct
 
     ctx, cfg = _ctx(device, "phase2.direct.epochs=1", "phase2.direct.window=4",
                     "phase2.model.actor_input=keypoints", "phase2.model.action=joints")  # fmt: skip
@@ -92,8 +92,8 @@ def test_direct_actor_trains_on_the_device_and_returns_on_the_cpu(device):
 
 @pytest.mark.parametrize("device", DEVICES)
 def test_phase1_trainer_moves_each_epoch_to_the_model(device):
-    from c3po.networks import robot_vae
-    from c3po.phase1 import VAETrainer
+    from c3po.policies.networks import robot_vae
+    from c3po.train.phase1 import VAETrainer
 
     vae = robot_vae(14).to(device)
     trainer = VAETrainer(vae, lr=1e-3, weight_decay=0.0, batch_size=32, beta=0.0)

@@ -384,8 +384,8 @@ def test_factory_rejects_unknown_variants(nao):
 @pytest.fixture(scope="module")
 def phase1_run(tmp_path_factory) -> Path:
     """A phase-1 run folder from ``c3po train nao phases=[1] budget=smoke`` on tiny data."""
-    from c3po.recipe import load_recipe
-    from c3po.train import train
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train
 
     frames, scenes, index = toy_frames(scenes=4, frames_per_scene=60)
     arrays = {}
@@ -408,7 +408,7 @@ def phase1_run(tmp_path_factory) -> Path:
 
 
 def test_environment_from_a_phase1_checkpoint(nao, phase1_run):
-    from c3po.phase1 import load_phase1
+    from c3po.policies.phase1_models import load_phase1
 
     models = load_phase1(phase1_run, nao)
     frames, scenes, index = toy_frames()

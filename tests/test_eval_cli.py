@@ -37,7 +37,7 @@ def small_data(tmp_path_factory):
 @pytest.fixture(scope="module")
 def phase1_run(tmp_path_factory):
     """A run folder with an (untrained) phase-1 checkpoint, enough for the filtered path."""
-    from c3po.checkpoint import save_checkpoint
+    from c3po.policies.checkpoint import save_checkpoint
 
     robot = load_robot("nao")
     run = tmp_path_factory.mktemp("run")

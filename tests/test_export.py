@@ -1,4 +1,4 @@
-"""The plain-tensor step function (c3po.export.PolicyStep) against the deployed RetargetPolicy,
+"""The plain-tensor step function (c3po.deploy.export.PolicyStep) against the deployed RetargetPolicy,
 its ONNX file under onnxruntime, and ``c3po export`` end to end."""
 
 from __future__ import annotations
@@ -11,12 +11,18 @@ import torch
 from env_helpers import toy_frames, toy_models
 
 from c3po.cli import main
+from c3po.deploy.export import (
+    PolicyStep,
+    actor_mean,
+    check_onnx,
+    export_onnx,
+    onnx_session,
+    run_stream,
+)
 from c3po.envs import make_env, make_inference, obs_norm_state
 from c3po.envs.actor_io import PolicyIO
-from c3po.errors import C3POError
-from c3po.export import PolicyStep, actor_mean, check_onnx, export_onnx, onnx_session, run_stream
-from c3po.phase2 import make_actor_net, make_policy
-from c3po.recipe import ModelConfig
+from c3po.policies.actor import ModelConfig, make_actor_net, make_policy
+from c3po.utils.errors import C3POError
 
 STREAMS, FRAMES = 3, 6
 
@@ -158,7 +164,7 @@ def test_onnx_file_runs_the_step_function(nao, models, tmp_path):
 
 def _write_run(run, nao, io: PolicyIO) -> None:
     """A run folder with untrained phase-1 networks and a small direct-style phase-2 policy."""
-    from c3po.checkpoint import save_checkpoint
+    from c3po.policies.checkpoint import save_checkpoint
 
     models = toy_models(nao)
     skel, rob = models.skeleton, models.robot

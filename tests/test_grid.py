@@ -1,4 +1,4 @@
-"""c3po.grid and ``c3po grid``: run folders, Hydra's sweep and launchers, a smoke grid and its
+"""c3po.train.grid and ``c3po grid``: run folders, Hydra's sweep and launchers, a smoke grid and its
 repeat (finished runs skipped, phase 1 trained once per robot and seed)."""
 
 from __future__ import annotations
@@ -9,8 +9,7 @@ from pathlib import Path
 import pytest
 
 from c3po.cli import main
-from c3po.errors import C3POError
-from c3po.grid import (
+from c3po.train.grid import (
     CONFIG_DIR,
     check_launcher,
     expand,
@@ -21,8 +20,9 @@ from c3po.grid import (
     run_folder,
     run_name,
 )
-from c3po.recipe import load_recipe
-from c3po.train import RunContext
+from c3po.train.recipe import load_recipe
+from c3po.train.run import RunContext
+from c3po.utils.errors import C3POError
 
 # A grid job of a few seconds: smoke budget, shorter still.
 TINY = [
@@ -104,7 +104,7 @@ def test_hydra_overrides_put_recipe_keys_under_train():
 def test_launcher_configs_compose(launcher, target):
     from hydra import compose, initialize_config_module
 
-    with initialize_config_module("c3po.conf", version_base="1.3"):
+    with initialize_config_module("c3po.train.conf", version_base="1.3"):
         cfg = compose("grid", [f"launcher={launcher}", "++train.seed=1"], return_hydra_config=True)
     assert cfg.hydra.launcher._target_.endswith(target)
     assert cfg.train.seed == 1 and cfg.share_phase1 is True
@@ -156,7 +156,7 @@ def test_a_job_trains_under_its_run_folder_lock(tmp_path, monkeypatch, done_mean
     first finished the run meanwhile, skips it instead of training the folder again."""
     import contextlib
 
-    import c3po.grid as grid
+    import c3po.train.grid as grid
 
     events = []
 
@@ -169,7 +169,7 @@ def test_a_job_trains_under_its_run_folder_lock(tmp_path, monkeypatch, done_mean
     checks = iter([False, done_meanwhile])  # before the lock; once it is held
     monkeypatch.setattr(grid, "_locked", lock)
     monkeypatch.setattr(grid, "finished", lambda recipe: next(checks))
-    monkeypatch.setattr("c3po.train.train", lambda recipe, **kw: events.append(("train", "")))
+    monkeypatch.setattr("c3po.train.run.train", lambda recipe, **kw: events.append(("train", "")))
     result = grid.train_job("nao-paper", ["budget=smoke"], tmp_path, share_phase1=False)
     name = Path(result.run_dir).name
     if done_meanwhile:

@@ -7,10 +7,10 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.cli import main
-from c3po.errors import C3POError
 from c3po.evaluate import methods
 from c3po.evaluate.runs import RunInfo
 from c3po.robots import load_robot
+from c3po.utils.errors import C3POError
 
 
 class RestPose(Method):

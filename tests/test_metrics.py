@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from c3po import metrics
+from c3po.objectives import metrics
 
 
 def arm(upper_left, lower_left, upper_right, lower_right):

@@ -2,7 +2,7 @@ import pytest
 import torch
 from torch import nn
 
-from c3po.networks import (
+from c3po.policies.networks import (
     LATENT_DIM,
     VAE,
     VAESpec,

@@ -20,7 +20,7 @@ from c3po.data.ntu import (
     read_skeleton,
     write_skeleton,
 )
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 STEM = "S001C002P003R001A022"
 

@@ -131,7 +131,7 @@ def test_registry_entries_read_the_tuned_parameters():
 
     table = _tuned_table()
     assert table["split"] == "train"  # tuned on training scenes, never on test
-    assert table["command"].startswith("python -m c3po.baselines.tune_one_euro")
+    assert table["command"].startswith("python -m c3po.evaluate.tune_one_euro")
     for robot, methods in (("nao", ("analytic", "ik")), ("baxter", ("ik",)), ("c3po", ("ik",))):
         for base in methods:
             entry = table["robots"][robot][base]
@@ -148,9 +148,9 @@ def test_registry_entries_read_the_tuned_parameters():
 
 
 def test_tuning_picks_the_best_grid_point_on_the_training_split(tmp_path):
-    from c3po.baselines.tune_one_euro import tune, write_table
     from c3po.evaluate.protocol import protocol_stream
     from c3po.evaluate.scoring import per_frame_reward, play
+    from c3po.evaluate.tune_one_euro import tune, write_table
 
     robot = load_robot("nao")
     stream = protocol_stream(None, 80, split="train")
@@ -167,7 +167,7 @@ def test_tuning_picks_the_best_grid_point_on_the_training_split(tmp_path):
     value = float(per_frame_reward(robot, stream.clean, reached).mean())
     assert result["grid"][0]["reward_clean"] == pytest.approx(value, abs=1e-6)
     path = tmp_path / "one_euro.json"
-    write_table({"nao": {"analytic": result}}, "python -m c3po.baselines.tune_one_euro x", 80, path)
+    write_table({"nao": {"analytic": result}}, "python -m c3po.evaluate.tune_one_euro x", 80, path)
     stored = json.loads(path.read_text())
     assert stored["robots"]["nao"]["analytic"]["min_cutoff"] == result["min_cutoff"]
     assert "grid" not in stored["robots"]["nao"]["analytic"] and stored["frames"] == 80

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from c3po.output import emit_json, jsonable, note
+from c3po.commands.output import emit_json, jsonable, note
 
 
 def test_floats_are_rounded_to_six_significant_digits(capsys):

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from c3po.recipe import (
+from c3po.train.recipe import (
     PHASE_CONFIGS,
     load_recipe,
     recipes_dir,
@@ -14,8 +14,8 @@ from c3po.recipe import (
     schema_keys,
     to_dict,
 )
-from c3po.reproduce import ROBOTS
-from c3po.yamlio import read_yaml
+from c3po.train.reproduce import ROBOTS
+from c3po.utils.yamlio import read_yaml
 
 
 def _leaves(tree: dict, prefix: str = "") -> set[str]:

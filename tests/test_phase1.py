@@ -4,25 +4,25 @@ import numpy as np
 import pytest
 import torch
 
-from c3po import phase1
 from c3po.cli import main
 from c3po.data.prepare import save_npz
 from c3po.data.prepared import load_prepared
-from c3po.errors import C3POError
-from c3po.loggers import read_scalar
-from c3po.networks import robot_vae, skeleton_vae
-from c3po.phase1 import (
+from c3po.policies.networks import robot_vae, skeleton_vae
+from c3po.policies.phase1_models import load_phase1
+from c3po.robots import load_robot
+from c3po.train import phase1
+from c3po.train.loggers import read_scalar
+from c3po.train.phase1 import (
     Phase1Data,
     denoising,
     fit,
     joint_distance_cm,
     latent_stats,
-    load_phase1,
     robot_error_deg,
 )
-from c3po.recipe import load_recipe
-from c3po.robots import load_robot
-from c3po.train import train
+from c3po.train.recipe import load_recipe
+from c3po.train.run import train
+from c3po.utils.errors import C3POError
 
 
 def _skeletons(rng, n):

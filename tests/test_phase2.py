@@ -10,12 +10,13 @@ import shutil
 import pytest
 import torch
 
-from c3po import phase2
-from c3po.errors import C3POError
-from c3po.loggers import read_scalar
-from c3po.recipe import load_recipe
+from c3po.policies import deployed
 from c3po.robots import load_robot
-from c3po.train import train
+from c3po.train import phase2
+from c3po.train.loggers import read_scalar
+from c3po.train.recipe import load_recipe
+from c3po.train.run import train
+from c3po.utils.errors import C3POError
 
 # phase 1 a little longer than smoke, so that phase 2 has a latent space worth mapping to
 SMOKE = [
@@ -61,7 +62,7 @@ def test_policy_method_reproduces_the_run_figures(smoke_run):
 
     run_dir, summary = smoke_run
     robot = load_robot("nao")
-    method = phase2.policy_method(run_dir, robot)
+    method = deployed.policy_method(run_dir, robot)
     stream = with_filtered(protocol_stream(None, 400), run_dir / "phase1.pt", robot)
     result = evaluate(method, robot, stream, sim="servo", contacts=False, latency_frames=0)
     assert result["reward"]["raw"]["mean"] == pytest.approx(summary["phases"]["2"]["reward_raw"])
@@ -109,7 +110,7 @@ def test_direct_actor_is_the_gradient_yardstick(smoke_run, tmp_path):
     fig = train(recipe, progress=False, echo=False)["phases"]["2"]
     assert fig["algorithm"] == "direct"
     assert fig["commanded_raw"] > summary["phases"]["2"]["evals"][0]["eval/commanded_raw"] + 0.05
-    method = phase2.policy_method(direct, load_robot("nao"))
+    method = deployed.policy_method(direct, load_robot("nao"))
     assert method(torch.zeros(3, 25, 3)).shape == (3, load_robot("nao").n)
 
 
@@ -137,7 +138,7 @@ def test_async_collector_learns_and_resumes(smoke_run, tmp_path, monkeypatch):
     """``phase2.collector.kind=async``: a worker process collects the next rollout during the
     update. PPO still learns, the worker's steps reach the run's observation statistics, and
     an interrupted run resumes on the same evaluation schedule."""
-    from c3po.checkpoint import load_checkpoint
+    from c3po.policies.checkpoint import load_checkpoint
 
     run_dir, summary = smoke_run
     lagged = tmp_path / "async"
@@ -165,7 +166,7 @@ def test_async_collector_learns_and_resumes(smoke_run, tmp_path, monkeypatch):
     state = load_checkpoint(lagged / "phase2.pt", kind="phase2", robot="nao").state
     count = state["obs_norm"]["state_dict"]["_extra_state"]["count.-|-.z_skel"]
     assert int(count) >= 8192  # every training frame went through the shared statistics
-    assert phase2.policy_method(lagged, robot)(torch.zeros(2, 25, 3)).shape == (2, robot.n)
+    assert deployed.policy_method(lagged, robot)(torch.zeros(2, 25, 3)).shape == (2, robot.n)
 
 
 # ------------------------------------------------------------------------- actor options
@@ -192,8 +193,8 @@ def test_closed_loop_direct_actor_trains_saves_and_acts(smoke_run, tmp_path):
     initial = smoke_run[1]["phases"]["2"]["evals"][0]
     assert fig["reward_raw"] > initial["eval/reward_raw"] + 0.05
     robot = load_robot("nao")
-    method = phase2.load_policy(run_dir, robot)
-    assert isinstance(method, phase2.ClosedLoopPolicyMethod) and method.closed_loop
+    method = deployed.load_policy(run_dir, robot)
+    assert isinstance(method, deployed.ClosedLoopPolicyMethod) and method.closed_loop
     assert method.io.history == 1 and method.io.action == "joints"
     # the evaluation of its commands is the closed loop the run reported (one path)
     stream = with_filtered(protocol_stream(None, 400), run_dir / "phase1.pt", robot)
@@ -237,7 +238,7 @@ def test_ppo_warm_started_from_the_direct_actor(smoke_run, tmp_path):
     first = fig["evals"][0]
     assert first["frames"] == 0
     assert first["eval/commanded_raw"] == pytest.approx(by_direct["commanded_raw"], abs=1e-6)
-    method = phase2.load_policy(warm, load_robot("nao"))
+    method = deployed.load_policy(warm, load_robot("nao"))
     assert not method.closed_loop and method.io.actor_input == "filtered_keypoints"
     assert method(torch.zeros(3, 25, 3)).shape == (3, load_robot("nao").n)
 
@@ -268,8 +269,8 @@ def test_critic_warmup_moves_the_critic_alone(smoke_run):
     update standardises the advantage itself and the loss does not."""
     from types import SimpleNamespace
 
-    from c3po.phase1 import load_phase1
-    from c3po.recipe import phase_config
+    from c3po.policies.phase1_models import load_phase1
+    from c3po.train.recipe import phase_config
 
     recipe = _recipe(smoke_run[0], "phase2.ppo.epochs=1", "phase2.ppo.minibatch_size=512")
     robot = load_robot("nao")
@@ -306,7 +307,7 @@ def test_critic_warmup_moves_the_critic_alone(smoke_run):
 
 
 def test_critic_warmup_is_validated_and_fingerprinted(tmp_path):
-    from c3po.train import RunContext
+    from c3po.train.run import RunContext
 
     with pytest.raises(C3POError, match="phase2.ppo.critic_warmup"):
         _recipe(tmp_path / "x", "phase2.ppo.critic_warmup=-1")
@@ -344,8 +345,8 @@ def _mc_parts(*extra):
     of 2 environments x 32 steps."""
     from types import SimpleNamespace
 
-    from c3po.phase1 import untrained_models
-    from c3po.recipe import phase_config
+    from c3po.policies.phase1_models import untrained_models
+    from c3po.train.recipe import phase_config
 
     recipe = load_recipe("nao-paper", ["phase2.env.num_envs=2", "phase2.ppo.frames_per_batch=64",
                                        *extra])  # fmt: skip

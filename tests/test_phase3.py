@@ -14,10 +14,10 @@ from torchrl.envs.utils import check_env_specs
 
 from c3po.envs import make_env
 from c3po.envs.transforms import TeachingReward
-from c3po.errors import C3POError
 from c3po.objectives import teaching_error, teaching_reward
-from c3po.recipe import load_recipe
-from c3po.train import train
+from c3po.train.recipe import load_recipe
+from c3po.train.run import train
+from c3po.utils.errors import C3POError
 
 SMOKE = ["budget=smoke", "phase1.epochs=3", "phase1.frames_per_class=2000",
          "phase2.eval.frames=300", "phase3.frames_per_class=48", "phase3.evals=2"]  # fmt: skip
@@ -67,8 +67,8 @@ def test_teaching_reward_transform_scores_the_taught_posture(nao):
 
 
 def test_split_holds_out_whole_scenes():
-    from c3po.phase3 import split_scenes
     from c3po.teach import GroundTruth
+    from c3po.train.phase3 import split_scenes
 
     scene = np.repeat(np.arange(10), 5).astype(np.int32)
     gt = GroundTruth(
@@ -96,7 +96,7 @@ def direct_run(tmp_path_factory):
 
 
 def test_default_fine_tuning_corrects_the_wrists(direct_run, nao):
-    from c3po.phase2 import load_policy
+    from c3po.policies.deployed import load_policy
     from c3po.teach import load_ground_truth
 
     run_dir, summary = direct_run
@@ -155,8 +155,8 @@ def test_ppo_fine_tuning_of_the_paper_policy(direct_run, tmp_path, nao):
     fig = out["phases"]["3"]
     assert fig["algorithm"] == "ppo"
     assert [e["frames"] for e in fig["evals"]][-1] == 1024
-    from c3po.checkpoint import load_checkpoint
-    from c3po.loggers import read_scalar
+    from c3po.policies.checkpoint import load_checkpoint
+    from c3po.train.loggers import read_scalar
 
     state = load_checkpoint(paper / "phase3.pt", kind="phase3").state
     assert state["model"]["cyclic_input"] is True and "critic" in state
@@ -174,7 +174,7 @@ def test_phase3_needs_a_phase2_policy(tmp_path):
 
 
 def test_reproduce_fig7_from_a_finished_run(direct_run, tmp_path):
-    from c3po.reproduce import reproduce
+    from c3po.train.reproduce import reproduce
 
     run_dir, _ = direct_run
     extra = SMOKE[1:]  # the budget is an argument

@@ -14,7 +14,7 @@ from c3po.data.default import default_dataset
 from c3po.data.prepare import prepare, save_npz
 from c3po.data.prepared import load_prepared
 from c3po.data.skeleton import CLASSES, NTU_ACTION
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 GOOD_PER_CLASS = 6
 
@@ -221,7 +221,7 @@ def test_default_dataset_cache_follows_the_pipeline_source(tmp_path, monkeypatch
 
 
 def test_prepare_writes_no_dataset_with_an_empty_split(raw, tmp_path):
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     one = tmp_path / "one"
     one.mkdir()

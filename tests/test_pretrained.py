@@ -1,4 +1,4 @@
-"""The pretrained policies shipped as package data (c3po.pretrained, docs/retarget.md)."""
+"""The pretrained policies shipped as package data (c3po.policies.pretrained, docs/retarget.md)."""
 
 from __future__ import annotations
 
@@ -11,13 +11,14 @@ import pytest
 import torch
 from env_helpers import untrained_phase1_state
 
-from c3po import pretrained
-from c3po.checkpoint import load_checkpoint, save_checkpoint
 from c3po.cli import main
-from c3po.errors import C3POError
-from c3po.phase2 import PHASE1_INFERENCE_KEYS, PHASE2_INFERENCE_KEYS
-from c3po.pretrained.__main__ import main as build_main
+from c3po.policies import pretrained
+from c3po.policies.checkpoint import load_checkpoint, save_checkpoint
+from c3po.policies.deployed import PHASE1_INFERENCE_KEYS, PHASE2_INFERENCE_KEYS
 from c3po.robots import load_robot
+from c3po.train import pretrained as builder
+from c3po.train.pretrained import main as build_main
+from c3po.utils.errors import C3POError
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = ["baxter", "c3po", "nao", "pepper"]
@@ -30,7 +31,7 @@ REPRODUCE_ABS = 1e-5
 def test_a_policy_ships_for_every_packaged_robot_and_in_the_wheel():
     assert pretrained.available() == ROBOTS
     conf = (REPO / "pyproject.toml").read_text()  # a non-editable install ships the files
-    assert '"c3po.pretrained",' in conf and '"c3po.pretrained" = ["*.pt"]' in conf
+    assert '"c3po.policies.pretrained",' in conf and '"c3po.policies.pretrained" = ["*.pt"]' in conf
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -54,7 +55,7 @@ def test_the_file_is_inference_only_small_and_for_its_robot(name):
     assert ckpt.recipe["robot"] == name and ckpt.recipe["data"] is None  # embedded synthetic
     figures = ckpt.extra["summary"]["figures"]
     assert {"reward_clean", "reward_raw", "commanded_raw"} <= set(figures)
-    assert ckpt.extra["check"]["frames"] == pretrained.CHECK_FRAMES
+    assert ckpt.extra["check"]["frames"] == builder.CHECK_FRAMES
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -66,7 +67,7 @@ def test_the_shipped_policy_reproduces_its_figures(name):
     method = pretrained.load_pretrained(robot)
     assert method.pretrained["file"] == str(pretrained.path_of(name))
     stored = ckpt.extra["check"]
-    got = pretrained.check_figures(method, robot, ckpt.recipe, stored["frames"])
+    got = builder.check_figures(method, robot, ckpt.recipe, stored["frames"])
     assert got["frames"] == stored["frames"]
     for key in ("reached_raw", "reached_clean", "commanded_raw"):
         assert got[key] == pytest.approx(stored[key], abs=REPRODUCE_ABS), key
@@ -75,7 +76,7 @@ def test_the_shipped_policy_reproduces_its_figures(name):
 def test_retarget_without_run_writes_the_pretrained_policys_csv(tmp_path, capsys):
     from skeleton_fixtures import bodies, motion, write_scene
 
-    from c3po.retarget import commands_for, read_recording, read_trajectory_csv
+    from c3po.deploy.retarget import commands_for, read_recording, read_trajectory_csv
 
     joints = motion(40, seed=7)
     path = write_scene(tmp_path, "S001C001P001R001A023", bodies(joints))
@@ -127,8 +128,7 @@ def _fake_run(run: Path, robot) -> None:
     and an optimiser state: what the builder must strip."""
     import yaml
 
-    from c3po.phase2 import make_actor_net, make_policy
-    from c3po.recipe import ModelConfig
+    from c3po.policies.actor import ModelConfig, make_actor_net, make_policy
 
     run.mkdir(parents=True)
     state1 = untrained_phase1_state(robot)
@@ -148,7 +148,7 @@ def _fake_run(run: Path, robot) -> None:
 
 
 def test_the_builder_strips_a_run_to_the_same_policy(tmp_path, capsys):
-    from c3po.phase2 import load_policy
+    from c3po.policies.deployed import load_policy
 
     robot = load_robot("nao")
     run = tmp_path / "run"
@@ -172,7 +172,7 @@ def test_the_builder_rejects_a_run_without_a_policy(tmp_path, capsys):
     assert build_main(["build", str(run), "--out", str(tmp_path / "x.pt")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
-        f"c3po.pretrained: error: {run}: no phase2.pt (a finished phase-1 and phase-2 run is "
+        f"c3po.train.pretrained: error: {run}: no phase2.pt (a finished phase-1 and phase-2 run is "
         f"needed: c3po train ROBOT run_dir={run})"
     ]
     assert not (tmp_path / "x.pt").exists()

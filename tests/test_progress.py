@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from c3po.progress import LineProgress, progress
+from c3po.utils.progress import LineProgress, progress
 
 
 class Terminal(io.StringIO):

@@ -1,9 +1,9 @@
 import pytest
 
-from c3po import train as train_module
 from c3po.cli import main
-from c3po.errors import C3POError
-from c3po.recipe import BUDGETS, available_recipes, load_recipe, parse_overrides, to_dict
+from c3po.train import run as train_module
+from c3po.train.recipe import BUDGETS, available_recipes, load_recipe, parse_overrides, to_dict
+from c3po.utils.errors import C3POError
 
 SHIPPED = ("nao", "pepper", "baxter", "c3po")
 
@@ -172,7 +172,7 @@ def test_cli_lists_recipes(capsys):
 
 
 def test_unavailable_phase_fails_before_any_work(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(train_module, "PHASE_RUNNERS", {1: "c3po.phase1:run"})
+    monkeypatch.setattr(train_module, "PHASE_RUNNERS", {1: "c3po.train.phase1:run"})
     run_dir = tmp_path / "run"
     assert main(["train", "nao", "phases=[1,2]", f"run_dir={run_dir}"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -213,7 +213,7 @@ def test_missing_data_file_fails_before_any_work(tmp_path, capsys):
 
 def test_resolved_recipe_reloads_unchanged(tmp_path):
     """The recipe.yaml a run saves gives the same recipe back, shortcut fields included."""
-    from c3po.recipe import to_yaml
+    from c3po.train.recipe import to_yaml
 
     resolved = load_recipe("nao", ["budget=smoke", "phase1.epochs=3", "value=mc3"])
     saved = tmp_path / "recipe.yaml"

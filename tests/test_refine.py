@@ -15,7 +15,7 @@ from c3po.data.refine import (
     refine,
     split_scenes,
 )
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 
 def _file(frames: list[list[Body]]) -> SkeletonFile:

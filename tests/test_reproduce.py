@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from c3po.cli import main
-from c3po.reproduce import ABLATIONS, PAPER_TABLE2, plan
+from c3po.train.reproduce import ABLATIONS, PAPER_TABLE2, plan
 from tests.test_grid import TINY
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -145,7 +145,7 @@ def test_frame_axes_tick_in_thousands_and_millions():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from c3po.reproduce import _frames_axis
+    from c3po.train.reproduce import _frames_axis
 
     fig, ax = plt.subplots()
     _frames_axis(ax, "training frames")

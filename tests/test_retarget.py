@@ -13,10 +13,7 @@ from c3po.cli import main
 from c3po.data.align import align
 from c3po.data.ntu import SkeletonFile, read_skeleton, write_skeleton
 from c3po.data.skeleton import CONTROL_DT, FPS
-from c3po.errors import C3POError
-from c3po.metrics import frame_rewards
-from c3po.objectives.reward import arm_keypoints
-from c3po.retarget import (
+from c3po.deploy.retarget import (
     BAXTER_GRIPPERS,
     Recording,
     read_joints_csv,
@@ -24,7 +21,10 @@ from c3po.retarget import (
     read_trajectory_csv,
     resample,
 )
+from c3po.objectives.metrics import frame_rewards
+from c3po.objectives.reward import arm_keypoints
 from c3po.robots import load_robot
+from c3po.utils.errors import C3POError
 
 
 def _last_json(capsys) -> dict:
@@ -235,9 +235,9 @@ def test_several_bodies_main_actor_or_body_k(tmp_path, capsys):
 @pytest.fixture(scope="module")
 def policy_run(tmp_path_factory):
     """A run with an untrained phase-1 model and a phase-2 policy (direct algorithm, smoke)."""
-    from c3po.checkpoint import save_checkpoint
-    from c3po.recipe import load_recipe
-    from c3po.train import train
+    from c3po.policies.checkpoint import save_checkpoint
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train
 
     robot = load_robot("nao")
     run = tmp_path_factory.mktemp("policy") / "run"

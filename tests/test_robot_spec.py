@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from c3po.errors import C3POError, InputFileError
 from c3po.robots import list_robots, load_robot
 from c3po.robots.spec import parse_motions_yaml, parse_robot_yaml
+from c3po.utils.errors import C3POError, InputFileError
 
 
 def _copy(toy_robot_dir: Path, tmp_path: Path) -> Path:

@@ -14,9 +14,9 @@ from skeleton_fixtures import motion
 
 from c3po.baselines.base import Method
 from c3po.data.align import align
-from c3po.retarget import commands_for, load_method
+from c3po.deploy.retarget import commands_for, load_method
+from c3po.deploy.stream import FrameError, LiveRetargeter, parse_frame, run_stream
 from c3po.robots import load_robot
-from c3po.stream import FrameError, LiveRetargeter, parse_frame, run_stream
 
 BAD_LINES = {
     7: "not json at all",

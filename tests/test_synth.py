@@ -23,7 +23,7 @@ from c3po.data.synth import (
 )
 from c3po.data.synth.body import HEIGHT_RANGE, make_performer
 from c3po.data.synth.kinect import COLOR_BASELINE, COLOR_C, COLOR_F, DEPTH_C, DEPTH_F
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 SCENES = 12  # per class in the shared small set (72 files)
 SEED = 3

@@ -13,7 +13,6 @@ from c3po.cli import main
 from c3po.data.align import align
 from c3po.data.prepare import save_npz
 from c3po.data.skeleton import JOINT
-from c3po.errors import InputFileError
 from c3po.robots import load_robot
 from c3po.teach import (
     GroundTruth,
@@ -32,6 +31,7 @@ from c3po.teach.teacher import (
     head_visibility,
     sample_training_rows,
 )
+from c3po.utils.errors import InputFileError
 
 FAST = {"starts": 3, "iters": 120, "wrist_iters": 100}
 

@@ -14,7 +14,6 @@ from torchrl.modules import ProbabilisticActor, TanhNormal, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE, TD0Estimator, TDLambdaEstimator
 
-from c3po.errors import C3POError
 from c3po.objectives import ESTIMATOR_NAMES, parse_value_shortcut
 from c3po.objectives.value import (
     ESTIMATORS,
@@ -24,6 +23,7 @@ from c3po.objectives.value import (
     make_value_estimator,
     nstep_mc_return,
 )
+from c3po.utils.errors import C3POError
 
 D = 3  # critic input size in these tests
 

@@ -14,8 +14,7 @@ from PIL import Image
 from c3po.cli import main
 from c3po.data.align import align
 from c3po.data.skeleton import ARM_KEYPOINTS, BONES, FPS, JOINT
-from c3po.errors import C3POError
-from c3po.video import (
+from c3po.deploy.video import (
     SideBySide,
     SkeletonPlacement,
     check_video,
@@ -25,6 +24,7 @@ from c3po.video import (
     trajectory_rate,
     video_rows,
 )
+from c3po.utils.errors import C3POError
 from tests.skeleton_fixtures import motion
 
 FRAMES = 12
@@ -275,8 +275,8 @@ def test_reward_and_time_are_written_in_their_own_bands(nao, aligned, panes):
 
 
 def test_video_frames_with_different_rewards_differ_in_the_reward_band(nao, recording, tmp_path):
-    from c3po.retarget import load_method, read_recording, retarget_recording
-    from c3po.video import write_video
+    from c3po.deploy.retarget import load_method, read_recording, retarget_recording
+    from c3po.deploy.video import write_video
 
     name, method = load_method("ik", nao, None)
     traj = retarget_recording(read_recording(recording), nao, method, name)

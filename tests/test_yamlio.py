@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from c3po.errors import InputFileError
-from c3po.yamlio import read_yaml
+from c3po.utils.errors import InputFileError
+from c3po.utils.yamlio import read_yaml
 
 
 def test_reads_content_and_an_empty_file(tmp_path: Path) -> None:

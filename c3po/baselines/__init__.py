@@ -44,7 +44,7 @@ METHODS: tuple[str, ...] = tuple(_CONSTRUCTORS)
 def make_method(name: str, robot: Any, **kwargs: Any) -> Method:
     """A baseline :class:`Method` by name (``analytic``, ``ik`` or ``oracle``) for ``robot``;
     ``kwargs`` go to its constructor (e.g. ``MinkIK(iterations=...)``)."""
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     if name not in _CONSTRUCTORS:
         raise C3POError(f"unknown baseline {name!r} (have {', '.join(METHODS)})")

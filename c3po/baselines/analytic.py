@@ -32,9 +32,9 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.data.align import unit
-from c3po.errors import C3POError
-from c3po.metrics import angle_errors_deg
+from c3po.objectives.metrics import angle_errors_deg
 from c3po.objectives.reward import arm_keypoints, arm_skeleton
+from c3po.utils.errors import C3POError
 
 NAO_JOINTS: tuple[str, ...] = (
     "HeadYaw", "HeadPitch",

@@ -19,8 +19,8 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.data.skeleton import KEYPOINT_NAMES
-from c3po.errors import C3POError
 from c3po.objectives.reward import SEGMENT_KEYPOINTS, arm_keypoints, arm_vectors
+from c3po.utils.errors import C3POError
 
 
 def arm_scaled_targets(

@@ -16,10 +16,10 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.objectives import arm_keypoints, phase2_reward
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
-    from c3po.phase1 import Phase1Models
+    from c3po.policies.phase1_models import Phase1Models
     from c3po.robots import Robot
 
 

@@ -18,7 +18,7 @@ over joints and coordinates (every coordinate is filtered on its own, as in the 
 :class:`OneEuroFilter` keeps the state between calls; :class:`OneEuroMethod` puts it in front
 of any :class:`~c3po.baselines.base.Method`. Tuned parameters per robot and method are read from
 ``one_euro.json`` next to this module (:func:`tuned_params`; written by
-``python -m c3po.baselines.tune_one_euro``).
+``python -m c3po.evaluate.tune_one_euro``).
 """
 
 from __future__ import annotations

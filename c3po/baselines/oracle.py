@@ -21,7 +21,7 @@ import torch
 
 from c3po.baselines.base import Method
 from c3po.objectives.reward import arm_keypoints, arm_skeleton, phase2_reward, segment_angles
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 
 def arm_joint_masks(

@@ -1,7 +1,7 @@
 """Phase-2 environment benchmarks: environment frames/s with random latent actions (docs/bench.md).
 
 :func:`run` (``c3po bench --only env``): env frames/s (steps x N) of the training environment
-as Phase 2 builds it (:func:`c3po.phase2.build_env`, i.e. :func:`c3po.envs.factory.make_env`
+as Phase 2 builds it (:func:`c3po.train.phase2.build_env`, i.e. :func:`c3po.envs.factory.make_env`
 with the recipe's settings: servo simulation, filtered reward, cyclic state, observation
 normalisation, latent action decoding), for N = 8, 32 and 64 environments, and of the base
 :class:`~c3po.envs.retarget.RetargetEnv` alone (joint-target actions, no transform). Actions
@@ -24,10 +24,10 @@ from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 from c3po.bench import median_rate
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
-    from c3po.phase1 import Phase1Models
+    from c3po.policies.phase1_models import Phase1Models
     from c3po.robots import Robot
 
 RECIPE = "nao-paper"
@@ -37,7 +37,7 @@ NUM_ENVS: tuple[int, ...] = (8, 32, 64)
 def phase1_models(robot: Robot, run_dir: str | Path | None = None, seed: int = 0) -> Phase1Models:
     """The phase-1 networks of ``run_dir`` (its ``phase1.pt``), or untrained ones of the right
     shapes with the robot latent's statistics taken over random in-limit poses."""
-    from c3po.phase1 import load_phase1, untrained_models
+    from c3po.policies.phase1_models import load_phase1, untrained_models
 
     if run_dir is not None:
         return load_phase1(Path(run_dir) / "phase1.pt", robot)
@@ -45,7 +45,7 @@ def phase1_models(robot: Robot, run_dir: str | Path | None = None, seed: int = 0
 
 
 def bench_context(recipe: Any) -> Any:
-    """What :func:`c3po.phase2.build_env` reads of a run (its ``recipe`` and ``robot``), without
+    """What :func:`c3po.train.phase2.build_env` reads of a run (its ``recipe`` and ``robot``), without
     a run folder."""
     from c3po.robots import load_robot
 
@@ -54,7 +54,7 @@ def bench_context(recipe: Any) -> Any:
 
 def load_bench_recipe(name: str = RECIPE, overrides: list[str] | tuple[str, ...] = ()) -> Any:
     """A shipped recipe (its phase-2 settings are the paper's) with ``key=value`` overrides."""
-    from c3po.recipe import load_recipe
+    from c3po.train.recipe import load_recipe
 
     return load_recipe(name, list(overrides))
 
@@ -81,8 +81,9 @@ def run(
     """``env_frames_per_s_n{N}`` (the training chain) and ``base_env_frames_per_s_n{N}`` (the
     base environment) for each N of ``num_envs``: medians over ``repeats`` rollouts."""
     from c3po.envs.retarget import RetargetEnv
-    from c3po.phase2 import build_env, training_frames
-    from c3po.recipe import phase_config
+    from c3po.train.phase1 import training_frames
+    from c3po.train.phase2 import build_env
+    from c3po.train.recipe import phase_config
 
     steps = steps or (25 if quick else 50)
     repeats = repeats or (3 if quick else 5)
@@ -109,8 +110,8 @@ def run(
 
 def main(argv: list[str] | None = None) -> int:
     """The environment sweep: one line per robot, simulation mode and N."""
-    from c3po.errors import C3POError
     from c3po.robots.sim import SIM_MODES
+    from c3po.utils.errors import C3POError
 
     parser = argparse.ArgumentParser(
         prog="python -m c3po.bench.env",
@@ -126,8 +127,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from c3po.envs.retarget import RetargetEnv
-    from c3po.phase2 import build_env, training_frames
-    from c3po.recipe import phase_config
+    from c3po.train.phase1 import training_frames
+    from c3po.train.phase2 import build_env
+    from c3po.train.recipe import phase_config
 
     try:
         rec = load_bench_recipe(args.recipe)

@@ -8,11 +8,11 @@ layer; untrained weights of the right shapes, which do not change the cost, or a
 
 - ``policy``: :class:`~c3po.envs.factory.RetargetPolicy` (TensorDict, the transforms' own code;
   what ``c3po eval`` and ``c3po stream`` run);
-- ``step``: the plain-tensor :class:`~c3po.export.PolicyStep`, eager, under
+- ``step``: the plain-tensor :class:`~c3po.deploy.export.PolicyStep`, eager, under
   ``torch.inference_mode``;
 - ``jit``: the same traced and frozen by ``torch.jit`` (``torch.jit.trace`` + ``freeze``);
 - ``compiled`` (``compile=True`` only: 15-30 s of compilation): ``torch.compile``;
-- ``onnx``: the exported file (:func:`~c3po.export.export_onnx`) under onnxruntime, one
+- ``onnx``: the exported file (:func:`~c3po.deploy.export.export_onnx`) under onnxruntime, one
   intra-op thread, every graph optimisation (``onnx_noopt``: none).
 
 ``*_latency_ms``: milliseconds per frame of single-frame calls (one stream, the history fed
@@ -35,7 +35,7 @@ from typing import Any
 import torch
 
 from c3po.bench.env import load_bench_recipe, phase1_models
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 RECIPE = "nao"  # the default configuration (recipes/_default.yaml)
 BATCH = 1024  # the best rate of the sweep in docs/bench.md (256-1024; 4096 falls out of cache)
@@ -56,9 +56,10 @@ def bench_policy(
     op)."""
     from c3po.envs import make_inference
     from c3po.envs.actor_io import PolicyIO
-    from c3po.phase2 import load_policy, make_actor_net, make_policy
-    from c3po.recipe import phase_config
+    from c3po.policies.actor import make_actor_net, make_policy
+    from c3po.policies.deployed import load_policy
     from c3po.robots import load_robot
+    from c3po.train.recipe import phase_config
 
     rec = load_bench_recipe(recipe, list(overrides))
     robot = load_robot(rec.robot)
@@ -145,7 +146,7 @@ def _frames(count: int, batch: int) -> torch.Tensor:
 
 def traced(step: Any) -> Any:
     """``torch.jit.trace`` + ``freeze`` of a step function's graph (the history input kept)."""
-    from c3po.export import _Graph, example_inputs
+    from c3po.deploy.export import _Graph, example_inputs
 
     graph = _Graph(step).eval()
     with torch.no_grad(), warnings.catch_warnings():
@@ -195,7 +196,7 @@ def measure(
     each compiled or exported way is first checked against the step function."""
     import importlib.util
 
-    from c3po.export import PolicyStep, _Graph, export_onnx, onnx_session
+    from c3po.deploy.export import PolicyStep, _Graph, export_onnx, onnx_session
 
     step = PolicyStep.from_policy(policy).eval()
     if step.io.closed_loop:

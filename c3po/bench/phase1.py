@@ -31,7 +31,7 @@ EPOCHS = 10
 def run(quick: bool = False) -> dict[str, float]:
     import torch
 
-    from c3po.threads import torch_threads
+    from c3po.utils.threads import torch_threads
 
     torch.manual_seed(0)
     with torch_threads(1):  # as phase 1 trains (recipe key phase1.num_threads)
@@ -42,8 +42,8 @@ def _measure(quick: bool) -> dict[str, float]:
     import torch
 
     from c3po.bench import median_rate
-    from c3po.networks import robot_vae, skeleton_vae
-    from c3po.phase1 import VAETrainer
+    from c3po.policies.networks import robot_vae, skeleton_vae
+    from c3po.train.phase1 import VAETrainer
 
     n = 2048 if quick else 8192
     repeats = 3 if quick else 5
@@ -98,10 +98,10 @@ def beta_main(argv: list[str] | None = None, prog: str = "phase1_beta") -> int:
     parser.add_argument("--json", type=Path, default=None, help="write the rows to this file")
     args = parser.parse_args(argv)
 
-    from c3po.errors import C3POError
-    from c3po.phase1 import measure
-    from c3po.recipe import load_recipe
     from c3po.robots import load_robot
+    from c3po.train.phase1 import measure
+    from c3po.train.recipe import load_recipe
+    from c3po.utils.errors import C3POError
 
     try:
         recipe = load_recipe(args.recipe, args.overrides)

@@ -4,7 +4,7 @@
 (the paper's, Sec. V: 3x512 actor and critic, rollouts of 2048 frames, 5 epochs of minibatches
 of 64, GAE, cyclic critic, filtered reward, 8 environments), split into collection frames/s
 (the collector stepping the training environment with the policy) and update frames/s (the
-rollout's frames over the time of :func:`c3po.phase2._ppo_update`), and the total; medians
+rollout's frames over the time of :func:`c3po.train.phase2._ppo_update`), and the total; medians
 over the timed rollouts, after one warm-up rollout and update. The periodic evaluation is not
 counted. The same figures follow for the multi-process collectors (``multi_sync`` with 2
 workers, ``async`` with 1; ``phase2.collector``), each with its ratio to the recipe's.
@@ -16,8 +16,8 @@ machine): torch threads for the update, fused against foreach Adam, ``ClipPPOLos
 ``functional``, 8 against 32 environments for the collection, and ``torch.compile`` of the
 actor and critic MLPs.
 
-The pieces are :func:`c3po.phase2.train_ppo`'s own: :func:`c3po.phase2.make_ppo_parts`,
-:func:`c3po.phase2.make_collector` and :func:`c3po.phase2._ppo_update`.
+The pieces are :func:`c3po.train.phase2.train_ppo`'s own: :func:`c3po.train.phase2.make_ppo_parts`,
+:func:`c3po.train.phase2.make_collector` and :func:`c3po.train.phase2._ppo_update`.
 """
 
 from __future__ import annotations
@@ -30,14 +30,14 @@ from typing import Any
 import torch
 
 from c3po.bench.env import RECIPE, bench_context, load_bench_recipe, phase1_models
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 OPTIMIZERS = ("fused", "foreach", "forloop")
 
 
 @dataclasses.dataclass
 class Trainer:
-    """The parts of one PPO run (:func:`c3po.phase2.make_ppo_parts`) with its settings."""
+    """The parts of one PPO run (:func:`c3po.train.phase2.make_ppo_parts`) with its settings."""
 
     cfg: Any  # Phase2Config
     env: Any
@@ -50,16 +50,16 @@ class Trainer:
     models: Any = None
 
     def update(self, data: Any) -> dict[str, float]:
-        """One PPO update on a rollout (:func:`c3po.phase2._ppo_update`)."""
-        from c3po.phase2 import _ppo_update
+        """One PPO update on a rollout (:func:`c3po.train.phase2._ppo_update`)."""
+        from c3po.train.phase2 import _ppo_update
 
         return _ppo_update(
             data, self.loss, self.optim, self.buffer, self.policy, self.critic, self.cfg.ppo
         )
 
     def collector(self, count: int) -> Any:
-        """The recipe's collector (:func:`c3po.phase2.make_collector`) for ``count`` rollouts."""
-        from c3po.phase2 import make_collector
+        """The recipe's collector (:func:`c3po.train.phase2.make_collector`) for ``count`` rollouts."""
+        from c3po.train.phase2 import make_collector
 
         frames = self.cfg.ppo.frames_per_batch
         return make_collector(self.ctx, self.cfg, self.models, self, total_frames=count * frames,
@@ -82,9 +82,9 @@ class Trainer:
 
 def make_optimizer(trainer: Trainer, kind: str) -> torch.optim.Adam:
     """Adam over the policy and the critic with the recipe's rates: ``fused`` (as
-    :func:`c3po.phase2.train_ppo`), ``foreach`` (torch's default on CUDA) or ``forloop``
+    :func:`c3po.train.phase2.train_ppo`), ``foreach`` (torch's default on CUDA) or ``forloop``
     (one parameter at a time, torch's default on CPU)."""
-    from c3po.phase2 import _optimizer
+    from c3po.train.phase2 import _optimizer
 
     ppo = trainer.cfg.ppo
     groups = [
@@ -101,8 +101,8 @@ def make_optimizer(trainer: Trainer, kind: str) -> torch.optim.Adam:
 
 
 def make_loss(trainer: Trainer, functional: bool = False, **estimator: Any) -> Any:
-    """The training loss (:func:`c3po.phase2.make_loss`) of the trainer's networks."""
-    from c3po.phase2 import make_loss as phase2_loss
+    """The training loss (:func:`c3po.train.phase2.make_loss`) of the trainer's networks."""
+    from c3po.train.phase2 import make_loss as phase2_loss
 
     return phase2_loss(trainer.policy, trainer.critic, trainer.cfg.ppo, functional, **estimator)
 
@@ -117,12 +117,12 @@ def make_trainer(
     compile_nets: bool = False,
     seed: int = 0,
 ) -> Trainer:
-    """The PPO parts of a run of ``recipe`` (:func:`c3po.phase2.make_ppo_parts`, CPU), with
+    """The PPO parts of a run of ``recipe`` (:func:`c3po.train.phase2.make_ppo_parts`, CPU), with
     untrained phase-1 networks unless ``models`` are given; networks initialised from ``seed``.
     ``optimizer`` and ``functional`` as :func:`make_optimizer` and :func:`make_loss`;
     ``compile_nets`` wraps the actor and critic MLPs in ``torch.compile``."""
-    from c3po.phase2 import make_ppo_parts, quiet_torchrl
-    from c3po.recipe import phase_config
+    from c3po.train.phase2 import make_ppo_parts, quiet_torchrl
+    from c3po.train.recipe import phase_config
 
     quiet_torchrl()
     cfg = phase_config(recipe, 2)
@@ -191,7 +191,7 @@ def run(
     (a fresh one, after one warm-up rollout + update, so that the workers' start is not
     counted), so that a change of the machine's load hits them alike. ``device``: the recipe's
     ``device`` for the networks, the loss and the rollouts (the simulation stays on the CPU)."""
-    from c3po.recipe import phase_config
+    from c3po.train.recipe import phase_config
 
     if device is not None:
         overrides = [*overrides, f"device={device}"]
@@ -275,7 +275,8 @@ def bare_update_rate(trainer: Trainer, data: Any) -> float:
     could reach on this machine."""
     from torchrl.objectives.value.functional import generalized_advantage_estimate
 
-    from c3po.phase2 import ACTOR_KEY, CRITIC_KEYS, _optimizer
+    from c3po.envs.factory import ACTOR_KEY
+    from c3po.train.phase2 import CRITIC_KEYS, _optimizer
 
     ppo = trainer.cfg.ppo
     actor = trainer.policy.module[0].module  # z_skel -> (loc, scale)

@@ -1,6 +1,6 @@
 """Robot benchmarks: torch keypoint kinematics and the batched servo simulation (NAO).
 
-The kinematics figures run on one torch thread (:func:`c3po.threads.torch_threads`, as Phase 1
+The kinematics figures run on one torch thread (:func:`c3po.utils.threads.torch_threads`, as Phase 1
 does), the setting that measures the same on an idle and on a loaded machine; their names end
 in ``_1thread``.
 """
@@ -11,7 +11,7 @@ import torch
 
 from c3po.bench import median_rate
 from c3po.robots.sim import SIM_MODES
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 ROBOT = "nao"
 

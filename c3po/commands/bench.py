@@ -37,8 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """``c3po bench``: run the areas asked for, print each figure, then the JSON object."""
     from c3po.bench import ON_REQUEST, available
-    from c3po.errors import C3POError
-    from c3po.output import emit_json
+    from c3po.commands.output import emit_json
+    from c3po.utils.errors import C3POError
 
     benches = available()
     wanted = args.only or [a for a in benches if a not in ON_REQUEST]

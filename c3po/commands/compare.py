@@ -54,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def parse_levels_cm(text: str | None) -> list[float]:
     """Noise levels of ``--noise-cm`` (centimetres) in metres; the defaults without it."""
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     if text is None:
         return list(DEFAULT_SIGMAS_M)
@@ -69,7 +69,7 @@ def parse_levels_cm(text: str | None) -> list[float]:
 
 def run(args: argparse.Namespace) -> int:
     """``c3po compare``: the table, the noise sweep and plot on request, the JSON object."""
-    from c3po.errors import C3POError
+    from c3po.commands.output import emit_json, note
     from c3po.evaluate.methods import check_names
     from c3po.evaluate.noise import noise_sweep
     from c3po.evaluate.protocol import check_sim
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         write_plot,
     )
     from c3po.evaluate.session import compare_methods, open_session
-    from c3po.output import emit_json, note
+    from c3po.utils.errors import C3POError
 
     if args.plot is not None and not args.plot.lower().endswith(".png"):
         raise C3POError(f"--plot: {args.plot}: expected a .png file name")

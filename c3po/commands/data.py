@@ -61,9 +61,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_synth(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from c3po.commands.output import emit_json
     from c3po.data.synth import generate_dataset
-    from c3po.errors import C3POError
-    from c3po.output import emit_json
+    from c3po.utils.errors import C3POError
 
     if args.scenes_per_class < 1:
         raise C3POError("--scenes-per-class must be at least 1")
@@ -87,9 +87,9 @@ def run_synth(args: argparse.Namespace) -> int:
 
 
 def run_prepare(args: argparse.Namespace) -> int:
+    from c3po.commands.output import emit_json
     from c3po.data.prepare import prepare, sidecar_path
-    from c3po.errors import C3POError
-    from c3po.output import emit_json
+    from c3po.utils.errors import C3POError
 
     if args.min_frames < 2:
         raise C3POError("--min-frames must be at least 2")
@@ -126,7 +126,7 @@ def run_prepare(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     from c3po.data.show import render
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     for option, value in (("--stride", args.stride), ("--max-frames", args.max_frames)):
         if value < 1:

@@ -67,12 +67,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``c3po eval``: print the report (and the JSON object with ``--json``)."""
-    from c3po.errors import C3POError
+    from c3po.commands.output import emit_json, note
+    from c3po.deploy.retarget import policy_source
     from c3po.evaluate.protocol import check_sim
     from c3po.evaluate.report import eval_report, frames_note
     from c3po.evaluate.session import evaluate_method, open_session
-    from c3po.output import emit_json, note
-    from c3po.retarget import policy_source
+    from c3po.utils.errors import C3POError
 
     check_sim(args.sim)
     name = args.method or ("policy" if args.run else None)
@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     )
     source = policy_source(session.methods[name], args.run)
     if source is not None and "file" in source:
-        from c3po.pretrained import describe
+        from c3po.policies.pretrained import describe
 
         print(f"method {name}: {describe(source)}")
     print(eval_report(result))

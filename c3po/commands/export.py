@@ -25,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", default=None, metavar="NAME|PATH",
                    help="robot (default: the run's robot)")  # fmt: skip
     p.add_argument("--opset", type=int, default=None,
-                   help="ONNX opset (default 18, c3po.export.DEFAULT_OPSET)")  # fmt: skip
+                   help="ONNX opset (default 18, c3po.deploy.export.DEFAULT_OPSET)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
 
@@ -34,12 +34,12 @@ def run(args: argparse.Namespace) -> int:
     """``c3po export``: write the file, check it, print a summary (and the JSON object)."""
     from pathlib import Path
 
+    from c3po.commands.output import emit_json
     from c3po.commands.retarget import resolve_robot
-    from c3po.errors import C3POError
+    from c3po.deploy.export import DEFAULT_OPSET, check_onnx, export_onnx, load_step, metadata
     from c3po.evaluate.methods import get_method
     from c3po.evaluate.runs import read_run
-    from c3po.export import DEFAULT_OPSET, check_onnx, export_onnx, load_step, metadata
-    from c3po.output import emit_json
+    from c3po.utils.errors import C3POError
 
     opset = DEFAULT_OPSET if args.opset is None else args.opset
     out = Path(args.out)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from c3po.grid import LAUNCHERS
+from c3po.train.grid import LAUNCHERS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -53,8 +53,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from c3po.grid import check_grid, expand, hydra_overrides, job_run_dir, run_grid
-    from c3po.output import emit_json
+    from c3po.commands.output import emit_json
+    from c3po.train.grid import check_grid, expand, hydra_overrides, job_run_dir, run_grid
 
     recipes = [name for name in args.recipe.split(",") if name]
     share = not args.no_share_phase1

@@ -19,12 +19,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from c3po.output import emit_json
-    from c3po.recipe import available_recipes, load_recipe, to_dict, to_yaml
+    from c3po.commands.output import emit_json
+    from c3po.train.recipe import available_recipes, load_recipe, to_dict, to_yaml
 
     if args.name is None:
         if args.overrides:
-            from c3po.errors import C3POError
+            from c3po.utils.errors import C3POError
 
             raise C3POError("overrides need a recipe name: c3po recipes NAME key=value ...")
         recipes = available_recipes()

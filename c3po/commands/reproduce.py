@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from c3po.grid import LAUNCHERS
-from c3po.reproduce import EXPERIMENTS, FIG7_REWARDS, METRICS, PAPER_ROBOTS, ROBOTS
+from c3po.train.grid import LAUNCHERS
+from c3po.train.reproduce import EXPERIMENTS, FIG7_REWARDS, METRICS, PAPER_ROBOTS, ROBOTS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -67,8 +67,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from c3po.output import emit_json, note
-    from c3po.reproduce import reproduce
+    from c3po.commands.output import emit_json, note
+    from c3po.train.reproduce import reproduce
 
     result = reproduce(
         args.experiment, args.robot or PAPER_ROBOTS, budget=args.budget, seeds=args.seeds,

@@ -80,9 +80,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, lazily imported)
     """The robot of ``--robot``, else the run's; a one-line error when neither names one."""
-    from c3po.errors import C3POError
     from c3po.evaluate.runs import read_run
     from c3po.robots import load_robot
+    from c3po.utils.errors import C3POError
 
     name = robot
     if name is None and run is not None:
@@ -94,9 +94,9 @@ def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, l
 
 def run(args: argparse.Namespace) -> int:
     """``c3po retarget``: write the trajectory, print a summary (and the JSON object)."""
+    from c3po.commands.output import emit_json
     from c3po.data.skeleton import CONTROL_DT
-    from c3po.output import emit_json
-    from c3po.retarget import (
+    from c3po.deploy.retarget import (
         NAOQI_START_S,
         check_low_pass,
         check_output,
@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     check_low_pass(args.lowpass)
     video_size = None
     if args.video is not None:  # checked before any work: a bad name or no plugin fails at once
-        from c3po.video import check_video, parse_size
+        from c3po.deploy.video import check_video, parse_size
 
         video_size = parse_size(args.video_size)
         check_video(args.video, video_size, args.video_fps)
@@ -129,12 +129,12 @@ def run(args: argparse.Namespace) -> int:
     )
     source = policy_source(method, args.run)
     if source is not None and "file" in source:
-        from c3po.pretrained import describe
+        from c3po.policies.pretrained import describe
 
         print(f"method {name}: {describe(source)}")
     video = None
     if args.video is not None:
-        from c3po.video import write_video
+        from c3po.deploy.video import write_video
 
         video = write_video(traj, robot, args.video, video_size, args.video_fps)
         print(

@@ -73,7 +73,7 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 def run_list(args: argparse.Namespace) -> int:
     """``c3po robots list``."""
-    from c3po.output import emit_json
+    from c3po.commands.output import emit_json
     from c3po.robots import list_robots, load_robot
 
     rows = []
@@ -93,8 +93,8 @@ def run_show(args: argparse.Namespace) -> int:
     joint's own unit (``units``: ``"rad"`` or ``"fraction"``)."""
     import torch
 
+    from c3po.commands.output import emit_json
     from c3po.data.skeleton import KEYPOINT_NAMES
-    from c3po.output import emit_json
     from c3po.robots import load_robot, step_response
 
     robot = load_robot(args.robot)
@@ -135,7 +135,7 @@ def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.T
     With ``degrees`` the angles are read in degrees; hand openings stay fractions (0-1)."""
     import torch
 
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     q = robot.rest.clone()
     if not values:
@@ -174,7 +174,7 @@ def parse_pose(robot: Robot, values: list[str] | None, degrees: bool) -> torch.T
 
 def check_output(out: str, suffix: str, width: int, height: int) -> None:
     """One-line errors for an output name without ``suffix`` or a non-positive image size."""
-    from c3po.errors import C3POError
+    from c3po.utils.errors import C3POError
 
     if not out.lower().endswith(suffix):
         raise C3POError(f"--out: {out}: expected a {suffix} file name")
@@ -216,7 +216,7 @@ def run_motion(args: argparse.Namespace) -> int:
 
 def run_keyframes(args: argparse.Namespace) -> int:
     """``c3po robots keyframes``: fitted keyframes written as an editable motions.yaml."""
-    from c3po.output import emit_json
+    from c3po.commands.output import emit_json
     from c3po.reference.keyframes import auto_keyframes, write_motions
     from c3po.robots import load_robot
 

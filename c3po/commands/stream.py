@@ -43,9 +43,9 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from c3po.commands.retarget import resolve_robot
-    from c3po.errors import C3POError
-    from c3po.retarget import check_low_pass, load_method, policy_source
-    from c3po.stream import LiveRetargeter, run_stream
+    from c3po.deploy.retarget import check_low_pass, load_method, policy_source
+    from c3po.deploy.stream import LiveRetargeter, run_stream
+    from c3po.utils.errors import C3POError
 
     check_low_pass(args.lowpass)
     if args.threads < 1:
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     name, method = load_method(args.method, robot, args.run)
     source = policy_source(method, args.run)
     if source is not None and "file" in source and not args.quiet:
-        from c3po.pretrained import describe
+        from c3po.policies.pretrained import describe
 
         print(f"stream: {robot.name} ({name}): {describe(source)}", file=sys.stderr, flush=True)
     stats = run_stream(LiveRetargeter(method, robot, args.lowpass), latency=args.latency)

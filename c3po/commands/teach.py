@@ -44,11 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``c3po teach``: teach, write the file, print the quality report."""
-    from c3po.errors import C3POError
-    from c3po.output import emit_json
-    from c3po.phase1 import open_prepared
+    from c3po.commands.output import emit_json
     from c3po.robots import load_robot
     from c3po.teach import TeacherConfig, save_ground_truth, teach, teacher_quality
+    from c3po.train.phase1 import open_prepared
+    from c3po.utils.errors import C3POError
 
     config = TeacherConfig(
         frames_per_class=args.frames_per_class,

@@ -6,7 +6,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from c3po.recipe import CHOICES
+    from c3po.train.recipe import CHOICES
 
     p = subparsers.add_parser(
         "train",
@@ -32,9 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from c3po.output import emit_json
-    from c3po.recipe import load_recipe
-    from c3po.train import comparison_table, train
+    from c3po.commands.output import emit_json
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import comparison_table, train
 
     recipe = load_recipe(args.recipe, args.overrides)
     summary = train(recipe, progress=not args.no_progress)

@@ -8,7 +8,7 @@ orientationW, X, Y, Z, trackingState).
 
 The reader walks the line structure in Python (a handful of operations per body) and converts all
 joint values of a file with one numpy call (its C text parser), so parsing runs at over ten
-thousand frames per second. Any malformed file raises :class:`~c3po.errors.InputFileError`
+thousand frames per second. Any malformed file raises :class:`~c3po.utils.errors.InputFileError`
 naming the file and the 1-based line. The writer prints floats at repr precision, so ``read(write(x)) == x`` exactly.
 """
 
@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from c3po.atomic import write_text
 from c3po.data.skeleton import NUM_JOINTS
-from c3po.errors import InputFileError
+from c3po.utils.atomic import write_text
+from c3po.utils.errors import InputFileError
 
 BODY_FIELDS: tuple[str, ...] = (
     "bodyID", "clippedEdges", "handLeftConfidence", "handLeftState", "handRightConfidence",

@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from c3po import __version__
-from c3po.atomic import atomic_path, write_text
 from c3po.data.align import align
 from c3po.data.ntu import SUFFIX, parse_name, parse_skeleton, scene_stem
 from c3po.data.prepared import FORMAT_VERSION
@@ -37,7 +36,8 @@ from c3po.data.refine import (
     split_scenes,
 )
 from c3po.data.skeleton import CLASS_OF_ACTION, CLASS_TITLES, CLASSES, NUM_JOINTS
-from c3po.errors import C3POError, InputFileError
+from c3po.utils.atomic import atomic_path, write_text
+from c3po.utils.errors import C3POError, InputFileError
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -291,7 +291,7 @@ def _relative(exc: InputFileError) -> str:
 def _progress(items: list[Path], enabled: bool) -> Iterable[Path]:
     if not enabled:
         return items
-    from c3po.progress import progress
+    from c3po.utils.progress import progress
 
     return progress(items, desc="prepare", unit="file", leave=False)
 

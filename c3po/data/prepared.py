@@ -11,7 +11,7 @@
 ========================  ========================================================================
 
 :func:`load_prepared` checks every key and shape and returns a :class:`PreparedData`; a damaged
-or foreign file is a one-line :class:`~c3po.errors.InputFileError` naming the key.
+or foreign file is a one-line :class:`~c3po.utils.errors.InputFileError` naming the key.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from c3po.data.skeleton import NUM_JOINTS
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 FORMAT_VERSION = 1
 _REQUIRED = (

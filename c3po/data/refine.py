@@ -34,7 +34,7 @@ import numpy as np
 
 from c3po.data.ntu import SkeletonFile, body_positions, scene_stem
 from c3po.data.skeleton import BONES, JOINT
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 # Rejection reasons, in the order of the report. ``malformed``: the file does not parse;
 # ``bad_name``: not an SsssCcccPpppRrrrAaaa name; ``other_action``: not one of the six classes;

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from c3po.data.skeleton import BONES, JOINT_NAMES
-from c3po.errors import C3POError, InputFileError
+from c3po.utils.errors import C3POError, InputFileError
 
 _LEFT, _RIGHT, _MID = "#1f77b4", "#d62728", "#555555"
 
@@ -138,7 +138,7 @@ def _save_images(out: Path, images: list[np.ndarray]) -> None:
     """Write a PNG (one image) or a GIF at 15 fps atomically."""
     from PIL import Image
 
-    from c3po.atomic import atomic_path
+    from c3po.utils.atomic import atomic_path
 
     pil = [Image.fromarray(im) for im in images]
     with atomic_path(out) as tmp:

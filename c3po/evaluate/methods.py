@@ -8,8 +8,8 @@ checkpoint), the robots it applies to, and whether ``c3po compare`` runs it by d
 Built in: ``analytic``, ``ik`` and ``oracle`` (:mod:`c3po.baselines`, docs/baselines.md),
 ``analytic_1e`` and ``ik_1e`` (the same fed the One Euro-filtered skeleton, parameters tuned
 per robot on the training scenes: :mod:`c3po.baselines.one_euro`),
-``policy`` (a run's phase-2 policy, :func:`c3po.phase2.policy_method`), ``pretrained`` (the
-policy shipped with the package for the robot, :func:`c3po.pretrained.load_pretrained`; what
+``policy`` (a run's phase-2 policy, :func:`c3po.policies.deployed.policy_method`), ``pretrained`` (the
+policy shipped with the package for the robot, :func:`c3po.policies.pretrained.load_pretrained`; what
 ``--method policy`` means without ``--run``, :func:`policy_name`) and ``latent_oracle``
 (the per-frame reward maximum over a run's robot latent,
 :class:`c3po.baselines.latent_oracle.LatentOracle`).
@@ -33,7 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 if TYPE_CHECKING:
     from c3po.baselines.base import Method
@@ -232,21 +232,21 @@ def _has_closed_form(robot: Any) -> bool:
 
 def _policy(robot: Any, run: RunInfo | None) -> Method:
     """The learned phase-2 policy of ``run`` (checked to hold ``phase2.pt``)."""
-    from c3po.phase2 import policy_method
+    from c3po.policies.deployed import policy_method
 
     return policy_method(run.path, robot)
 
 
 def _pretrained(robot: Any, run: RunInfo | None) -> Method:
     """The policy shipped with the package for ``robot`` (checked to be for its joints)."""
-    from c3po.pretrained import load_pretrained
+    from c3po.policies.pretrained import load_pretrained
 
     return load_pretrained(robot)
 
 
 def has_pretrained(robot: Any) -> bool:
-    """True when a pretrained policy ships for a robot of this name (:mod:`c3po.pretrained`)."""
-    from c3po.pretrained import available
+    """True when a pretrained policy ships for a robot of this name (:mod:`c3po.policies.pretrained`)."""
+    from c3po.policies.pretrained import available
 
     name = robot if isinstance(robot, str) else robot.name
     return name in available()
@@ -264,7 +264,7 @@ def policy_name(robot: Any, run: RunInfo | None) -> str:
 def _latent_policy(kind: str) -> Factory:
     def factory(robot: Any, run: RunInfo | None) -> Method:
         from c3po.baselines.latent_oracle import LatentPolicy
-        from c3po.phase1 import load_phase1
+        from c3po.policies.phase1_models import load_phase1
 
         return LatentPolicy(robot, load_phase1(run.checkpoint(1), robot), kind)
 
@@ -274,7 +274,7 @@ def _latent_policy(kind: str) -> Factory:
 def _latent_oracle(robot: Any, run: RunInfo | None) -> Method:
     """The per-frame reward maximum through ``run``'s frozen robot decoder."""
     from c3po.baselines.latent_oracle import LatentOracle
-    from c3po.phase1 import load_phase1
+    from c3po.policies.phase1_models import load_phase1
 
     return LatentOracle(robot, load_phase1(run.checkpoint(1), robot))
 

@@ -12,11 +12,11 @@ from typing import Any
 import torch
 
 from c3po.data.skeleton import JOINT
-from c3po.errors import C3POError
 from c3po.evaluate.methods import build_method, get_method
 from c3po.evaluate.protocol import DEFAULT_NOISE_FRAMES, DEFAULT_SIGMAS_M, check_sim
 from c3po.evaluate.scoring import per_frame_reward, rollout
 from c3po.evaluate.session import Session
+from c3po.utils.errors import C3POError
 
 NOISE_MODEL = "Gaussian per joint in the torso frame; 1.5x at elbows, 2x wrists/hands"
 
@@ -64,7 +64,7 @@ def noise_sweep(
     dict: ``sigmas_m``, ``frames`` (used), ``frames_requested``, ``sim``, ``reward_clean`` and
     ``reward_clean_std`` (per method, one value per level) and ``noise_model``.
     """
-    from c3po.progress import progress as progress_display
+    from c3po.utils.progress import progress as progress_display
 
     check_sim(sim)
     if frames < 1:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from c3po.errors import C3POError, InputFileError
+from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
     import torch
@@ -140,7 +140,7 @@ def with_filtered(stream: EvalStream, phase1: str | Path, robot: Any = None) -> 
     """
     import torch
 
-    from c3po.phase1 import load_phase1
+    from c3po.policies.phase1_models import load_phase1
 
     models = load_phase1(phase1, robot)
     with torch.no_grad():

@@ -134,7 +134,7 @@ def write_plot(noise: dict[str, Any], path: str, robot: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from c3po.atomic import atomic_path
+    from c3po.utils.atomic import atomic_path
 
     sig_cm = [s * 100 for s in noise["sigmas_m"]]
     fig, ax = plt.subplots(figsize=(5.5, 3.8), dpi=120)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 
 @dataclass
@@ -37,7 +37,7 @@ def read_run(path: str | Path) -> RunInfo:
     robot = data = None
     recipe = path / "recipe.yaml"
     if recipe.is_file():
-        from c3po.yamlio import read_yaml
+        from c3po.utils.yamlio import read_yaml
 
         cfg = read_yaml(recipe) or {}
         if isinstance(cfg, dict):

@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from c3po import metrics
 from c3po.baselines.base import Method
 from c3po.data.skeleton import CONTROL_DT
-from c3po.errors import C3POError
 from c3po.evaluate.protocol import TARGETS, EvalStream, check_low_pass, check_sim
+from c3po.objectives import metrics
 from c3po.objectives.reward import arm_keypoints, skeleton_reward
+from c3po.utils.errors import C3POError
 
 
 def missing_skeleton(target: str, option: str) -> str:
@@ -117,7 +117,7 @@ def closed_loop_rollout(
     At frame ``t`` the method gets ``skeletons[t]`` and the measured joint state ``q`` (the
     pose reached at ``t - 1``; the rest pose ``robot.rest`` at ``t = 0``) and returns the
     command; ``sent`` is the command after the optional low-pass ``alpha`` (as
-    :func:`c3po.metrics.low_pass`), what the robot receives. The simulated robot starts at
+    :func:`c3po.objectives.metrics.low_pass`), what the robot receives. The simulated robot starts at
     rest at the first sent command, as in :func:`play`. ``speed``: ``fps`` (frames per second
     of ``act`` calls alone) and ``latency_ms`` (mean time of one call); ``info``: the method's
     figures after the sequence. The method is warmed up with one call, then reset.
@@ -300,7 +300,7 @@ def evaluate(
         ``latency_ms``, ``info`` (the method's own figures, e.g. the oracle's convergence),
         ``frames`` (used) and ``frames_requested``.
     """
-    from c3po.progress import progress as progress_display
+    from c3po.utils.progress import progress as progress_display
 
     check_sim(sim)
     check_low_pass(low_pass)

@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from c3po.errors import C3POError
 from c3po.evaluate.methods import build_method, get_method
 from c3po.evaluate.protocol import (
     DEFAULT_FRAMES,
@@ -26,6 +25,7 @@ from c3po.evaluate.protocol import (
 )
 from c3po.evaluate.runs import RunInfo, read_run
 from c3po.evaluate.scoring import evaluate, missing_skeleton
+from c3po.utils.errors import C3POError
 
 #: The skeletons ``--input`` may feed a (non-oracle) method: the raw one, as live, or the clean
 #: one (synthetic data), the noise-free reference a causal method should approach.
@@ -153,7 +153,7 @@ def compare_methods(
 ) -> dict[str, dict[str, Any]]:
     """:func:`evaluate_method` of each of ``names`` on the same frames, in order, with one
     progress line per method away from a terminal."""
-    from c3po.progress import progress as progress_display
+    from c3po.utils.progress import progress as progress_display
 
     check_sim(sim)
     session.add(

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import torch
 
 from c3po.objectives import phase2_reward
-from c3po.threads import torch_threads
+from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot

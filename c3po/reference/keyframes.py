@@ -19,13 +19,13 @@ import numpy as np
 import torch
 import yaml
 
-from c3po.atomic import write_text
 from c3po.data.skeleton import CLASSES, CONTROL_DT
 from c3po.data.synth import canonical_motion
-from c3po.errors import C3POError
 from c3po.objectives.reward import arm_keypoints
 from c3po.reference.fitting import fit_directions
 from c3po.robots.spec import Keyframe, MotionsSpec
+from c3po.utils.atomic import write_text
+from c3po.utils.errors import C3POError
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot

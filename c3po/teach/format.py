@@ -20,7 +20,7 @@ File level: ``robot`` (the robot's name), ``joint_names`` (``[n]`` strings), ``s
 
 :func:`load_ground_truth` checks every key, shape and value against the robot and returns a
 :class:`GroundTruth` in the robot's command order with the skeleton aligned; anything wrong is a
-one-line :class:`~c3po.errors.InputFileError` naming the file and the key (and, for a bad value,
+one-line :class:`~c3po.utils.errors.InputFileError` naming the file and the key (and, for a bad value,
 the frame and the joint).
 """
 
@@ -36,7 +36,7 @@ import numpy as np
 import torch
 
 from c3po.data.skeleton import JOINT_NAMES, NUM_JOINTS
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 FORMAT_VERSION = 1
 SPACES = ("torso", "camera")

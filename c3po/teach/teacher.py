@@ -30,9 +30,7 @@ import numpy as np
 import torch
 
 from c3po.envs.actor_io import seen_joints
-from c3po.errors import C3POError
 from c3po.objectives.reward import arm_keypoints, phase2_reward
-from c3po.progress import progress
 from c3po.teach.format import GroundTruth
 from c3po.teach.frames import (
     RobotFrames,
@@ -42,7 +40,9 @@ from c3po.teach.frames import (
     skeleton_hands,
     skeleton_head,
 )
-from c3po.threads import torch_threads
+from c3po.utils.errors import C3POError
+from c3po.utils.progress import progress
+from c3po.utils.threads import torch_threads
 
 WATCH = ("auto", "clean", "raw")
 

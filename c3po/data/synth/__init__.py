@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 
-from c3po.atomic import write_bytes, write_text
 from c3po.data.skeleton import CLASSES, CONTROL_DT, FPS, NTU_ACTION
 from c3po.data.synth import kinect
 from c3po.data.synth.body import (
@@ -30,7 +29,8 @@ from c3po.data.synth.body import (
     make_performer,
     pose_scene,
 )
-from c3po.errors import C3POError
+from c3po.utils.atomic import write_bytes, write_text
+from c3po.utils.errors import C3POError
 
 __all__ = [
     "BAD_KINDS", "BAD_RATE", "MANIFEST", "Scene", "canonical_motion", "generate_dataset",

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from c3po.data.skeleton import CONTROL_DT, FPS, NUM_JOINTS
-from c3po.errors import C3POError, InputFileError
+from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
     import torch
@@ -264,7 +264,7 @@ class Trajectory:
 
 def default_method(robot: Any, run: RunInfo | None) -> str:
     """``policy`` with a run, else ``pretrained`` where a policy ships for the robot
-    (:mod:`c3po.pretrained`), else ``analytic`` where the robot has a closed form, else ``ik``."""
+    (:mod:`c3po.policies.pretrained`), else ``analytic`` where the robot has a closed form, else ``ik``."""
     from c3po.baselines.analytic import has_closed_form
     from c3po.evaluate.methods import has_pretrained
 
@@ -290,7 +290,7 @@ def load_method(name: str | None, robot: Any, run: str | os.PathLike | None) -> 
 
 def policy_source(method: Method, run: str | os.PathLike | None) -> dict[str, Any] | None:
     """Which policy ``method`` is, for the commands' output: the pretrained file and its
-    provenance (:func:`c3po.pretrained.load_pretrained`), ``{"run": DIR}`` for a run's
+    provenance (:func:`c3po.policies.pretrained.load_pretrained`), ``{"run": DIR}`` for a run's
     policy, None for a method that is no learned policy."""
     pretrained = getattr(method, "pretrained", None)
     if pretrained is not None:
@@ -423,8 +423,8 @@ def naoqi_json(traj: Trajectory) -> dict[str, Any]:
 
 def write_trajectory(traj: Trajectory, out: str | os.PathLike) -> Path:
     """Write ``traj`` to ``out`` (atomically), in the format its suffix names."""
-    from c3po.atomic import write_text
     from c3po.data.prepare import save_npz
+    from c3po.utils.atomic import write_text
 
     out = Path(out)
     suffix = out.suffix.lower()

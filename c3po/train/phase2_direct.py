@@ -5,7 +5,7 @@ latent action), the joint clamp and the robot's differentiable kinematics into t
 network, over the training frames. The actor's input and action are those of the recipe's
 ``phase2.model`` (:class:`~c3po.envs.actor_io.PolicyIO`), computed by the same functions and
 transforms as the environment's, and its input is standardised with the training frames'
-statistics (a :class:`~c3po.phase2.Standardize` first layer).
+statistics (a :class:`~c3po.policies.actor.Standardize` first layer).
 
 Two modes (``phase2.direct.window``):
 
@@ -40,10 +40,10 @@ from c3po.envs.actor_io import (
 )
 
 if TYPE_CHECKING:
-    from c3po.phase1 import Phase1Models
-    from c3po.recipe import Phase2Config
+    from c3po.policies.phase1_models import Phase1Models
     from c3po.robots import Robot
-    from c3po.train import RunContext
+    from c3po.train.recipe import Phase2Config
+    from c3po.train.run import RunContext
 
 
 def history_rows(scene: torch.Tensor, frame: torch.Tensor, history: int) -> torch.Tensor:
@@ -121,10 +121,11 @@ def fit_direct(
     ctx: RunContext, cfg: Phase2Config, models: Phase1Models, *, log: bool = True
 ) -> nn.Sequential:
     """Train the direct-gradient actor network of the recipe; returns it (a
-    :class:`~c3po.phase2.Standardize` layer first). ``log``: ``train/reward`` per epoch."""
-    from c3po.loggers import log_metrics
-    from c3po.phase2 import make_actor_net, training_frames
-    from c3po.progress import progress
+    :class:`~c3po.policies.actor.Standardize` layer first). ``log``: ``train/reward`` per epoch."""
+    from c3po.policies.actor import make_actor_net
+    from c3po.train.loggers import log_metrics
+    from c3po.train.phase1 import training_frames
+    from c3po.utils.progress import progress
 
     robot, d, io = ctx.robot, cfg.direct, PolicyIO.of(cfg.model)
     device = torch.device(ctx.recipe.device)  # trained there, returned on the CPU
@@ -179,7 +180,7 @@ def _batches(data: DirectData, d: Any, lag: int, gen: torch.Generator, count_onl
         return
     order, starts = window_starts(data.scene, data.frame, d.window + lag)
     if len(starts) == 0:
-        from c3po.errors import C3POError
+        from c3po.utils.errors import C3POError
 
         raise C3POError(
             f"phase2.direct.window: no scene of the training split has {d.window + lag} frames"

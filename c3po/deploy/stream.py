@@ -117,7 +117,7 @@ class LiveRetargeter:
         """The command ``[n]`` (float32, within the limits) for one camera-space frame."""
         import torch
 
-        from c3po.errors import C3POError
+        from c3po.utils.errors import C3POError
 
         if not self._warm:
             self.warm_up(joints)

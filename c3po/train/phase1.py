@@ -23,19 +23,25 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
-from c3po.checkpoint import rng_state, set_rng_state
 from c3po.data.skeleton import ARM_KEYPOINTS
-from c3po.errors import C3POError
-from c3po.networks import LATENT_DIM, VAE, robot_vae, skeleton_vae, vae_from_state, vae_loss
-from c3po.threads import torch_threads
+from c3po.policies.checkpoint import rng_state, set_rng_state
+from c3po.policies.networks import (
+    LATENT_DIM,
+    VAE,
+    robot_vae,
+    skeleton_vae,
+    vae_loss,
+)
+from c3po.utils.errors import C3POError
+from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
     from c3po.data.prepared import PreparedData
-    from c3po.recipe import Phase1Config
     from c3po.robots import Robot
-    from c3po.train import RunContext
+    from c3po.train.recipe import Phase1Config
+    from c3po.train.run import RunContext
 
 # The scalars phase 1 logs: per epoch (step = epoch) and, at the end, the evaluation figures.
 EPOCH_METRICS = (
@@ -63,17 +69,6 @@ class Phase1Data:
     angle_joints: list[int]  # joints measured in degrees (all but hand openings)
 
 
-@dataclass
-class Phase1Models:
-    """The trained networks as later phases use them."""
-
-    skeleton: VAE
-    robot: VAE
-    sample: bool  # run-time codes are samples (True) or encoder means (False)
-    robot_latent_mean: torch.Tensor  # [7] over the robot training frames
-    robot_latent_std: torch.Tensor  # [7]
-
-
 def _flat(x: Any) -> torch.Tensor:
     t = torch.as_tensor(x, dtype=torch.float32)
     return t.reshape(t.shape[0], -1)
@@ -93,6 +88,18 @@ def open_prepared(data: str | Path | None) -> PreparedData:
                 "(see the .rejected.txt written beside it by c3po data prepare)"
             )
     return prepared
+
+
+def training_frames(recipe: Any, prepared: Any = None) -> dict[str, torch.Tensor]:
+    """The training split's frames as the environment streams them: aligned skeletons
+    ``[F, 25, 3]`` with their scene and frame indices (the clean skeleton is never used), from
+    the recipe's dataset or the already open ``prepared`` one."""
+    split = (prepared if prepared is not None else open_prepared(recipe.data)).train
+    return {
+        "skeleton": torch.as_tensor(split.x, dtype=torch.float32),
+        "scene": torch.as_tensor(split.scene, dtype=torch.int64),
+        "frame": torch.as_tensor(split.frame, dtype=torch.int64),
+    }
 
 
 def load_skeletons(
@@ -298,8 +305,8 @@ def fit(
     seeded per epoch, so a resumed run visits the data in the same order. Stops with a
     :class:`C3POError` if a loss stops being finite.
     """
-    from c3po.loggers import log_metrics
-    from c3po.progress import progress as progress_display
+    from c3po.train.loggers import log_metrics
+    from c3po.utils.progress import progress as progress_display
 
     if trainers is None:
         trainers = tuple(
@@ -358,11 +365,11 @@ def _models_state(skel: VAE, rob: VAE) -> dict[str, Any]:
 
 
 def run(ctx: RunContext) -> dict[str, Any]:
-    """Phase-1 runner for :func:`c3po.train.train`: train, evaluate, write ``phase1.pt``.
+    """Phase-1 runner for :func:`c3po.train.run.train`: train, evaluate, write ``phase1.pt``.
 
     A partial checkpoint after every epoch lets ``resume=true`` continue an interrupted run.
     """
-    from c3po.loggers import log_metrics, trim_scalars
+    from c3po.train.loggers import log_metrics, trim_scalars
 
     robot = ctx.robot
     cfg: Phase1Config = ctx.config(1)
@@ -424,45 +431,6 @@ def run(ctx: RunContext) -> dict[str, Any]:
     state.update(latent=str(cfg.latent), robot_latent_mean=mean, robot_latent_std=std)
     ctx.save_phase(1, state, figures)
     return figures
-
-
-def untrained_models(robot: Robot, seed: int = 0, sample: bool = False) -> Phase1Models:
-    """Untrained phase-1 networks of the right shapes for ``robot`` (seeded, the global RNG
-    untouched), with the robot latent's statistics over random in-limit poses: for tests and
-    benchmarks, whose results do not depend on the weights."""
-    with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        skel, rob = skeleton_vae(), robot_vae(robot.n)
-    with torch.no_grad():
-        z = rob.latent(robot.random_q(256, generator=torch.Generator().manual_seed(seed)))
-    return Phase1Models(skel, rob, sample, z.mean(0), z.std(0))
-
-
-def load_phase1(path: str | Path, robot: Robot | None = None) -> Phase1Models:
-    """The networks of a ``phase1.pt`` (or of a run folder), checked against ``robot`` if given."""
-    from c3po.checkpoint import load_checkpoint
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "phase1.pt"
-    ckpt = load_checkpoint(
-        path,
-        kind="phase1",
-        robot=None if robot is None else robot.name,
-        joint_names=None if robot is None else robot.joint_names,
-    )
-    return phase1_models(ckpt.state)
-
-
-def phase1_models(state: dict[str, Any]) -> Phase1Models:
-    """The frozen networks of a phase-1 state (a ``phase1.pt``'s, or the inference state of a
-    shipped policy): both VAEs in eval mode, the latent mode and the robot latent's stats."""
-    s = state
-    skel = vae_from_state(s["skeleton_vae"]["spec"], s["skeleton_vae"]["state_dict"]).eval()
-    rob = vae_from_state(s["robot_vae"]["spec"], s["robot_vae"]["state_dict"]).eval()
-    return Phase1Models(
-        skel, rob, s.get("latent") == "sample", s["robot_latent_mean"], s["robot_latent_std"]
-    )
 
 
 def measure(

@@ -9,7 +9,7 @@ is the robot's torso frame, so it is drawn there, in the robot's world, scaled b
 recording so that its arms are as long as the robot's (the reward of Eq. 6-7 compares
 directions only, so the scale changes nothing it measures) and shifted so that its mean
 shoulder midpoint sits on the robot's. Each frame carries its time and its reward (Eq. 6-7 of
-the shown pose against that frame's skeleton, :func:`c3po.metrics.frame_rewards`).
+the shown pose against that frame's skeleton, :func:`c3po.objectives.metrics.frame_rewards`).
 
 Video time runs with the trajectory's time stamps: by default one video frame per command at
 the trajectory's rate; another ``fps`` shows, at each video time, the command in force then
@@ -31,12 +31,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from c3po.data.skeleton import BONES, CONTROL_DT, JOINT_NAMES
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 if TYPE_CHECKING:
     import mujoco
 
-    from c3po.retarget import Trajectory
+    from c3po.deploy.retarget import Trajectory
 
 VIDEO_SUFFIXES: tuple[str, ...] = (".mp4", ".gif")
 #: Both panes together (each pane is half as wide).
@@ -136,7 +136,7 @@ def frame_rewards_of(robot: Any, q: np.ndarray, skeleton: np.ndarray) -> np.ndar
     """Reward ``[T]`` (paper Eq. 6-7) of poses ``q [T, n]`` against aligned skeletons ``[T, 25, 3]``."""
     import torch
 
-    from c3po.metrics import frame_rewards
+    from c3po.objectives.metrics import frame_rewards
     from c3po.objectives.reward import arm_keypoints
 
     with torch.no_grad():
@@ -396,7 +396,7 @@ def write_video(
     ``fps``: video frames per second (default: the trajectory's rate, one frame per command).
     Written atomically; the format follows ``out``'s suffix (:func:`check_video`).
     """
-    from c3po.atomic import atomic_path
+    from c3po.utils.atomic import atomic_path
 
     if traj.skeleton is None:
         raise C3POError("--video: the trajectory holds no aligned skeleton to draw")

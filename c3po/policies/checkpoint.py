@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from c3po.atomic import atomic_path
-from c3po.errors import C3POError, InputFileError
+from c3po.utils.atomic import atomic_path
+from c3po.utils.errors import C3POError, InputFileError
 
 FORMAT = "c3po-checkpoint"
 FORMAT_VERSION = 1

@@ -12,7 +12,7 @@
   filtered, cyclic variant: the final policy's mean reward and population std on the held-out
   protocol frames, beside the paper's figures.
 
-Both train through :mod:`c3po.grid` (the ``<robot>-paper`` recipes, the paper's configuration
+Both train through :mod:`c3po.train.grid` (the ``<robot>-paper`` recipes, the paper's configuration
 written out in ``recipes/_paper.yaml``), so finished runs are skipped and ``train=False``
 builds the figure or table from the runs already there. docs/reproduce.md has the commands.
 """
@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from c3po.atomic import write_text
-from c3po.errors import C3POError
+from c3po.utils.atomic import write_text
+from c3po.utils.errors import C3POError
 
 EXPERIMENTS = ("fig5", "table2", "fig7")
 #: The phase-3 rewards Fig. 7 compares: the paper's latent reward against the joint-space one
@@ -116,7 +116,7 @@ def plan(
     ``extra``: further recipe overrides for every run (e.g. ``phase2.frames=4096``); they name
     the run folders too, so the same ``extra`` finds the same runs again.
     """
-    from c3po.grid import expand, job_run_dir
+    from c3po.train.grid import expand, job_run_dir
 
     if experiment == "fig5":
         sweep = [f"ablation={','.join(ABLATIONS)}", f"value={FIG5_VALUE}"]
@@ -140,7 +140,7 @@ def plan(
 
 def train_plan(p: Plan, root: str | Path, launcher: str = "basic", jobs: int | None = None) -> list:
     """Train the runs of ``p`` through the grid (finished ones are skipped)."""
-    from c3po.grid import run_grid
+    from c3po.train.grid import run_grid
 
     return run_grid(p.recipes, p.overrides, root, launcher=launcher, jobs=jobs)
 
@@ -264,7 +264,7 @@ def evaluate_run(run: Run, metric: str = "filtered") -> dict[str, float]:
     """The final policy of ``run`` on the held-out protocol frames with the run's evaluation
     settings: mean reward, population std and frame count against the ``metric`` skeleton."""
     from c3po.evaluate.session import compare_methods, open_session
-    from c3po.recipe import load_recipe, phase_config
+    from c3po.train.recipe import load_recipe, phase_config
 
     p2 = phase_config(load_recipe(run.run_dir / "recipe.yaml"), 2)
     session = open_session(run=run.run_dir, frames=p2.eval.frames)
@@ -358,7 +358,7 @@ def reproduce(
     ``root`` (default ``<out>/runs``) holds the grid's runs. Writes ``<out>/fig5.png`` and
     ``fig5.json`` (the curves), or ``<out>/table2.md`` and ``table2.json`` (the rows).
     """
-    from c3po.recipe import CHOICES
+    from c3po.train.recipe import CHOICES
 
     robots = list(dict.fromkeys(robots)) or list(PAPER_ROBOTS)
     if experiment == "fig7":
@@ -420,8 +420,8 @@ def reproduce_fig7(
     (``<out>/fig7/<robot>/<reward>``, sharing the taught postures). Finished runs are kept
     (``resume=true``). Writes ``<out>/fig7.png`` and ``fig7.json`` (every evaluation)."""
     from c3po.objectives import TEACHING_REWARDS
-    from c3po.recipe import load_recipe
-    from c3po.train import train as run_recipe
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train as run_recipe
 
     bad = [r for r in rewards if r not in TEACHING_REWARDS]
     if bad or not rewards:

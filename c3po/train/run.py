@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from c3po.atomic import write_text
-from c3po.errors import C3POError, InputFileError
+from c3po.utils.atomic import write_text
+from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
 # phase number -> "module:function" of its runner (imported when the phase runs).
 PHASE_RUNNERS: dict[int, str] = {
-    1: "c3po.phase1:run", 2: "c3po.phase2:run", 3: "c3po.phase3:run",
+    1: "c3po.train.phase1:run", 2: "c3po.train.phase2:run", 3: "c3po.train.phase3:run",
 }  # fmt: skip
 PHASE_TITLES = {1: "latent manifolds", 2: "mapping policy", 3: "direct-teaching fine-tuning"}
 # how phase 2 trains, per phase2.algorithm (shown in the header)
@@ -62,7 +62,7 @@ class RunContext:
 
     def config(self, phase: int) -> Any:
         """Phase ``phase``'s options as its typed schema object (e.g. ``Phase1Config``)."""
-        from c3po.recipe import phase_config
+        from c3po.train.recipe import phase_config
 
         return phase_config(self.recipe, phase)
 
@@ -74,7 +74,7 @@ class RunContext:
 
     def fingerprint(self, phase: int) -> dict[str, Any]:
         """The recipe settings phase ``phase``'s result depends on (its own and earlier ones)."""
-        from c3po.recipe import result_settings, to_dict
+        from c3po.train.recipe import result_settings, to_dict
 
         cfg = to_dict(self.recipe)
         data = cfg["data"]
@@ -89,7 +89,7 @@ class RunContext:
 
     def phase1_fingerprint(self) -> dict[str, Any] | None:
         """The fingerprint stored in the run's ``phase1.pt`` (None when unreadable)."""
-        from c3po.checkpoint import load_checkpoint
+        from c3po.policies.checkpoint import load_checkpoint
 
         try:
             ckpt = load_checkpoint(self.checkpoint_path(1), kind="phase1")
@@ -98,8 +98,8 @@ class RunContext:
         return ckpt.extra.get("fingerprint")
 
     def _save(self, path: Path, kind: str, state: dict, extra: dict) -> Path:
-        from c3po.checkpoint import save_checkpoint
-        from c3po.recipe import to_dict
+        from c3po.policies.checkpoint import save_checkpoint
+        from c3po.train.recipe import to_dict
 
         return save_checkpoint(
             path, kind=kind, robot=self.robot.name, joint_names=list(self.robot.joint_names),
@@ -128,7 +128,7 @@ class RunContext:
         Only with ``resume=true``, and only when the checkpoint was made with the settings this
         run has; otherwise the phase starts from scratch (and says why on stderr).
         """
-        from c3po.checkpoint import load_checkpoint
+        from c3po.policies.checkpoint import load_checkpoint
 
         path = self.partial_path(phase)
         if not (self.recipe.resume and path.is_file()):
@@ -165,7 +165,7 @@ def default_run_dir(recipe: DictConfig) -> Path:
 
 def completed_phase(ctx: RunContext, phase: int) -> dict | None:
     """The stored figures of ``phase`` if its final checkpoint is valid for this recipe."""
-    from c3po.checkpoint import load_checkpoint
+    from c3po.policies.checkpoint import load_checkpoint
 
     path = ctx.checkpoint_path(phase)
     if not path.is_file():
@@ -232,8 +232,8 @@ def check_inputs(recipe: DictConfig) -> tuple[dict[int, Callable[[RunContext], d
     and the robot. Raises a one-line :class:`C3POError`; returns the runners and the robot."""
     import torch
 
-    from c3po.phase1 import open_prepared
     from c3po.robots import load_robot
+    from c3po.train.phase1 import open_prepared
 
     runners = {p: phase_runner(p) for p in recipe.phases}
     if recipe.device != "cpu" and not torch.cuda.is_available():
@@ -251,9 +251,9 @@ def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> di
     The inputs are checked before anything is printed or written; then a two-line header names
     the run (the resolved recipe, ``run_dir`` filled in, is saved in the run folder).
     """
-    from c3po.checkpoint import package_versions
-    from c3po.loggers import make_logger
-    from c3po.recipe import to_dict, to_yaml
+    from c3po.policies.checkpoint import package_versions
+    from c3po.train.loggers import make_logger
+    from c3po.train.recipe import to_dict, to_yaml
 
     runners, robot = check_inputs(recipe)
     run_dir = _prepare_run_dir(recipe)

@@ -1,7 +1,7 @@
 """One reader for every YAML file c3po takes (robot folders, recipes, run records).
 
 A syntax error, an unreadable file or a binary file is a one-line
-:class:`~c3po.errors.InputFileError` naming the file and, for a syntax error, the 1-based line,
+:class:`~c3po.utils.errors.InputFileError` naming the file and, for a syntax error, the 1-based line,
 e.g. ``robots/toy/robot.yaml:7: invalid YAML: mapping values are not allowed here``.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from c3po.errors import InputFileError
+from c3po.utils.errors import InputFileError
 
 
 def read_yaml(path: str | os.PathLike, shown: object | None = None) -> Any:

@@ -48,15 +48,15 @@ import numpy as np
 import torch
 
 from c3po.envs.actor_io import PolicyIO, seen_joints
-from c3po.errors import C3POError
-from c3po.threads import torch_threads
+from c3po.utils.errors import C3POError
+from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
     from c3po.data.prepared import PreparedData
-    from c3po.phase1 import Phase1Models
-    from c3po.recipe import Phase2Config, Phase3Config
+    from c3po.policies.phase1_models import Phase1Models
     from c3po.teach import GroundTruth
-    from c3po.train import RunContext
+    from c3po.train.recipe import Phase2Config, Phase3Config
+    from c3po.train.run import RunContext
 
 GROUND_TRUTH_FILE = "ground_truth.npz"
 # The scalars phase 3 logs (step = fine-tuning frames).
@@ -153,9 +153,9 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     """The phase-2 policy of the run with the phase-3 options (``io``: joints freed, cyclic
     input and actor input as configured; a wider input is :func:`widen_start`'s) and the held
     joints freed (their output rows zeroed, so the first commands are phase 2's)."""
-    from c3po.checkpoint import load_checkpoint
-    from c3po.phase2 import CRITIC_KEYS, actor_from_state, make_critic
-    from c3po.recipe import ModelConfig
+    from c3po.policies.actor import ModelConfig, actor_from_state
+    from c3po.policies.checkpoint import load_checkpoint
+    from c3po.train.phase2 import CRITIC_KEYS, make_critic
 
     path = ctx.checkpoint_path(2)
     if not path.is_file():
@@ -195,10 +195,9 @@ def widen_start(
 ) -> StartPolicy:
     """``start`` with its actor widened to ``start.io.actor_input`` (:func:`widen_input`), the
     new inputs standardised with the statistics of ``train`` (the training frames'
-    :class:`~c3po.phase2_direct.DirectData` in the phase-3 input); ``start`` itself when the
+    :class:`~c3po.train.phase2_direct.DirectData` in the phase-3 input); ``start`` itself when the
     input is phase 2's."""
-    from c3po.phase2 import make_policy
-    from c3po.recipe import ModelConfig
+    from c3po.policies.actor import ModelConfig, make_policy
 
     s = start.state
     old = PolicyIO.of(s["model"])
@@ -222,7 +221,7 @@ def widen_input(
     columns of the wider input), the new inputs' weights 0 and their standardisation from the
     training frames (``train``, their DirectData in the ``new`` input). History frames and
     ``q`` keep their places in each frame's block."""
-    from c3po.phase2 import Standardize
+    from c3po.policies.actor import Standardize
 
     if old.actor_input != "keypoints" or new.actor_input != "keypoints_hands" or not standardized:
         raise C3POError(
@@ -251,7 +250,7 @@ def widen_input(
 
 class TaughtFrames:
     """The taught frames as the actor and the reward see them: actor inputs (rows ``rows`` of
-    :class:`~c3po.phase2_direct.DirectData` ``data`` on the context ``frames``), taught joints
+    :class:`~c3po.train.phase2_direct.DirectData` ``data`` on the context ``frames``), taught joints
     and their robot latents."""
 
     def __init__(self, gt: GroundTruth, frames: dict[str, torch.Tensor], data: Any,
@@ -321,11 +320,11 @@ def taught_scalars(taught: TaughtFrames, rows: torch.Tensor, q: torch.Tensor, ro
 
 
 def run(ctx: RunContext) -> dict[str, Any]:
-    """Phase-3 runner for :func:`c3po.train.train`: fine-tune the run's phase-2 policy on the
+    """Phase-3 runner for :func:`c3po.train.run.train`: fine-tune the run's phase-2 policy on the
     taught postures, evaluate, write ``phase3.pt`` (the same policy format as ``phase2.pt``)."""
-    from c3po.phase1 import load_phase1, open_prepared
-    from c3po.phase2 import training_frames
-    from c3po.phase2_direct import DirectData
+    from c3po.policies.phase1_models import load_phase1
+    from c3po.train.phase1 import open_prepared, training_frames
+    from c3po.train.phase2_direct import DirectData
 
     cfg3: Phase3Config = ctx.config(3)
     cfg2: Phase2Config = ctx.config(2)
@@ -365,9 +364,10 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train) -> dic
 
     from c3po.envs.actor_io import make_action_decoding
     from c3po.envs.factory import make_inference
-    from c3po.loggers import log_metrics, trim_scalars
-    from c3po.phase2 import eval_scalars, evaluate_policy, evaluation_stream, make_policy_method
-    from c3po.progress import progress
+    from c3po.policies.deployed import make_policy_method
+    from c3po.train.loggers import log_metrics, trim_scalars
+    from c3po.train.phase2 import eval_scalars, evaluate_policy, evaluation_stream
+    from c3po.utils.progress import progress
 
     trim_scalars(ctx.run_dir, METRICS, after_step=0)
     obs_norm = start.state["obs_norm"]
@@ -416,8 +416,8 @@ def _train_direct(ctx, cfg3, start, taught, tune, commands, rehearsal, steps, ev
                   evaluate_now, bar) -> None:  # fmt: skip
     """The direct-gradient fine-tuning (see the module docstring); ``rehearsal``: the training
     frames whose phase-2 reward ``phase3.retain`` weighs in (None: no rehearsal)."""
-    from c3po.loggers import log_metrics
     from c3po.objectives import phase2_reward, teaching_reward
+    from c3po.train.loggers import log_metrics
 
     gen = torch.Generator().manual_seed(ctx.seed)
     optim = torch.optim.Adam(start.actor_net.parameters(), lr=cfg3.actor_lr)
@@ -453,8 +453,8 @@ def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evalu
 
     from c3po.envs.factory import make_env
     from c3po.envs.transforms import TeachingReward
-    from c3po.loggers import log_metrics
-    from c3po.phase2 import _ppo_update, make_update, quiet_torchrl
+    from c3po.train.loggers import log_metrics
+    from c3po.train.phase2 import _ppo_update, make_update, quiet_torchrl
 
     quiet_torchrl()
     ppo = dataclasses.replace(cfg2.ppo, frames_per_batch=cfg3.frames_per_batch,
@@ -538,6 +538,6 @@ def _finish(ctx, cfg3, start, evals, n_tune: int, n_held: int) -> dict[str, Any]
 
 def phase3_figures(run_dir: str | Path) -> dict[str, Any]:
     """The summary figures of a run's ``phase3.pt``."""
-    from c3po.checkpoint import load_checkpoint
+    from c3po.policies.checkpoint import load_checkpoint
 
     return dict(load_checkpoint(Path(run_dir) / "phase3.pt", kind="phase3").extra["summary"])

@@ -1,7 +1,7 @@
-# Hydra config of one grid job (c3po.grid): a recipe plus key=value overrides, trained into
+# Hydra config of one grid job (c3po.train.grid): a recipe plus key=value overrides, trained into
 # <root>/<recipe>/<overrides>-s<seed>. `c3po grid` writes these keys for you; with
-# `python -m c3po.grid -m` write them yourself, e.g.
-#   python -m c3po.grid -m recipe=nao-paper +train.ablation=raw_acyclic,filtered_cyclic
+# `python -m c3po.train.grid -m` write them yourself, e.g.
+#   python -m c3po.train.grid -m recipe=nao-paper +train.ablation=raw_acyclic,filtered_cyclic
 # docs/reproduce.md has the details.
 defaults:
   - launcher: basic

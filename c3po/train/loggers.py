@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 EXPERIMENT_NAME = "metrics"
 
@@ -77,7 +77,7 @@ def trim_scalars(run_dir: str | Path, names: Sequence[str], after_step: int) -> 
     (``overwrite=true``, changed settings under ``resume=true``, or a resumed epoch) would
     otherwise leave the old run's rows among the new ones. No-op for files that do not exist.
     """
-    from c3po.atomic import write_text
+    from c3po.utils.atomic import write_text
 
     for name in names:
         path = Path(run_dir) / EXPERIMENT_NAME / "scalars" / f"{name}.csv"

@@ -3,7 +3,7 @@
 One grid job trains one recipe with a list of ``key=value`` overrides (:func:`run_job`). Hydra
 expands the sweeps (``ablation=raw_acyclic,filtered_cyclic seed=0,1``) and its launcher
 plugin runs the jobs: the basic launcher one after the other, hydra-joblib-launcher in local
-processes, hydra-submitit-launcher on SLURM (the configs in ``c3po/conf``).
+processes, hydra-submitit-launcher on SLURM (the configs in ``c3po/train/conf``).
 
 Layout under the grid's ``root``:
 
@@ -34,8 +34,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from c3po.atomic import write_text
-from c3po.errors import C3POError
+from c3po.utils.atomic import write_text
+from c3po.utils.errors import C3POError
 
 CONFIG_DIR = Path(__file__).with_name("conf")
 LAUNCHERS = ("basic", "joblib", "slurm")
@@ -90,7 +90,7 @@ def flatten(train: dict[str, Any], prefix: str = "") -> list[str]:
 
 def _not_result_keys() -> tuple[str, ...]:
     """Dotted keys (or group prefixes) whose fields the schema marks as not changing a result."""
-    from c3po.recipe import NOT_RESULT, PHASE_CONFIGS
+    from c3po.train.recipe import NOT_RESULT, PHASE_CONFIGS
 
     keys = []
 
@@ -145,7 +145,7 @@ def normalize(item: str) -> str:
 
 def job_run_dir(recipe_ref: str, overrides: Sequence[str], root: str | Path) -> Path:
     """The absolute run folder of the grid job ``recipe_ref`` + ``overrides`` under ``root``."""
-    from c3po.recipe import load_recipe
+    from c3po.train.recipe import load_recipe
 
     recipe = load_recipe(recipe_ref, overrides)
     return run_folder(root, recipe.name, overrides, recipe.seed).absolute()
@@ -153,8 +153,8 @@ def job_run_dir(recipe_ref: str, overrides: Sequence[str], root: str | Path) -> 
 
 def phase1_folder(root: str | Path, recipe: Any) -> Path:
     """The shared phase-1 folder of a recipe: named by robot and seed, keyed by the hash of
-    everything phase 1's result depends on (c3po.train.RunContext.fingerprint)."""
-    from c3po.train import RunContext
+    everything phase 1's result depends on (c3po.train.run.RunContext.fingerprint)."""
+    from c3po.train.run import RunContext
 
     fingerprint = RunContext(recipe=recipe, run_dir=Path(), robot=None).fingerprint(1)
     digest = hashlib.sha1(json.dumps(fingerprint, sort_keys=True).encode()).hexdigest()[:10]
@@ -202,7 +202,7 @@ def finished(recipe: Any) -> bool:
     """Whether ``recipe.run_dir`` holds a finished run of ``recipe``: a ``summary.json`` and a
     final checkpoint valid for the recipe of each of its phases."""
     from c3po.robots import load_robot
-    from c3po.train import RunContext, completed_phase
+    from c3po.train.run import RunContext, completed_phase
 
     run_dir = Path(recipe.run_dir)
     if not (run_dir / "summary.json").is_file():
@@ -214,8 +214,8 @@ def finished(recipe: Any) -> bool:
 
 def _ensure_phase1(recipe_ref: str, overrides: list[str], folder: Path, echo: bool) -> None:
     """Train phase 1 into the shared ``folder`` unless it holds a valid one (under its lock)."""
-    from c3po.recipe import load_recipe
-    from c3po.train import train
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train
 
     with _locked(folder):
         recipe = load_recipe(
@@ -232,8 +232,8 @@ def train_job(
     echo: bool = True,
 ) -> JobResult:  # fmt: skip
     """Train one grid job (or skip it when its run is finished); see the module docstring."""
-    from c3po.recipe import load_recipe
-    from c3po.train import train
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train
 
     overrides = list(overrides)
     check_overrides(overrides)
@@ -271,7 +271,7 @@ def train_job(
 
 
 def run_job(cfg: Any) -> dict[str, Any]:
-    """Hydra's task function: one grid job from the composed config (``c3po/conf/grid.yaml``).
+    """Hydra's task function: one grid job from the composed config (``c3po/train/conf/grid.yaml``).
 
     A failure is recorded in the job's ``job.json`` (and printed) rather than raised, so the
     other jobs of the grid still run; ``c3po grid`` reports it and exits with status 1.
@@ -382,7 +382,7 @@ def expand(recipes: Sequence[str], overrides: Sequence[str]) -> list[tuple[str, 
 def check_grid(jobs: Sequence[tuple[str, list[str]]]) -> None:
     """Load every job's recipe before anything runs: a bad key or value stops the grid with
     one line naming the job."""
-    from c3po.recipe import load_recipe
+    from c3po.train.recipe import load_recipe
 
     for recipe, overrides in jobs:
         check_overrides(overrides)

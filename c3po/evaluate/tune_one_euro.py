@@ -1,6 +1,6 @@
 """Tune the One Euro filter of the filtered baselines on the TRAINING scenes, per robot.
 
-``python -m c3po.baselines.tune_one_euro --robot nao --robot baxter --robot c3po --write``
+``python -m c3po.evaluate.tune_one_euro --robot nao --robot baxter --robot c3po --write``
 runs a small grid of (``min_cutoff``, ``beta``) at ``d_cutoff`` 1 Hz for every base method that
 applies to the robot (``analytic`` where it has a closed form, ``ik``), scores each by the mean
 reward (paper Eq. 6-7) of the reached poses (servo) against the clean skeleton on the first
@@ -53,8 +53,8 @@ def tune(
     unfiltered method's ``unfiltered_reward_clean`` and every grid point (``grid``).
     """
     from c3po.baselines import make_method
-    from c3po.errors import C3POError
     from c3po.evaluate.scoring import per_frame_reward, play, run_method
+    from c3po.utils.errors import C3POError
 
     if stream.clean is None:
         raise C3POError("tune_one_euro: the data has no clean skeleton (synthetic data only)")
@@ -120,7 +120,7 @@ def write_table(results: dict[str, dict[str, Any]], command: str, frames: int, p
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point; prints one line per grid optimum."""
-    p = argparse.ArgumentParser(prog="python -m c3po.baselines.tune_one_euro", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m c3po.evaluate.tune_one_euro", description=__doc__)
     p.add_argument("--robot", action="append", required=True, help="robot name (repeatable)")
     p.add_argument("--frames", type=int, default=TUNE_FRAMES, help="training frames per point")
     p.add_argument("--data", default=None, help="prepared dataset (default: embedded synthetic)")
@@ -136,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
     if args.write:
         argv_text = " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
-        command = f"python -m c3po.baselines.tune_one_euro {argv_text}"
+        command = f"python -m c3po.evaluate.tune_one_euro {argv_text}"
         path = Path(__file__).with_name(PARAMS_FILE)
         write_table(results, command, args.frames, path)
         print(f"wrote {path}")

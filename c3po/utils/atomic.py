@@ -14,7 +14,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 
 def _umask() -> int:

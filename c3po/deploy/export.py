@@ -33,7 +33,7 @@ import torch
 from torch import nn
 
 from c3po.envs.actor_io import PolicyIO, frame_features, q_features, stack_history
-from c3po.errors import C3POError
+from c3po.utils.errors import C3POError
 
 if TYPE_CHECKING:
     from c3po.envs.factory import RetargetPolicy
@@ -51,7 +51,7 @@ ONNX_TOLERANCE = 1e-4
 
 
 def actor_mean(actor: nn.Module) -> nn.Module:
-    """The network of a :func:`c3po.phase2.make_policy` actor that gives the deterministic
+    """The network of a :func:`c3po.policies.actor.make_policy` actor that gives the deterministic
     action (the Gaussian's mean: ``AddStateIndependentNormalScale`` passes it through)."""
     from tensordict.nn import AddStateIndependentNormalScale
 
@@ -60,7 +60,7 @@ def actor_mean(actor: nn.Module) -> nn.Module:
         net, scale = head[0], head[1]
     except (AttributeError, IndexError, TypeError, KeyError) as exc:
         raise ValueError(
-            "actor: expected the Gaussian policy of c3po.phase2.make_policy "
+            "actor: expected the Gaussian policy of c3po.policies.actor.make_policy "
             "(TensorDictModule(Sequential(net, AddStateIndependentNormalScale)))"
         ) from exc
     if not isinstance(scale, AddStateIndependentNormalScale):
@@ -70,10 +70,10 @@ def actor_mean(actor: nn.Module) -> nn.Module:
 
 def plain_obs_norm(norm: nn.Module) -> nn.Module:
     """``ObservationNorm(standard_normal=True)``'s ``(x - loc) / scale`` as a
-    :class:`c3po.phase2.Standardize` layer: the same numbers (its scale is at least the
+    :class:`c3po.policies.actor.Standardize` layer: the same numbers (its scale is at least the
     running statistics' eps, 1e-4, which is Standardize's floor), without the transform's
     tensor-valued mode flag, which ``torch.export`` cannot branch on."""
-    from c3po.phase2 import Standardize
+    from c3po.policies.actor import Standardize
 
     if not bool(norm.standard_normal):
         raise ValueError("obs_norm: expected a standard_normal ObservationNorm")
@@ -389,7 +389,7 @@ def check_onnx(step: PolicyStep, path: str | Path, frames: int = 8, batch: int =
 
 
 def load_step(run_dir: str | Path, robot: Robot) -> PolicyStep:
-    """The step function of a run folder's phase-2 policy (:func:`c3po.phase2.load_policy`)."""
-    from c3po.phase2 import load_policy
+    """The step function of a run folder's phase-2 policy (:func:`c3po.policies.deployed.load_policy`)."""
+    from c3po.policies.deployed import load_policy
 
     return PolicyStep.from_policy(load_policy(run_dir, robot).inference).eval()

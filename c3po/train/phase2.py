@@ -32,7 +32,6 @@ import logging
 import math
 import sys
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import torch
@@ -40,16 +39,17 @@ from torch import nn
 
 from c3po.baselines.base import Method
 from c3po.envs.actor_io import PolicyIO
-from c3po.errors import C3POError
-from c3po.threads import torch_threads
+from c3po.policies.actor import make_actor_net, make_policy, mlp
+from c3po.policies.deployed import PolicyMethod, make_policy_method
+from c3po.utils.errors import C3POError
+from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
-    from c3po.phase1 import Phase1Models
-    from c3po.recipe import ModelConfig, Phase2Config
-    from c3po.robots import Robot
-    from c3po.train import RunContext
+    from c3po.policies.actor import ModelConfig
+    from c3po.policies.phase1_models import Phase1Models
+    from c3po.train.recipe import Phase2Config
+    from c3po.train.run import RunContext
 
-ACTOR_KEY = "z_skel"
 CRITIC_KEYS = {"acyclic": "z_skel", "cyclic": "cyclic_state"}
 # The scalars phase 2 logs (step = training frames).
 TRAIN_METRICS = (
@@ -60,59 +60,6 @@ EVAL_METRICS = (
     "eval/reward_filtered", "eval/reward_raw", "eval/reward_clean", "eval/reward_std",
     "eval/commanded_raw",
 )  # fmt: skip
-
-
-def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
-    """``layers`` hidden ReLU layers of ``hidden`` units (the paper's three 512-unit layers)."""
-    sizes = [in_dim] + [hidden] * layers
-    mods: list[nn.Module] = []
-    for a, b in zip(sizes[:-1], sizes[1:], strict=True):
-        mods += [nn.Linear(a, b), nn.ReLU()]
-    mods.append(nn.Linear(sizes[-1], out_dim))
-    return nn.Sequential(*mods)
-
-
-class Standardize(nn.Module):
-    """``(x - mean) / std`` with fixed statistics (the direct actor's input normalisation)."""
-
-    def __init__(self, mean: torch.Tensor, std: torch.Tensor) -> None:
-        super().__init__()
-        self.register_buffer("mean", mean.clone().float())
-        self.register_buffer("std", std.clone().float().clamp_min(1e-4))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / self.std
-
-
-def make_actor_net(
-    in_dim: int, action_dim: int, cfg: ModelConfig, standardize: bool = False
-) -> nn.Sequential:
-    """The deterministic part of the actor: input -> action mean. With ``standardize`` the
-    net starts with a :class:`Standardize` layer (statistics set by the caller)."""
-    net = mlp(in_dim, action_dim, cfg.hidden_size, cfg.num_layers)
-    if standardize:
-        net = nn.Sequential(Standardize(torch.zeros(in_dim), torch.ones(in_dim)), *net)
-    return net
-
-
-def make_policy(actor_net: nn.Module, action_dim: int, cfg: ModelConfig):
-    """The Gaussian policy of PPO: ``N(actor_net(obs), exp(log_std))`` with a
-    state-independent log-std initialised at ``cfg.init_log_std``; ``obs`` is the key of the
-    model's actor input (``z_skel`` for the paper's actor, see :class:`PolicyIO`). Under
-    deterministic exploration (evaluation, inference) it outputs the mean."""
-    from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
-    from torchrl.modules import IndependentNormal, ProbabilisticActor
-
-    scale = AddStateIndependentNormalScale(action_dim, init_value=cfg.init_log_std)
-    module = TensorDictModule(
-        nn.Sequential(actor_net, scale), in_keys=[PolicyIO.of(cfg).key], out_keys=["loc", "scale"]
-    )
-    return ProbabilisticActor(
-        module,
-        in_keys=["loc", "scale"],
-        distribution_class=IndependentNormal,
-        return_log_prob=True,
-    )
 
 
 def make_critic(in_dim: int, key: str, cfg: ModelConfig):
@@ -126,20 +73,6 @@ def make_critic(in_dim: int, key: str, cfg: ModelConfig):
 # Data and evaluation
 
 
-def training_frames(recipe: Any, prepared: Any = None) -> dict[str, torch.Tensor]:
-    """The training split's frames as the environment streams them: aligned skeletons
-    ``[F, 25, 3]`` with their scene and frame indices (the clean skeleton is never used), from
-    the recipe's dataset or the already open ``prepared`` one."""
-    from c3po.phase1 import open_prepared
-
-    split = (prepared if prepared is not None else open_prepared(recipe.data)).train
-    return {
-        "skeleton": torch.as_tensor(split.x, dtype=torch.float32),
-        "scene": torch.as_tensor(split.scene, dtype=torch.int64),
-        "frame": torch.as_tensor(split.frame, dtype=torch.int64),
-    }
-
-
 def build_env(
     ctx: RunContext, cfg: Phase2Config, models: Phase1Models, *, obs_norm: dict | None = None,
     seed: int = 0, num_envs: int | None = None, critic: str | None = None,
@@ -148,6 +81,7 @@ def build_env(
     """The training environment of a recipe (:func:`c3po.envs.factory.make_env`), on the CPU
     whatever the recipe's ``device`` (the networks go there, the simulation does not)."""
     from c3po.envs.factory import make_env
+    from c3po.train.phase1 import training_frames
 
     frames, env = training_frames(ctx.recipe), cfg.env
     return make_env(
@@ -204,10 +138,10 @@ def eval_scalars(result: dict) -> dict[str, float]:
 
 
 def run(ctx: RunContext) -> dict[str, Any]:
-    """Phase-2 runner for :func:`c3po.train.train`: train the mapping, evaluate, write
+    """Phase-2 runner for :func:`c3po.train.run.train`: train the mapping, evaluate, write
     ``phase2.pt``. Needs the run's phase-1 checkpoint (run phases=[1,2], or phase 2 alone in a
     run folder that holds phase 1)."""
-    from c3po.phase1 import load_phase1
+    from c3po.policies.phase1_models import load_phase1
 
     cfg: Phase2Config = ctx.config(2)
     if not ctx.checkpoint_path(1).is_file():
@@ -308,7 +242,7 @@ def make_ppo_parts(
 ) -> PPOParts:  # fmt: skip
     """Environment, policy, critic, ``ClipPPOLoss``, fused Adam and rollout buffer of a PPO run
     (:func:`train_ppo` and the phase-2 bench). ``ctx`` needs ``recipe`` and ``robot`` (and what
-    :func:`c3po.phase2_direct.fit_direct` reads under ``phase2.warm_start=direct``); ``warm``
+    :func:`c3po.train.phase2_direct.fit_direct` reads under ``phase2.warm_start=direct``); ``warm``
     as in :func:`build_networks`."""
     device = torch.device(device)
     # the simulation runs on the CPU; the networks, the loss and the buffer on ``device``
@@ -407,10 +341,10 @@ def train_ppo(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[
     """PPO on the batched servo environment (paper Sec. V); see the module docstring."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from c3po.checkpoint import set_rng_state
     from c3po.envs.factory import obs_norm_state, restore_training_state, training_state
-    from c3po.loggers import log_metrics, trim_scalars
-    from c3po.progress import progress
+    from c3po.policies.checkpoint import set_rng_state
+    from c3po.train.loggers import log_metrics, trim_scalars
+    from c3po.utils.progress import progress
 
     quiet_torchrl()
     device = torch.device(ctx.recipe.device)
@@ -505,8 +439,8 @@ def on_cpu(module: nn.Module) -> nn.Module:
 
 
 def _ppo_state(policy, critic, optim, env) -> dict[str, Any]:
-    from c3po.checkpoint import rng_state
     from c3po.envs.factory import obs_norm_state
+    from c3po.policies.checkpoint import rng_state
 
     return {
         "policy": policy.state_dict(), "critic": critic.state_dict(),
@@ -583,11 +517,11 @@ def _ppo_update(
 
 
 def train_direct(ctx: RunContext, cfg: Phase2Config, models: Phase1Models) -> dict[str, Any]:
-    """The direct-gradient actor (:mod:`c3po.phase2_direct`): the reward backpropagated through
+    """The direct-gradient actor (:mod:`c3po.train.phase2_direct`): the reward backpropagated through
     the action decoding and the differentiable kinematics (and, with ``phase2.direct.window``,
     a differentiable servo model), with the same actor network, input and action as PPO."""
-    from c3po.loggers import trim_scalars
-    from c3po.phase2_direct import fit_direct
+    from c3po.train.loggers import trim_scalars
+    from c3po.train.phase2_direct import fit_direct
 
     trim_scalars(ctx.run_dir, ("train/reward",) + EVAL_METRICS, after_step=0)
     stream = evaluation_stream(ctx, cfg.eval.frames, models)
@@ -610,7 +544,7 @@ def build_networks(
     critic_key = CRITIC_KEYS[cfg.model.critic]
     critic_in = int(env.observation_spec[critic_key].shape[-1])
     if cfg.warm_start == "direct" and warm:
-        from c3po.phase2_direct import fit_direct
+        from c3po.train.phase2_direct import fit_direct
 
         print("phase 2: warm start, training the direct-gradient actor first", flush=True)
         actor_net = fit_direct(ctx, cfg, models, log=False)
@@ -669,174 +603,7 @@ def _finish(
 
 
 def log_metrics_final(ctx: RunContext, scalars: dict, algorithm: str, cfg: Phase2Config) -> None:
-    from c3po.loggers import log_metrics
+    from c3po.train.loggers import log_metrics
 
     step = cfg.frames if algorithm == "ppo" else cfg.direct.epochs
     log_metrics(ctx.logger, scalars, step=step)
-
-
-# --------------------------------------------------------------------------------------------
-# The learned policy as a retargeting method
-
-
-class PolicyMethod(Method):
-    """A trained phase-2 policy as a :class:`~c3po.baselines.base.Method`: aligned skeletons
-    ``[T, 25, 3]`` -> joint targets ``[T, n]`` through the deterministic inference path.
-
-    A per-frame actor is batched over the frames; one with a history
-    (``phase2.model.history``) is batched over the frames of a call too (each frame's input
-    holds the frames before it, :meth:`~c3po.envs.factory.RetargetPolicy.sequence`), its
-    history kept between calls until :meth:`reset`; with a command filter it runs frame by
-    frame. Closed-loop actors are :class:`ClosedLoopPolicyMethod`.
-    """
-
-    name = "policy"
-    closed_loop = False
-
-    def __init__(self, robot: Robot, inference: nn.Module, sim: str = "servo") -> None:
-        super().__init__(robot)
-        self.inference = inference
-        self.io: PolicyIO = getattr(inference, "io", PolicyIO())
-        # frame by frame (timed as it runs live) unless the history batches over time
-        batched = getattr(inference, "batches_time", False)
-        self.sequential = self.io.closed_loop or (self.io.history > 0 and not batched)
-        self.sim = sim
-
-    def reset(self) -> None:
-        self.inference.reset()
-
-    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
-        with torch.no_grad():
-            if self.io.history == 0 and not self.io.closed_loop:
-                return self.inference(skeletons)  # per frame: the frames are a batch
-            if not self.sequential:
-                return self.inference.sequence(skeletons)
-            with torch_threads(1):  # one frame at a time: threads only spin (c3po.threads)
-                return torch.cat(
-                    [self.inference(skeletons[t : t + 1]) for t in range(len(skeletons))]
-                )
-
-
-class ClosedLoopPolicyMethod(PolicyMethod):
-    """A closed-loop policy (``phase2.model.closed_loop``): each frame's command depends on the
-    measured joint state of the robot when the frame arrives.
-
-    :meth:`act` is the closed-loop interface (one frame and the measured ``q``, the evaluation
-    feeding the simulator's state back frame by frame). :meth:`solve` (skeletons only) plays
-    its own copy of the simulator (``sim``, the training run's mode): the robot sees the rest
-    pose at the first frame and starts at rest at its first command, as the evaluation's
-    playback does, so the evaluation of its commands scores the same closed loop (without an
-    evaluation low-pass filter, which it cannot see).
-    """
-
-    closed_loop = True
-
-    def act(self, skeleton: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
-        """The command ``[n]`` for one aligned skeleton ``[25, 3]`` and the measured joint
-        state ``q [n]`` (consecutive calls are consecutive frames until :meth:`reset`)."""
-        x = torch.as_tensor(skeleton, dtype=torch.float32)
-        if x.shape != (25, 3):
-            raise ValueError(f"skeleton must be [25, 3], got {list(x.shape)}")
-        q = torch.as_tensor(q, dtype=torch.float32).reshape(1, -1)
-        if q.shape[-1] != self.robot.n:
-            raise ValueError(f"q must hold {self.robot.n} joint values, got {q.shape[-1]}")
-        with torch.no_grad():
-            return self.inference(x[None], q)[0]
-
-    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
-        out = torch.empty(len(skeletons), self.robot.n)
-        if len(skeletons) == 0:
-            return out
-        sim = self.robot.simulator(1, self.sim, 0)
-        q = self.robot.rest.float()
-        with torch_threads(1):
-            for t in range(len(skeletons)):
-                out[t] = self.act(skeletons[t], q)
-                if t == 0:
-                    sim.reset(q=out[:1])
-                q = sim.step(out[t : t + 1])[0]
-        return out
-
-
-def make_policy_method(robot: Robot, inference: nn.Module, sim: str = "servo") -> PolicyMethod:
-    """:class:`PolicyMethod` or, for a closed-loop actor, :class:`ClosedLoopPolicyMethod`."""
-    io: PolicyIO = getattr(inference, "io", PolicyIO())
-    cls = ClosedLoopPolicyMethod if io.closed_loop else PolicyMethod
-    return cls(robot, inference, sim=sim)
-
-
-#: The entries of a phase-1 checkpoint's state the deployed policy needs (the two VAEs and the
-#: robot latent's statistics; the optimisers and the rng of a partial checkpoint are not).
-PHASE1_INFERENCE_KEYS = ("skeleton_vae", "robot_vae", "latent", "robot_latent_mean",
-                         "robot_latent_std")  # fmt: skip
-#: The entries of a phase-2 checkpoint's state the deployed policy needs (the actor's weights,
-#: sizes and options, the observation statistics; not the critic, the optimiser, the rng).
-PHASE2_INFERENCE_KEYS = ("policy", "actor_in", "action_dim", "model", "obs_norm", "standardize",
-                         "sim")  # fmt: skip
-
-
-def policy_state(phase1: dict[str, Any], phase2: dict[str, Any]) -> dict[str, Any]:
-    """The inference state of a policy: what :func:`policy_from_state` reads, taken from the
-    states of a run's ``phase1.pt`` and ``phase2.pt`` (the one format a run folder and a
-    packaged pretrained policy, :mod:`c3po.pretrained`, are both read through)."""
-    missing = [k for k in ("skeleton_vae", "robot_vae", "robot_latent_mean", "robot_latent_std")
-               if k not in phase1]  # fmt: skip
-    missing += [k for k in ("policy", "actor_in", "action_dim", "model") if k not in phase2]
-    if missing:
-        raise C3POError(f"policy state: the checkpoints lack {missing[0]!r}")
-    state = {k: phase1[k] for k in PHASE1_INFERENCE_KEYS if k in phase1}
-    state.update({k: phase2[k] for k in PHASE2_INFERENCE_KEYS if k in phase2})
-    return state
-
-
-def actor_from_state(state: dict[str, Any]) -> tuple[Any, nn.Sequential]:
-    """(the Gaussian policy, its deterministic network) of a policy state (``phase2.pt``'s,
-    ``phase3.pt``'s or :func:`policy_state`'s), with its trained weights."""
-    from c3po.recipe import ModelConfig
-
-    s = state
-    cfg = ModelConfig(**s["model"])
-    net = make_actor_net(
-        s["actor_in"], s["action_dim"], cfg, standardize=s.get("standardize", False)
-    )
-    policy = make_policy(net, s["action_dim"], cfg)
-    policy.load_state_dict(s["policy"])
-    return policy, net
-
-
-def policy_from_state(state: dict[str, Any], robot: Robot) -> PolicyMethod:
-    """The deployed policy of an inference state (:func:`policy_state`) for ``robot``: the
-    frozen VAEs, the actor with the input and action it was trained with (``phase2.model``),
-    its observation statistics, through :func:`c3po.envs.factory.make_inference`."""
-    from c3po.envs.factory import make_inference
-    from c3po.phase1 import phase1_models
-
-    policy, _ = actor_from_state(state)
-    io = PolicyIO.of(state["model"])
-    inference = make_inference(phase1_models(state), robot, policy, state.get("obs_norm"), io=io)
-    return make_policy_method(robot, inference, sim=state.get("sim", "servo"))
-
-
-def latest_policy_phase(run_dir: str | Path) -> int:
-    """The phase whose policy a run folder deploys: 3 when it holds ``phase3.pt`` (the
-    fine-tuned policy), else 2."""
-    return 3 if (Path(run_dir) / "phase3.pt").is_file() else 2
-
-
-def load_policy(run_dir: str | Path, robot: Robot, phase: int | None = None) -> PolicyMethod:
-    """The policy of a run folder (its ``phase1.pt`` and ``phase2.pt``, or ``phase3.pt``: the
-    fine-tuned policy, in the same format; all checked to belong to ``robot``), with the actor
-    input and action it was trained with. ``phase`` None: :func:`latest_policy_phase`."""
-    from c3po.checkpoint import load_checkpoint
-
-    run_dir = Path(run_dir)
-    phase = latest_policy_phase(run_dir) if phase is None else int(phase)
-    checks = {"robot": robot.name, "joint_names": robot.joint_names}
-    phase2 = load_checkpoint(run_dir / f"phase{phase}.pt", kind=f"phase{phase}", **checks)
-    phase1 = load_checkpoint(run_dir / "phase1.pt", kind="phase1", **checks)
-    return policy_from_state(policy_state(phase1.state, phase2.state), robot)
-
-
-def policy_method(run_dir: str | Path, robot: Robot) -> Method:
-    """Entry point of the evaluation's ``policy`` method."""
-    return load_policy(run_dir, robot)

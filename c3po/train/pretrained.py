@@ -1,138 +1,30 @@
-"""Pretrained phase-2 policies shipped with the package: one ``<robot>.pt`` per robot.
+"""Building a shipped policy file from a finished run folder, and the command that does it.
 
-Each file is a c3po checkpoint of kind ``"policy"`` (:mod:`c3po.checkpoint`: robot name, joint
-order, the resolved recipe and package versions of the run it came from) whose state is the
-inference state of :func:`c3po.phase2.policy_state`: the skeleton and robot VAEs with the robot
-latent's statistics, the actor's weights, sizes and options and its observation statistics.
-No critic, optimiser or rng: what ``c3po retarget``, ``c3po stream`` and ``c3po eval`` need to
-run the policy, and nothing to resume training from. ``extra`` holds the provenance: the run's
-summary figures (``summary``) and the figures of the same policy on the first
-:data:`CHECK_FRAMES` held-out frames (``check``), which the tests reproduce from the file.
-
-:func:`load_pretrained` reads a file through the same state format and loader as
-:func:`c3po.phase2.load_policy` reads a run folder; :func:`build` writes one from a run folder
-(``python -m c3po.pretrained build RUN_DIR``). docs/retarget.md, "Pretrained policies", gives
-the training commands and the figures.
+``python -m c3po.train.pretrained build RUN_DIR [--out FILE] [--frames N]`` writes the
+inference-only file of a finished ``c3po train`` run folder (default: the package's
+``c3po/policies/pretrained/<robot>.pt``, the file ``c3po retarget`` and ``c3po stream`` use
+without ``--run``); ``list`` prints the shipped policies and their figures. The files are read
+by :mod:`c3po.policies.pretrained`; docs/retarget.md, "Pretrained policies".
 """
 
 from __future__ import annotations
 
+import argparse
 import os
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from c3po.errors import C3POError, InputFileError
+from c3po.policies.pretrained import KIND, path_of
+from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
-    from c3po.phase2 import PolicyMethod
     from c3po.robots import Robot
 
-#: The folder of the shipped files (package data).
-PACKAGE_DIR = Path(__file__).resolve().parent
-#: The checkpoint kind of a pretrained policy file.
-KIND = "policy"
 #: Held-out frames the builder scores the policy on for the file's ``check`` figures.
 CHECK_FRAMES = 300
 #: The largest file the builder writes (the package ships one per robot).
 MAX_BYTES = 5_000_000
-
-
-def path_of(robot: str) -> Path:
-    """The shipped file of the robot named ``robot`` (whether or not it exists)."""
-    return PACKAGE_DIR / f"{robot}.pt"
-
-
-def available() -> list[str]:
-    """The robot names a pretrained policy ships for, sorted."""
-    return sorted(p.stem for p in PACKAGE_DIR.glob("*.pt"))
-
-
-def _robot(robot: Robot | str) -> Robot:
-    if isinstance(robot, str):
-        from c3po.robots import load_robot
-
-        return load_robot(robot)
-    return robot
-
-
-def load_pretrained(robot: Robot | str, path: str | os.PathLike | None = None) -> PolicyMethod:
-    """The pretrained policy of ``robot`` (a loaded robot or a name) as a retargeting method.
-
-    ``path``: another pretrained file (default: the shipped ``<robot>.pt``). The file must be
-    for this robot, name and joint order: a robot folder that reuses a name with other joints
-    is a one-line error, not a policy driving the wrong joints. The returned method carries
-    :func:`provenance` as its ``pretrained`` attribute.
-    """
-    from c3po.checkpoint import load_checkpoint
-    from c3po.phase2 import policy_from_state
-
-    robot = _robot(robot)
-    file = Path(path) if path is not None else path_of(robot.name)
-    if path is None and not file.is_file():
-        have = ", ".join(available()) or "none"
-        raise C3POError(
-            f"no pretrained policy ships for robot {robot.name!r} (have: {have}); give --run DIR "
-            "(a run trained with c3po train)"
-        )
-    ckpt = load_checkpoint(file, kind=KIND)
-    if ckpt.robot != robot.name or ckpt.joint_names != list(robot.joint_names):
-        what = "robot" if ckpt.robot != robot.name else "joints"
-        raise C3POError(
-            f"{file}: the pretrained policy is for {ckpt.robot!r} with joints "
-            f"{','.join(ckpt.joint_names)}; this robot {robot.name!r} has other {what} "
-            f"({','.join(robot.joint_names)}): give --run DIR (a policy trained for it) or "
-            "--method ik"
-        )
-    method = policy_from_state(ckpt.state, robot)
-    method.pretrained = _provenance(file, ckpt)
-    return method
-
-
-def provenance(robot: str) -> dict[str, Any]:
-    """Where the shipped policy of ``robot`` comes from: the file, the recipe, seed and budget
-    it was trained with, and its figures (summary of the run, and the check frames')."""
-    from c3po.checkpoint import load_checkpoint
-
-    file = path_of(robot)
-    return _provenance(file, load_checkpoint(file, kind=KIND, robot=robot))
-
-
-def _provenance(file: Path, ckpt: Any) -> dict[str, Any]:
-    recipe = ckpt.recipe or {}
-    extra = ckpt.extra or {}
-    return {
-        "file": str(file),
-        "robot": ckpt.robot,
-        "recipe": recipe.get("name"),
-        "seed": recipe.get("seed"),
-        "budget": recipe.get("budget"),
-        "data": recipe.get("data") or "embedded synthetic",
-        "algorithm": extra.get("summary", {}).get("algorithm"),
-        "figures": extra.get("summary", {}).get("figures", {}),
-        "check": extra.get("check", {}),
-    }
-
-
-def describe(info: dict[str, Any]) -> str:
-    """One line naming a pretrained policy's file and provenance (for the commands' output)."""
-    figures = info.get("figures", {})
-    shown = ", ".join(
-        f"{label} {figures[key]:.3f}"
-        for key, label in (
-            ("reward_clean", "reached clean"),
-            ("reward_raw", "reached raw"),
-            ("commanded_raw", "commanded raw"),
-        )  # fmt: skip
-        if isinstance(figures.get(key), (int, float))
-    )
-    return (
-        f"pretrained policy {info['file']} (recipe {info['recipe']}, seed {info['seed']}, "
-        f"{info['budget']} budget, {info['data']} data; held-out {shown})"
-    )
-
-
-# --------------------------------------------------------------------------------------------
-# Building a file from a run folder
 
 
 def check_figures(method: Any, robot: Robot, recipe: Any, frames: int = CHECK_FRAMES) -> dict:
@@ -207,13 +99,13 @@ def build(
     ``summary.json``); returns its path.
 
     The run's robot is loaded and checked against both checkpoints (name and joint order);
-    only the inference state is kept (:func:`c3po.phase2.policy_state`); the policy, loaded
+    only the inference state is kept (:func:`c3po.policies.deployed.policy_state`); the policy, loaded
     back from that state, is scored on the first ``frames`` held-out frames (the file's
     ``check`` figures). ``out``: default the shipped ``<robot>.pt`` of this package.
     """
-    from c3po.checkpoint import load_checkpoint, save_checkpoint
     from c3po.evaluate.runs import read_run
-    from c3po.phase2 import latest_policy_phase, policy_from_state, policy_state
+    from c3po.policies.checkpoint import load_checkpoint, save_checkpoint
+    from c3po.policies.deployed import latest_policy_phase, policy_from_state, policy_state
     from c3po.robots import load_robot
 
     run_dir = Path(run_dir)
@@ -252,3 +144,78 @@ def build(
         )
     os.replace(staged, out)
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# The command
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m c3po.train.pretrained",
+        description="Pretrained phase-2 policies shipped with c3po (docs/retarget.md).",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    b = sub.add_parser(
+        "build",
+        help="write the inference-only policy file of a finished run folder",
+        description="Keep what the deployed policy needs from RUN_DIR's phase1.pt and "
+        "phase2.pt (the VAEs, the actor, its observation statistics; no critic or optimiser), "
+        "with the run's recipe and summary figures, and the policy's figures on the first "
+        "--frames held-out frames.",
+    )
+    b.add_argument("run_dir", metavar="RUN_DIR", help="a finished c3po train run folder")
+    b.add_argument("--out", default=None, metavar="FILE.pt",
+                   help="the file to write (default: the package's <robot>.pt)")  # fmt: skip
+    b.add_argument("--frames", type=int, default=CHECK_FRAMES, metavar="N",
+                   help=f"held-out frames of the check figures (default {CHECK_FRAMES})")  # fmt: skip
+    sub.add_parser("list", help="the shipped policies, their provenance and figures")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command; a :class:`~c3po.utils.errors.C3POError` is one line on stderr, exit 2."""
+    from c3po.utils.errors import C3POError
+
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "build":
+            return _build(args)
+        return _list()
+    except C3POError as exc:
+        print(f"c3po.train.pretrained: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _build(args: argparse.Namespace) -> int:
+    from c3po.utils.errors import C3POError
+
+    if args.frames < 1:
+        raise C3POError(f"--frames: must be at least 1, got {args.frames}")
+    out = build(args.run_dir, args.out, args.frames)
+    from c3po.policies.checkpoint import load_checkpoint
+
+    check = load_checkpoint(out).extra["check"]
+    clean = check["reached_clean"]
+    print(
+        f"{out}: {out.stat().st_size / 1e6:.2f} MB; on the first {check['frames']} held-out "
+        f"frames: reached raw {check['reached_raw']:.4f}"
+        + ("" if clean is None else f", clean {clean:.4f}")
+        + f", commanded raw {check['commanded_raw']:.4f}"
+    )
+    return 0
+
+
+def _list() -> int:
+    from c3po.policies.pretrained import available, describe, provenance
+
+    names = available()
+    if not names:
+        print("no pretrained policy ships with this installation")
+    for name in names:
+        print(f"{name}: {describe(provenance(name))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

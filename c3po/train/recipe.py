@@ -31,7 +31,8 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from c3po.errors import C3POError, InputFileError
+from c3po.policies.actor import ModelConfig
+from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -40,7 +41,7 @@ RECIPE_SUFFIX = ".yaml"
 
 
 # Field metadata marking a setting that changes speed or reporting, not what a phase learns:
-# such keys are left out of the phase's fingerprint (see c3po.train.RunContext), so changing
+# such keys are left out of the phase's fingerprint (see c3po.train.run.RunContext), so changing
 # them never voids a resume.
 NOT_RESULT = {"result": False}
 # Field metadata marking an option added after run folders were recorded: at its default it is
@@ -83,23 +84,6 @@ class EnvConfig:
     reward_lag: int = 0  # 0: score against frame t (default); 1: frame t+1 (authors' code)
     normalize_obs: bool = True  # running normalisation of actor and critic inputs
     reward_scaling: bool = False  # divide by the std of a running discounted return
-
-
-@dataclass
-class ModelConfig:
-    """Phase 2's actor and critic networks (paper Sec. V)."""
-
-    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 4)
-    hidden_size: int = 512
-    num_layers: int = 3
-    init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
-    # What the actor sees and what its action means (docs/phase2.md, "Actor options"):
-    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints | keypoints_hands
-    action: str = "latent"  # latent (paper) | joints | residual
-    history: int = 0  # past frames' inputs the actor sees too (paper: 0)
-    closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
-    hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
-    cyclic_input: bool = False  # z_skel = rho_s(psi_s(rho_s(x))) (the paper's phase-3 input)
 
 
 @dataclass
@@ -350,7 +334,7 @@ def find_recipe(name_or_path: str | Path) -> Path:
 
 
 def _read_yaml(path: Path) -> Any:
-    from c3po.yamlio import read_yaml
+    from c3po.utils.yamlio import read_yaml
 
     return read_yaml(path) or {}
 

@@ -1,0 +1,101 @@
+"""The actor of phase 2 (paper Sec. V): its options, its networks and its Gaussian policy.
+
+:class:`ModelConfig` is the recipe's ``phase2.model`` (the schema :mod:`c3po.train.recipe`
+validates); :func:`make_actor_net` and :func:`make_policy` build the actor a phase-2 run trains
+and :func:`actor_from_state` rebuilds it from a checkpoint's state, so a trained actor and a
+loaded one are the same module.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from torch import nn
+
+from c3po.envs.actor_io import PolicyIO
+
+
+@dataclass
+class ModelConfig:
+    """Phase 2's actor and critic networks (paper Sec. V)."""
+
+    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 4)
+    hidden_size: int = 512
+    num_layers: int = 3
+    init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
+    # What the actor sees and what its action means (docs/phase2.md, "Actor options"):
+    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints | keypoints_hands
+    action: str = "latent"  # latent (paper) | joints | residual
+    history: int = 0  # past frames' inputs the actor sees too (paper: 0)
+    closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
+    hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
+    cyclic_input: bool = False  # z_skel = rho_s(psi_s(rho_s(x))) (the paper's phase-3 input)
+
+
+def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:
+    """``layers`` hidden ReLU layers of ``hidden`` units (the paper's three 512-unit layers)."""
+    sizes = [in_dim] + [hidden] * layers
+    mods: list[nn.Module] = []
+    for a, b in zip(sizes[:-1], sizes[1:], strict=True):
+        mods += [nn.Linear(a, b), nn.ReLU()]
+    mods.append(nn.Linear(sizes[-1], out_dim))
+    return nn.Sequential(*mods)
+
+
+class Standardize(nn.Module):
+    """``(x - mean) / std`` with fixed statistics (the direct actor's input normalisation)."""
+
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        super().__init__()
+        self.register_buffer("mean", mean.clone().float())
+        self.register_buffer("std", std.clone().float().clamp_min(1e-4))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
+def make_actor_net(
+    in_dim: int, action_dim: int, cfg: ModelConfig, standardize: bool = False
+) -> nn.Sequential:
+    """The deterministic part of the actor: input -> action mean. With ``standardize`` the
+    net starts with a :class:`Standardize` layer (statistics set by the caller)."""
+    net = mlp(in_dim, action_dim, cfg.hidden_size, cfg.num_layers)
+    if standardize:
+        net = nn.Sequential(Standardize(torch.zeros(in_dim), torch.ones(in_dim)), *net)
+    return net
+
+
+def make_policy(actor_net: nn.Module, action_dim: int, cfg: ModelConfig):
+    """The Gaussian policy of PPO: ``N(actor_net(obs), exp(log_std))`` with a
+    state-independent log-std initialised at ``cfg.init_log_std``; ``obs`` is the key of the
+    model's actor input (``z_skel`` for the paper's actor, see :class:`PolicyIO`). Under
+    deterministic exploration (evaluation, inference) it outputs the mean."""
+    from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
+    from torchrl.modules import IndependentNormal, ProbabilisticActor
+
+    scale = AddStateIndependentNormalScale(action_dim, init_value=cfg.init_log_std)
+    module = TensorDictModule(
+        nn.Sequential(actor_net, scale), in_keys=[PolicyIO.of(cfg).key], out_keys=["loc", "scale"]
+    )
+    return ProbabilisticActor(
+        module,
+        in_keys=["loc", "scale"],
+        distribution_class=IndependentNormal,
+        return_log_prob=True,
+    )
+
+
+def actor_from_state(state: dict[str, Any]) -> tuple[Any, nn.Sequential]:
+    """(the Gaussian policy, its deterministic network) of a policy state (``phase2.pt``'s,
+    ``phase3.pt``'s or :func:`~c3po.policies.deployed.policy_state`'s), with its trained
+    weights."""
+    s = state
+    cfg = ModelConfig(**s["model"])
+    net = make_actor_net(
+        s["actor_in"], s["action_dim"], cfg, standardize=s.get("standardize", False)
+    )
+    policy = make_policy(net, s["action_dim"], cfg)
+    policy.load_state_dict(s["policy"])
+    return policy, net
