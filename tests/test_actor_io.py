@@ -242,7 +242,8 @@ def test_direct_windows_score_the_servo_model_poses(nao, models):
     """One window step of the direct-gradient actor: its commands played through the servo
     model from rest at the first command, each reached pose scored against its frame."""
     from c3po.objectives import phase2_reward
-    from c3po.policies.actor import ModelConfig, make_actor_net
+    from c3po.policies.actor import make_actor_net
+    from c3po.policies.model_config import ModelConfig
     from c3po.train.phase2_direct import DirectData, _window_step
 
     frames, scenes, index = toy_frames()

@@ -21,7 +21,8 @@ from c3po.deploy.export import (
 )
 from c3po.envs import make_env, make_inference, obs_norm_state
 from c3po.envs.actor_io import PolicyIO
-from c3po.policies.actor import ModelConfig, make_actor_net, make_policy
+from c3po.policies.actor import make_actor_net, make_policy
+from c3po.policies.model_config import ModelConfig
 from c3po.utils.errors import C3POError
 
 STREAMS, FRAMES = 3, 6

@@ -128,7 +128,8 @@ def _fake_run(run: Path, robot) -> None:
     and an optimiser state: what the builder must strip."""
     import yaml
 
-    from c3po.policies.actor import ModelConfig, make_actor_net, make_policy
+    from c3po.policies.actor import make_actor_net, make_policy
+    from c3po.policies.model_config import ModelConfig
 
     run.mkdir(parents=True)
     state1 = untrained_phase1_state(robot)

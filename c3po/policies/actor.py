@@ -1,37 +1,19 @@
 """The actor of phase 2 (paper Sec. V): its options, its networks and its Gaussian policy.
 
-:class:`ModelConfig` is the recipe's ``phase2.model`` (the schema :mod:`c3po.train.recipe`
-validates); :func:`make_actor_net` and :func:`make_policy` build the actor a phase-2 run trains
+:class:`~c3po.policies.model_config.ModelConfig` is the recipe's ``phase2.model``; :func:`make_actor_net` and :func:`make_policy` build the actor a phase-2 run trains
 and :func:`actor_from_state` rebuilds it from a checkpoint's state, so a trained actor and a
 loaded one are the same module.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import torch
 from torch import nn
 
 from c3po.envs.actor_io import PolicyIO
-
-
-@dataclass
-class ModelConfig:
-    """Phase 2's actor and critic networks (paper Sec. V)."""
-
-    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 4)
-    hidden_size: int = 512
-    num_layers: int = 3
-    init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
-    # What the actor sees and what its action means (docs/phase2.md, "Actor options"):
-    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints | keypoints_hands
-    action: str = "latent"  # latent (paper) | joints | residual
-    history: int = 0  # past frames' inputs the actor sees too (paper: 0)
-    closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
-    hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
-    cyclic_input: bool = False  # z_skel = rho_s(psi_s(rho_s(x))) (the paper's phase-3 input)
+from c3po.policies.model_config import ModelConfig
 
 
 def mlp(in_dim: int, out_dim: int, hidden: int, layers: int) -> nn.Sequential:

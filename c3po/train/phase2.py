@@ -45,7 +45,7 @@ from c3po.utils.errors import C3POError
 from c3po.utils.threads import torch_threads
 
 if TYPE_CHECKING:
-    from c3po.policies.actor import ModelConfig
+    from c3po.policies.model_config import ModelConfig
     from c3po.policies.phase1_models import Phase1Models
     from c3po.train.recipe import Phase2Config
     from c3po.train.run import RunContext

@@ -153,8 +153,9 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     """The phase-2 policy of the run with the phase-3 options (``io``: joints freed, cyclic
     input and actor input as configured; a wider input is :func:`widen_start`'s) and the held
     joints freed (their output rows zeroed, so the first commands are phase 2's)."""
-    from c3po.policies.actor import ModelConfig, actor_from_state
+    from c3po.policies.actor import actor_from_state
     from c3po.policies.checkpoint import load_checkpoint
+    from c3po.policies.model_config import ModelConfig
     from c3po.train.phase2 import CRITIC_KEYS, make_critic
 
     path = ctx.checkpoint_path(2)
@@ -197,7 +198,8 @@ def widen_start(
     new inputs standardised with the statistics of ``train`` (the training frames'
     :class:`~c3po.train.phase2_direct.DirectData` in the phase-3 input); ``start`` itself when the
     input is phase 2's."""
-    from c3po.policies.actor import ModelConfig, make_policy
+    from c3po.policies.actor import make_policy
+    from c3po.policies.model_config import ModelConfig
 
     s = start.state
     old = PolicyIO.of(s["model"])

@@ -31,7 +31,7 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from c3po.policies.actor import ModelConfig
+from c3po.policies.model_config import ModelConfig
 from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:

@@ -1,0 +1,24 @@
+"""The options of phase 2's actor and critic: the recipe's ``phase2.model`` (validated by
+:mod:`c3po.train.recipe`) and what a checkpoint stores to rebuild the actor. Plain data, so
+that reading a recipe imports no torch."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class ModelConfig:
+    """Phase 2's actor and critic networks (paper Sec. V)."""
+
+    critic: str = "cyclic"  # acyclic: z_skel | cyclic: [z_skel, rho_r(q)] (paper Fig. 4)
+    hidden_size: int = 512
+    num_layers: int = 3
+    init_log_std: float = 0.0  # state-independent log-std of the Gaussian policy
+    # What the actor sees and what its action means (docs/phase2.md, "Actor options"):
+    actor_input: str = "z_skel"  # z_skel (paper) | keypoints | filtered_keypoints | keypoints_hands
+    action: str = "latent"  # latent (paper) | joints | residual
+    history: int = 0  # past frames' inputs the actor sees too (paper: 0)
+    closed_loop: bool = False  # the actor sees the measured joint state q too (paper: no)
+    hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
+    cyclic_input: bool = False  # z_skel = rho_s(psi_s(rho_s(x))) (the paper's phase-3 input)
