@@ -76,7 +76,8 @@ def test_the_shipped_policy_reproduces_its_figures(name):
 def test_retarget_without_run_writes_the_pretrained_policys_csv(tmp_path, capsys):
     from skeleton_fixtures import bodies, motion, write_scene
 
-    from c3po.deploy.retarget import commands_for, read_recording, read_trajectory_csv
+    from c3po.data.recording import read_recording
+    from c3po.deploy.retarget import commands_for, read_trajectory_csv
 
     joints = motion(40, seed=7)
     path = write_scene(tmp_path, "S001C001P001R001A023", bodies(joints))

@@ -12,15 +12,9 @@ from env_helpers import untrained_phase1_state
 from c3po.cli import main
 from c3po.data.align import align
 from c3po.data.ntu import SkeletonFile, read_skeleton, write_skeleton
+from c3po.data.recording import Recording, read_joints_csv, read_recording, resample
 from c3po.data.skeleton import CONTROL_DT, FPS
-from c3po.deploy.retarget import (
-    BAXTER_GRIPPERS,
-    Recording,
-    read_joints_csv,
-    read_recording,
-    read_trajectory_csv,
-    resample,
-)
+from c3po.deploy.retarget import BAXTER_GRIPPERS, read_trajectory_csv
 from c3po.objectives.metrics import frame_rewards
 from c3po.objectives.reward import arm_keypoints
 from c3po.robots import load_robot

@@ -275,7 +275,8 @@ def test_reward_and_time_are_written_in_their_own_bands(nao, aligned, panes):
 
 
 def test_video_frames_with_different_rewards_differ_in_the_reward_band(nao, recording, tmp_path):
-    from c3po.deploy.retarget import load_method, read_recording, retarget_recording
+    from c3po.data.recording import read_recording
+    from c3po.deploy.retarget import load_method, retarget_recording
     from c3po.deploy.video import write_video
 
     name, method = load_method("ik", nao, None)

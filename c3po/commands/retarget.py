@@ -95,6 +95,7 @@ def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, l
 def run(args: argparse.Namespace) -> int:
     """``c3po retarget``: write the trajectory, print a summary (and the JSON object)."""
     from c3po.commands.output import emit_json
+    from c3po.data.recording import read_recording
     from c3po.data.skeleton import CONTROL_DT
     from c3po.deploy.retarget import (
         NAOQI_START_S,
@@ -102,7 +103,6 @@ def run(args: argparse.Namespace) -> int:
         check_output,
         load_method,
         policy_source,
-        read_recording,
         retarget_recording,
         write_trajectory,
     )
