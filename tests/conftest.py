@@ -1,4 +1,5 @@
-"""Shared fixtures. ``../shared/reference`` holds the public URDFs when the suite runs in CI."""
+"""Shared fixtures. ``tests/data/reference`` holds the public URDFs the robot models are checked
+against (its README gives their provenance and licences)."""
 
 from __future__ import annotations
 
@@ -10,16 +11,12 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 REPO = Path(__file__).resolve().parents[1]
-REFERENCE = REPO.parent / "shared" / "reference"
+REFERENCE = REPO / "tests" / "data" / "reference"
 
 
 @pytest.fixture(scope="session")
 def reference_dir() -> Path:
-    """Folder of the public robot URDFs; skips only where the optional folder is absent."""
-    if not REFERENCE.is_dir():
-        if os.environ.get("CI"):
-            pytest.fail(f"{REFERENCE} must be present in CI")
-        pytest.skip(f"{REFERENCE} not present")
+    """Folder of the public robot URDFs (part of the repository: a missing file fails)."""
     return REFERENCE
 
 

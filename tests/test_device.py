@@ -1,6 +1,6 @@
 """The device path: networks, losses and rollouts on the recipe's ``device``, the simulation
 on the CPU, evaluation and checkpoints on the CPU. Each test runs on the CPU and, where a GPU
-is present, on CUDA (benchmarks/gpu_check.sh runs them there)."""
+is present, on CUDA too (benchmarks/gpu_check.sh runs them there)."""
 
 from __future__ import annotations
 
@@ -14,13 +14,8 @@ from c3po.robots import load_robot
 from c3po.train import phase2
 from c3po.train.recipe import load_recipe, phase_config
 
-DEVICES = [
-    "cpu",
-    pytest.param(
-        "cuda",
-        marks=pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here"),
-    ),
-]
+# the CUDA variants exist only where a GPU does: a CPU machine runs (and reports) the CPU ones
+DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
 TINY = [
     "phase2.env.num_envs=2", "phase2.ppo.frames_per_batch=64", "phase2.ppo.minibatch_size=32",
     "phase2.ppo.epochs=1", "phase2.model.hidden_size=32", "phase2.model.num_layers=1",

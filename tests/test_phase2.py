@@ -12,7 +12,7 @@ import torch
 
 from c3po.policies import deployed
 from c3po.robots import load_robot
-from c3po.train import phase2
+from c3po.train import phase1, phase2
 from c3po.train.loggers import read_scalar
 from c3po.train.recipe import load_recipe
 from c3po.train.run import train
@@ -87,14 +87,14 @@ def test_nan_in_an_observation_stops_with_one_line(smoke_run, tmp_path, monkeypa
     bad = tmp_path / "nan"
     bad.mkdir()
     shutil.copy(run_dir / "phase1.pt", bad / "phase1.pt")
-    real = phase2.training_frames
+    real = phase1.training_frames
 
     def with_nan(recipe):
         frames = real(recipe)
         frames["skeleton"][::40, 3, 1] = float("nan")  # every scene holds one
         return frames
 
-    monkeypatch.setattr(phase2, "training_frames", with_nan)
+    monkeypatch.setattr(phase1, "training_frames", with_nan)
     with pytest.raises(C3POError) as err:
         train(_recipe(bad, "resume=true"), progress=False, echo=False)
     message = str(err.value)

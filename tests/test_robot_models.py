@@ -1,6 +1,6 @@
 """The four robot models of the paper (``robots/{nao,pepper,baxter,c3po}``), checked against the
 joint tables of their ``robots/<name>/README.md`` (docs/robot_models.md) and, for NAO, Pepper and
-Baxter, against the public URDFs in ``../shared/reference``.
+Baxter, against the public URDFs in ``tests/data/reference``.
 
 The URDF checks compile the URDF with MuJoCo after stripping its meshes, set the same joint values
 by name in both models and compare the keypoints (joint anchors) in the torso frame.
