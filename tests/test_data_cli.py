@@ -154,6 +154,43 @@ def test_show_png_and_gif(synth, tmp_path):
     assert not (tmp_path / "s.gif").exists()
 
 
+def test_show_reads_every_recording_type_through_the_one_reader_table(synth, tmp_path, capsys):
+    from c3po.data.recording import read_recording
+
+    scene = sorted(synth.glob("*.skeleton"))[0]
+    joints = read_recording(scene).joints
+    names = [f"j{j}_{a}" for j in range(25) for a in "xyz"]
+    rows = [",".join(repr(v) for v in f.reshape(-1).tolist()) for f in joints]
+    (tmp_path / "rec.csv").write_text("\n".join([",".join(names), *rows]) + "\n")
+    np.save(tmp_path / "rec.npy", joints)
+    images = {}
+    for name in ("rec.csv", "rec.npy"):
+        out = tmp_path / f"{name}.png"
+        assert main(["data", "show", str(tmp_path / name), "--out", str(out), "--frame", "3"]) == 0
+        assert capsys.readouterr().out.strip() == f"wrote {out} (1 frame)"
+        with Image.open(out) as im:
+            images[name] = np.asarray(im.convert("RGB"))
+    # the same joints drawn the same way (the titles name the files: compare below them)
+    assert np.array_equal(images["rec.csv"][40:], images["rec.npy"][40:])
+    assert (np.abs(images["rec.csv"] - [31, 119, 180]).sum(-1) < 40).any()
+    # a malformed CSV is the reader's one-line error, not a .skeleton parser's
+    (tmp_path / "bad.csv").write_text("1,2,3\n")
+    assert main(["data", "show", str(tmp_path / "bad.csv"), "--out", str(tmp_path / "b.png")]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"c3po: error: {tmp_path / 'bad.csv'}:1: 3 values, expected 75 (x,y,z of 25 joints)"
+    )
+    for name, message in (
+        ("rec.txt", "unknown recording type '.txt' (use .skeleton, .npy, .csv)"),
+        ("missing.csv", "no such file"),
+    ):
+        path = tmp_path / name
+        if name == "rec.txt":
+            path.write_text("0\n")
+        assert main(["data", "show", str(path), "--out", str(tmp_path / "x.png")]) == 2
+        assert capsys.readouterr().err.strip() == f"c3po: error: {path}: {message}"
+    assert not (tmp_path / "b.png").exists() and not (tmp_path / "x.png").exists()
+
+
 def test_unusable_output_paths_are_one_line_errors(synth, tmp_path, capsys):
     folder = tmp_path / "taken.npz"
     folder.mkdir()

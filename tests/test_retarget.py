@@ -280,16 +280,152 @@ def test_commands_describe_themselves_and_every_option(command):
     assert all(f"{name}: " in method.help for name in method_names())
 
 
-def test_a_gap_in_the_body_is_an_error_naming_the_frame(tmp_path, capsys):
+def test_a_short_gap_is_bridged_flagged_and_noted(tmp_path, capsys):
     from skeleton_fixtures import bodies, motion, write_scene
 
     frames = bodies(motion(20, seed=3))
-    frames[0], frames[7], frames[-1] = [], [], []  # empty ends are dropped, a gap is not
+    frames[0], frames[7], frames[8], frames[9], frames[-1] = [], [], [], [], []
     path = write_scene(tmp_path, "S001C001P001R001A023", frames)
-    assert main(["retarget", str(path), "--robot", "nao", "--out", str(tmp_path / "g.csv")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err == f"c3po: error: {path}: frame 8 holds no body"
-    frames[7] = bodies(motion(20, seed=3))[7]
-    write_scene(tmp_path, "S001C001P001R001A023", frames)
+    out = tmp_path / "g.npz"
+    args = ["retarget", str(path), "--robot", "nao", "--method", "analytic", "--out", str(out)]
+    assert main([*args, "--json"]) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out.strip().splitlines()[-1])
+    assert summary["frames"] == 18 and summary["input_frames"] == 18  # the empty ends dropped
+    assert summary["bridged"] == {
+        "frames": 3, "commands": 3, "max_gap_s": 0.5,
+        "gaps": [{"first": 7, "last": 9, "frames": 3, "seconds": pytest.approx(0.1),
+                  "problem": "no body", "held": False}],
+    }  # fmt: skip
+    assert captured.err.strip().splitlines() == [
+        f"note: {path}: 1 tracking loss (3 frames) bridged by linear interpolation: no body in "
+        "frames 8-10; flagged as bridged in --json and the .npz, marked in the video (--strict "
+        "refuses them)"
+    ]
+    with np.load(out) as z:
+        assert z["bridged"].dtype == bool
+        assert z["frame"][z["bridged"]].tolist() == [7.0, 8.0, 9.0]
+        q = z["q"]
+    # the bridged rows are the commands for the interpolated skeleton
     rec = read_recording(path)
-    assert len(rec) == 18 and rec.frames[0] == 1.0
+    robot = load_robot("nao")
+    from c3po.deploy.retarget import commands_for, load_method
+
+    _, method = load_method("analytic", robot, None)
+    aligned = torch.from_numpy(align(rec.joints).astype(np.float32))
+    np.testing.assert_allclose(q, commands_for(method, robot, aligned).numpy(), atol=1e-6)
+    # --strict: the gap is the error it was, one line, nothing written
+    out.unlink()
+    assert main([*args, "--strict"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"c3po: error: {path}: no body in frames 8-10 (--strict: no gap is bridged)"
+    assert not out.exists()
+    # a CSV keeps its columns (Baxter's stay the SDK's): the flags are in the .npz and --json
+    csv_out = tmp_path / "g.csv"
+    assert main(["retarget", str(path), "--robot", "baxter", "--method", "ik", "--out",
+                 str(csv_out)]) == 0  # fmt: skip
+    _, columns, _ = read_trajectory_csv(csv_out)
+    assert columns == [*load_robot("baxter").joint_names, *BAXTER_GRIPPERS]
+
+
+def test_a_long_gap_is_a_one_line_error_unless_max_gap_allows_it(tmp_path, capsys):
+    from skeleton_fixtures import bodies, motion, write_scene
+
+    frames = bodies(motion(60, seed=4))
+    for k in range(10, 30):  # 20 frames, 0.67 s
+        frames[k] = []
+    path = write_scene(tmp_path, "S001C001P001R001A023", frames)
+    args = ["retarget", str(path), "--robot", "nao", "--method", "analytic", "--out",
+            str(tmp_path / "g.csv")]  # fmt: skip
+    assert main(args) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"c3po: error: {path}: no body in frames 11-30: 20 frames (0.67 s), longer than the "
+        "0.5 s (15 frames at 30 Hz) that are bridged (--max-gap)"
+    )
+    assert main([*args, "--max-gap", "0.7", "--json"]) == 0
+    assert _last_json(capsys)["bridged"]["frames"] == 20
+    assert main([*args, "--max-gap", "-1"]) == 2
+    assert "--max-gap: must be a number of seconds >= 0" in capsys.readouterr().err
+
+
+def test_the_synthetic_files_retarget_across_their_tracking_losses(tmp_path, capsys):
+    raw = tmp_path / "raw"
+    assert main(["data", "synth", "--out", str(raw), "--scenes-per-class", "1", "--seed", "2"]) == 0
+    manifest = json.loads((raw / "synth_manifest.json").read_text())["scenes"]
+    lost = [stem for stem, m in manifest.items() if m["kind"] == "empty_frames"]
+    assert lost  # the generator drops the body in some frames on purpose
+    capsys.readouterr()
+    for stem in lost:
+        path = raw / f"{stem}.skeleton"
+        counts = read_skeleton(path).body_counts()
+        inside = np.flatnonzero(counts)
+        missing = int((counts[inside[0] : inside[-1] + 1] == 0).sum())
+        assert missing > 0
+        assert main(["retarget", str(path), "--robot", "nao", "--method", "analytic", "--out",
+                     str(tmp_path / f"{stem}.npz"), "--json"]) == 0  # fmt: skip
+        captured = capsys.readouterr()
+        summary = json.loads(captured.out.strip().splitlines()[-1])
+        assert summary["bridged"]["frames"] == missing
+        assert summary["frames"] == inside[-1] - inside[0] + 1
+        assert "bridged by linear interpolation" in captured.err
+
+
+def test_degenerate_recordings_are_one_line_errors_naming_file_and_frame(tmp_path, capsys):
+    from skeleton_fixtures import motion
+
+    cases = {}
+    np.save(tmp_path / "zeros.npy", np.zeros((40, 25, 3)))
+    cases["zeros.npy"] = "no usable frame in frames 1-40 (all joints zero): nothing to retarget"
+    np.save(tmp_path / "nan.npy", np.full((10, 75), np.nan))
+    cases["nan.npy"] = "no usable frame in frames 1-10 (NaN or inf): nothing to retarget"
+    point = np.repeat(motion(1, seed=1)[:, :1], 25, axis=1).repeat(30, axis=0)  # one point
+    np.save(tmp_path / "point.npy", point)
+    cases["point.npy"] = (
+        "no usable frame in frames 1-30 (no torso (SpineBase, SpineMid and the shoulders "
+        "coincide or line up)): nothing to retarget"
+    )
+    mostly = motion(40, seed=2)
+    mostly[3:] = 0.0  # a tracker that lost the body for good: a long run, not a gap
+    np.save(tmp_path / "lost.npy", mostly)
+    cases["lost.npy"] = (
+        "all joints zero in frames 4-40: 37 frames (1.23 s), longer than the 0.5 s (15 frames "
+        "at 30 Hz) that are bridged (--max-gap)"
+    )
+    for name, message in cases.items():
+        out = tmp_path / "o.csv"
+        assert main(["retarget", str(tmp_path / name), "--robot", "nao", "--out", str(out)]) == 2
+        assert capsys.readouterr().err.strip() == f"c3po: error: {tmp_path / name}: {message}"
+        assert not out.exists()
+    bad = tmp_path / "rec.txt"
+    bad.write_text("0\n")
+    assert main(["retarget", str(bad), "--robot", "nao", "--out", str(tmp_path / "o.csv")]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"c3po: error: {bad}: unknown recording type '.txt' (use .skeleton, .npy, .csv)"
+    )
+
+
+def test_an_input_faster_than_the_data_gets_a_note_on_the_control_rate(tmp_path, capsys):
+    from skeleton_fixtures import motion
+
+    np.save(tmp_path / "fast.npy", motion(120, seed=1))  # 1 s at 120 Hz
+    base = ["retarget", str(tmp_path / "fast.npy"), "--robot", "nao", "--method", "analytic",
+            "--out", str(tmp_path / "o.npz"), "--json"]  # fmt: skip
+    assert main([*base, "--fps", "120"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines() == [
+        f"note: {tmp_path / 'fast.npy'}: 120 Hz input, one command per frame: the methods run "
+        "at the 20 Hz control rate (trained on 30 Hz frames, one per 50 ms step); --timing "
+        "control resamples to 20 Hz"
+    ]
+    summary = json.loads(captured.out.strip().splitlines()[-1])
+    assert summary["frames"] == 120 and summary["rate_hz"] == 120
+    assert main([*base, "--fps", "120", "--timing", "control"]) == 0  # resampled: no note
+    captured = capsys.readouterr()
+    assert captured.err == ""
+    summary = json.loads(captured.out.strip().splitlines()[-1])
+    assert summary["frames"] == 20 and summary["rate_hz"] == 20
+    with np.load(tmp_path / "o.npz") as z:
+        np.testing.assert_allclose(np.diff(z["time"]), CONTROL_DT)
+    for fps in ("30", "25"):  # the data's rate or slower: nothing to say
+        assert main([*base, "--fps", fps]) == 0
+        assert capsys.readouterr().err == ""

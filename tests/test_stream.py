@@ -1,4 +1,5 @@
-"""``c3po stream``: JSON lines in, joint angles out, bad lines reported and skipped."""
+"""``c3po stream``: JSON lines in, joint angles out, bad lines reported and skipped, lost
+frames answered with the held command."""
 
 from __future__ import annotations
 
@@ -14,26 +15,36 @@ from skeleton_fixtures import motion
 
 from c3po.baselines.base import Method
 from c3po.data.align import align
+from c3po.data.recording import NON_FINITE, frame_problems
 from c3po.deploy.retarget import commands_for, load_method
 from c3po.deploy.stream import FrameError, LiveRetargeter, parse_frame, run_stream
 from c3po.robots import load_robot
+from c3po.utils.errors import C3POError
 
 BAD_LINES = {
     7: "not json at all",
     30: json.dumps([[0.0, 0.0, 0.0]] * 24),  # 24 joints
     61: json.dumps({"frame": 3}),  # no "joints"
     100: json.dumps([[0.0, 0.0]] * 25),  # a joint of two values
-    150: '{"joints": [' + ",".join(["[NaN, 0, 0]"] * 25) + "]}",
     222: json.dumps("twenty-five joints"),
+}
+# Frames the tracker lost: answered with the last command again, "held": true.
+HELD_LINES = {
+    150: '{"joints": [' + ",".join(["[NaN, 0, 0]"] * 25) + "]}",
+    180: "[]",
+    181: json.dumps({"joints": None, "time": 3.2}),
+    182: json.dumps([[0.0, 0.0, 0.0]] * 25),  # all zeros
+    260: json.dumps([[1.0, 2.0, 3.0]] * 25),  # every joint in one place: no torso
 }
 
 
 def _lines(joints: np.ndarray) -> tuple[list[str], list[int]]:
-    """300 input lines: the frames of ``joints`` in the three accepted shapes, some bad."""
+    """300 input lines: the frames of ``joints`` in the three accepted shapes, some bad, some
+    lost (:data:`HELD_LINES`); ``good``: the lines of the frames."""
     lines, good, k = [], [], 0
     for number in range(1, 301):
-        if number in BAD_LINES:
-            lines.append(BAD_LINES[number])
+        if number in BAD_LINES or number in HELD_LINES:
+            lines.append(BAD_LINES.get(number) or HELD_LINES[number])
             continue
         frame = joints[k].tolist()
         shape = k % 3
@@ -60,16 +71,33 @@ def test_subprocess_answers_every_valid_line_in_order():
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
+    answered = sorted([*good, *HELD_LINES])
     out = [json.loads(line) for line in proc.stdout.splitlines()]
-    assert [o["t"] for o in out] == list(range(len(good)))
-    assert [o["line"] for o in out] == good
+    assert [o["t"] for o in out] == list(range(len(answered)))
+    assert [o["line"] for o in out] == answered
     assert all(list(o["q"]) == robot.joint_names for o in out)
     assert all(o["ms"] >= 0 for o in out)
+    # a lost frame repeats the command before it, and says so
+    for k, o in enumerate(out):
+        assert o.get("held", False) == (o["line"] in HELD_LINES)
+        if o["line"] in HELD_LINES:
+            assert o["q"] == out[k - 1]["q"]
+    out = [o for o in out if "held" not in o]
     err = proc.stderr.strip().splitlines()
     reported = [line for line in err if line.startswith("<stdin>:")]
-    assert [int(line.split(":")[1]) for line in reported] == sorted(BAD_LINES)
-    assert all(line.endswith("(skipped)") for line in reported)
-    assert f"{len(good)} frames answered, {len(BAD_LINES)} bad line(s)" in err[-1]
+    skipped = [line for line in reported if line.endswith("(skipped)")]
+    assert [int(line.split(":")[1]) for line in skipped] == sorted(BAD_LINES)
+    holding = [line for line in reported if line not in skipped]
+    assert holding == [  # one line where each run of lost frames begins
+        "<stdin>:150: NaN or inf: holding the last command",
+        "<stdin>:180: no body: holding the last command",
+        "<stdin>:260: no torso (SpineBase, SpineMid and the shoulders coincide or line up): "
+        "holding the last command",
+    ]
+    assert (
+        f"{len(answered)} frames answered, {len(BAD_LINES)} bad line(s), "
+        f"{len(HELD_LINES)} held (tracking lost)" in err[-1]
+    )
     # the same commands as retargeting the whole recording (the default: the pretrained
     # policy, its frame history carried over)
     name, method = load_method(None, robot, None)
@@ -120,13 +148,55 @@ def test_parse_frame_shapes_and_errors():
         np.testing.assert_array_equal(parse_frame(text), frame)
     for text, message in (
         ("[1, 2", "not JSON"),
-        ("[]", "expected 25 joints, got 0"),
+        ("[[0, 0, 0]]", "expected 25 joints, got 1"),
         (json.dumps([[0, 0, True]] * 25), "joint 0 is not [x, y, z]"),
-        ('{"joints": [' + ",".join(["[Infinity, 0, 0]"] * 25) + "]}", "Infinity is not"),
-        ("null", "got NoneType"),
+        ('"x"', "got str"),
     ):
         with pytest.raises(FrameError, match=message.replace("[", r"\[")):
             parse_frame(text)
+    for lost in ("[]", "null", '{"joints": []}', '{"joints": null, "t": 1}'):
+        assert parse_frame(lost) is None
+    inf = parse_frame('{"joints": [' + ",".join(["[Infinity, 0, 0]"] * 25) + "]}")
+    assert frame_problems(inf[None]) == [NON_FINITE]
+
+
+def test_a_lost_frame_before_any_command_is_skipped_and_strict_stops():
+    robot = load_robot("nao")
+    joints = motion(4, seed=2)
+    zeros = json.dumps([[0.0, 0.0, 0.0]] * 25)
+    f0, f1 = (json.dumps(f.tolist()) for f in joints[:2])
+    text = "\n".join([zeros, f0, zeros, f1])
+    _, method = load_method("analytic", robot, None)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    stats = run_stream(LiveRetargeter(method, robot), io.StringIO(text + "\n"), stdout, stderr)
+    assert stderr.getvalue().splitlines() == [
+        "<stdin>:1: all joints zero, no command yet to hold (skipped)",
+        "<stdin>:3: all joints zero: holding the last command",
+    ]
+    assert (stats.frames, stats.bad, stats.held) == (3, [1], [3])
+    out = [json.loads(s) for s in stdout.getvalue().splitlines()]
+    assert [o["line"] for o in out] == [2, 3, 4] and out[1]["q"] == out[0]["q"]
+    assert out[2]["q"] != out[0]["q"]  # tracking back: the method answers again
+    # --strict: the stream stops at the lost frame, with a one-line error naming the line
+    stdout = io.StringIO()
+    with pytest.raises(C3POError, match=r"^<stdin>:2: all joints zero \(--strict\)$"):
+        run_stream(LiveRetargeter(method, robot), io.StringIO(text[len(zeros) + 1 :] + "\n"),
+                   stdout, io.StringIO(), strict=True)  # fmt: skip
+    assert len(stdout.getvalue().splitlines()) == 1  # the frame before it was answered
+    with pytest.raises(C3POError, match=r"^<stdin>:1: not JSON .*\(--strict\)$"):
+        run_stream(LiveRetargeter(method, robot), io.StringIO("{\n"), io.StringIO(),
+                   io.StringIO(), strict=True)  # fmt: skip
+
+
+def test_strict_stream_exits_2_from_the_shell():
+    frame = json.dumps(motion(1, seed=1)[0].tolist())
+    proc = subprocess.run(
+        [sys.executable, "-m", "c3po", "stream", "--robot", "nao", "--method", "analytic",
+         "--strict"],
+        input=f"{frame}\nnull\n{frame}\n", capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2 and len(proc.stdout.splitlines()) == 1
+    assert proc.stderr.strip() == "c3po: error: <stdin>:2: no body (--strict)"
 
 
 class Chase(Method):
@@ -178,3 +248,26 @@ def test_closed_loop_method_sees_the_servo_state_in_retarget_and_stream(monkeypa
     np.testing.assert_allclose(got, expected, atol=2e-6)
     # open loop would differ: the servo lag is what the method reacts to
     assert not np.allclose(expected, Chase(robot).inner(aligned).numpy(), atol=1e-3)
+
+
+def test_a_held_frame_lets_the_servo_simulation_step_on():
+    """Holding sends the last command again: the simulated robot keeps moving towards it, and
+    the closed-loop method reads the state it reached."""
+    robot = load_robot("nao")
+    joints = motion(2, seed=9)
+    x = torch.from_numpy(align(joints).astype(np.float32))
+    lines = [json.dumps(joints[0].tolist()), "null", json.dumps(joints[1].tolist())]
+    stdout = io.StringIO()
+    run_stream(LiveRetargeter(Chase(robot), robot), io.StringIO("\n".join(lines) + "\n"), stdout,
+               io.StringIO())  # fmt: skip
+    got = [torch.tensor(list(json.loads(s)["q"].values())) for s in stdout.getvalue().splitlines()]
+    chase = Chase(robot)
+    with torch.no_grad():
+        sent = chase.act(x[0], robot.rest.float().clone()).float()
+        sim = robot.simulator(1, "servo", 0)
+        sim.reset(q=sent[None])
+        sim.step(sent[None])  # after the first frame
+        q = sim.step(sent[None])[0]  # after the held one
+        expected = robot.clamp(chase.act(x[1], q.clone()).float())
+    torch.testing.assert_close(got[1], got[0])
+    torch.testing.assert_close(got[2], expected, atol=2e-6, rtol=0)

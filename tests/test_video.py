@@ -309,3 +309,51 @@ def test_render_scene_without_the_robot_keeps_only_the_floor(nao, panes):
     assert 0.02 < gone.mean() < 0.5
     corner = (slice(-4, None), slice(0, 4))  # the floor in the near corner stays
     assert np.array_equal(with_robot[corner], stage[corner])
+
+
+def _red(band: np.ndarray) -> float:
+    """Share of a band's pixels that are red (the bridged mark)."""
+    rgb = band.astype(int)
+    return float(((rgb[..., 0] > 120) & (rgb[..., 1] < 70) & (rgb[..., 2] < 70)).mean())
+
+
+def test_a_bridged_frame_is_marked_in_red_with_a_label(nao, aligned):
+    from c3po.deploy.video import BRIDGED_LABEL
+
+    q = nao.rest.numpy()
+    p = SideBySide(nao, aligned, (640, 360))
+    try:
+        plain = p.frame(aligned[0], q, 0.0, 0.5, "nao analytic")
+        marked = p.frame(aligned[0], q, 0.0, 0.5, "nao analytic", bridged=True)
+        box = p.time_box
+        assert _red(_crop(plain, box)) == 0.0 and _red(_crop(marked, box)) > 0.5
+        # the label is written: more light text pixels than the time alone
+        light = [(_crop(f, box).min(-1) > 200).sum() for f in (plain, marked)]
+        assert light[1] > 2 * light[0] > 0
+        assert p._font.getlength(f"t = 0.00 s  {BRIDGED_LABEL}") < 320  # it fits a 320 px pane
+        # the rest of the frame is the same
+        assert np.array_equal(_crop(plain, p.reward_box), _crop(marked, p.reward_box))
+        below = slice(p.band_height, None)
+        assert np.array_equal(plain[below], marked[below])
+    finally:
+        p.close()
+
+
+def test_the_video_marks_the_bridged_frames_of_a_recording(nao, tmp_path, capsys):
+    joints = motion(FRAMES, seed=3)
+    joints[4:7] = 0.0  # the tracker lost the body for three frames
+    np.save(tmp_path / "lost.npy", joints)
+    video = tmp_path / "lost.gif"
+    argv = ["retarget", str(tmp_path / "lost.npy"), "--robot", "nao", "--method", "analytic",
+            "--out", str(tmp_path / "lost.npz"), "--video", str(video), "--video-size", "192x120",
+            "--json"]  # fmt: skip
+    assert main(argv) == 0
+    assert _last_json(capsys)["bridged"]["frames"] == 3
+    frames = iio.imread(video, index=None)
+    p = SideBySide(nao, align(joints[:1]).astype(np.float32), (192, 120))
+    try:
+        box = p.time_box
+    finally:
+        p.close()
+    red = [_red(_crop(f, box)) > 0.5 for f in frames]
+    assert [k for k, r in enumerate(red) if r] == [4, 5, 6]

@@ -49,7 +49,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     prep.set_defaults(func=run_prepare)
 
     show = sub.add_parser("show", help="draw a recording as a 3-D stick figure (.png or .gif)")
-    show.add_argument("file", help=".skeleton file (or .npy of T x 25 x 3 camera-space joints)")
+    show.add_argument(
+        "file", help="the recording: .skeleton, .npy or .csv (as c3po retarget reads)"
+    )
     show.add_argument("--out", required=True, help="image to write: .png (one frame) or .gif")
     show.add_argument("--frame", type=int, default=None, help="0-based frame for a .png")
     show.add_argument("--aligned", action="store_true", help="draw in the torso frame")

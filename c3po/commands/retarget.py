@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-from c3po.data.skeleton import FPS
+from c3po.data.skeleton import FPS, MAX_GAP_S
+
+if TYPE_CHECKING:
+    from c3po.data.recording import Recording
 
 DESCRIPTION = (
     "Retarget a recorded human motion to a robot: an NTU .skeleton file (the only body, else "
@@ -17,7 +21,10 @@ DESCRIPTION = (
     "column then one column per joint; Baxter: the SDK's joint-trajectory file playback "
     "layout), .npz, or .json for NAO/Pepper (the arguments of NAOqi's "
     "ALMotion.angleInterpolation). Joints carry the manufacturer's names, in radians "
-    "(NAO/Pepper hands: fraction open). --video V.mp4|V.gif also renders the aligned skeleton "
+    "(NAO/Pepper hands: fraction open). Frames the tracker lost (no body, NaN, all zeros, no "
+    "torso) are bridged by linear interpolation when a run lasts at most --max-gap seconds, "
+    "flagged in the .npz, the --json summary and the video, and noted on stderr; a longer "
+    "run, or any with --strict, is an error. --video V.mp4|V.gif also renders the aligned skeleton "
     "beside the robot at the commanded joints, frame by frame, with each frame's reward. "
     "Formats, playback examples and the video: docs/retarget.md."
 )
@@ -57,9 +64,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "appearance) instead of the main actor")  # fmt: skip
     p.add_argument("--fps", type=float, default=FPS, metavar="HZ",
                    help=f"the input's frame rate (default {FPS:g}, NTU's)")  # fmt: skip
+    p.add_argument("--max-gap", type=float, default=MAX_GAP_S, metavar="SECONDS",
+                   help="bridge a run of unusable frames (no body, NaN or inf, all zeros, no "
+                   "torso, a zero-length arm bone) lasting at most this long by linear "
+                   "interpolation between its neighbours (held at the ends of a .npy/.csv); a "
+                   f"longer one is an error (default {MAX_GAP_S:g})")  # fmt: skip
+    p.add_argument("--strict", action="store_true",
+                   help="bridge nothing: any unusable frame is an error")  # fmt: skip
     p.add_argument("--timing", choices=("input", "control", "step"), default="input",
                    help="input: one command per input frame, stamped at the input rate "
-                   "(default); control: the skeleton resampled to the 20 Hz control rate, one "
+                   "(default; above 30 Hz a note says the methods run at the 20 Hz control "
+                   "rate); control: the skeleton resampled to the 20 Hz control rate, one "
                    "command per 50 ms; step: one command per input frame every 50 ms (the "
                    "paper's simulators, slower than the performer)")  # fmt: skip
     p.add_argument("--start", type=float, default=None, metavar="SECONDS",
@@ -94,6 +109,8 @@ def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, l
 
 def run(args: argparse.Namespace) -> int:
     """``c3po retarget``: write the trajectory, print a summary (and the JSON object)."""
+    import sys
+
     from c3po.commands.output import emit_json
     from c3po.data.recording import read_recording
     from c3po.data.skeleton import CONTROL_DT
@@ -117,7 +134,9 @@ def run(args: argparse.Namespace) -> int:
     robot = resolve_robot(args.robot, args.run)
     suffix = check_output(args.out, robot)
     start = args.start if args.start is not None else (NAOQI_START_S if suffix == ".json" else 0.0)
-    recording = read_recording(args.input, fps=args.fps, body=args.body)
+    recording = read_recording(
+        args.input, fps=args.fps, body=args.body, max_gap=args.max_gap, strict=args.strict
+    )
     name, method = load_method(args.method, robot, args.run)
     traj = retarget_recording(recording, robot, method, name, args.timing, args.lowpass, start)
     out = write_trajectory(traj, args.out)
@@ -127,6 +146,8 @@ def run(args: argparse.Namespace) -> int:
         f"{out}: {len(traj)} commands for {robot.name} ({name}), {duration:.2f} s of motion "
         f"({args.timing} timing); retargeted at {fps:,.0f} frames/s"
     )
+    for note in notes(recording, args.timing, args.input):
+        print(f"note: {note}", file=sys.stderr)
     source = policy_source(method, args.run)
     if source is not None and "file" in source:
         from c3po.policies.pretrained import describe
@@ -158,8 +179,41 @@ def run(args: argparse.Namespace) -> int:
                 "lowpass": args.lowpass,
                 "input": str(args.input),
                 "input_frames": len(recording),
+                "bridged": {
+                    "frames": recording.bridged_frames,
+                    "commands": int(traj.bridged.sum()),
+                    "gaps": [g.summary(recording.fps) for g in recording.gaps],
+                    "max_gap_s": 0.0 if args.strict else args.max_gap,
+                },
                 "joint_names": traj.joint_names,
                 "video": video.summary() if video is not None else None,
             }
         )
     return 0
+
+
+def notes(recording: Recording, timing: str, source: str) -> list[str]:
+    """The stderr notes of ``c3po retarget``: the bridged tracking losses (one line), and the
+    rate when one command per input frame comes faster than the data the methods learned from.
+    """
+    from c3po.data.recording import describe_gaps
+    from c3po.data.skeleton import CONTROL_DT
+
+    out = []
+    if recording.gaps:
+        n, k = recording.bridged_frames, len(recording.gaps)
+        held = ", held at the ends" if any(g.held for g in recording.gaps) else ""
+        out.append(
+            f"{source}: {k} tracking loss{'es' if k != 1 else ''} ({n} frame"
+            f"{'s' if n != 1 else ''}) bridged by linear interpolation{held}: "
+            f"{describe_gaps(recording.gaps)}; flagged as bridged in --json and the .npz, marked "
+            "in the video (--strict refuses them)"
+        )
+    rate = 1.0 / CONTROL_DT
+    if timing == "input" and recording.fps > FPS + 1e-9:
+        out.append(
+            f"{source}: {recording.fps:g} Hz input, one command per frame: the methods run at "
+            f"the {rate:g} Hz control rate (trained on {FPS:g} Hz frames, one per 50 ms step); "
+            f"--timing control resamples to {rate:g} Hz"
+        )
+    return out

@@ -11,8 +11,11 @@ DESCRIPTION = (
     '{"t": k, "line": n, "q": {joint: value}} (k: the answered frame, from 0; n: its input '
     "line; radians, NAO/Pepper hands: fraction open), aligned, retargeted, low-passed and "
     "clamped as `c3po retarget` does. A malformed line is reported on stderr with its line "
-    "number and skipped; the end of input ends the stream (exit 0) with a one-line summary "
-    "on stderr (frames, bad lines, per-frame latency). docs/retarget.md has the details."
+    "number and skipped. A frame the tracker lost ([], null, NaN, all zeros, no torso) is "
+    'answered with the last command again, marked "held": true, and counted (--strict: '
+    "stops the stream with exit 2). The end of input ends the stream (exit 0) with a "
+    "one-line summary on stderr (frames, bad lines, held frames, per-frame latency). "
+    "docs/retarget.md has the details."
 )
 
 
@@ -32,6 +35,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=1, metavar="N",
                    help="torch threads (default 1: one frame at a time gains nothing from more, "
                    "and on a busy CPU they wait on each other, ms become tens of ms)")  # fmt: skip
+    p.add_argument("--strict", action="store_true",
+                   help="stop at the first malformed line or frame without a usable skeleton "
+                   "(exit 2) instead of skipping it or holding the last command")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no summary line on stderr at the end")
     p.set_defaults(func=run)
 
@@ -58,7 +64,9 @@ def run(args: argparse.Namespace) -> int:
         from c3po.policies.pretrained import describe
 
         print(f"stream: {robot.name} ({name}): {describe(source)}", file=sys.stderr, flush=True)
-    stats = run_stream(LiveRetargeter(method, robot, args.lowpass), latency=args.latency)
+    stats = run_stream(
+        LiveRetargeter(method, robot, args.lowpass), latency=args.latency, strict=args.strict
+    )
     if not args.quiet:
         s = stats.summary()
         lat = (
@@ -69,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         )
         print(
             f"stream: {robot.name} ({name}): {stats.frames} frames answered, "
-            f"{len(stats.bad)} bad line(s); {lat}",
+            f"{len(stats.bad)} bad line(s), {len(stats.held)} held (tracking lost); {lat}",
             file=sys.stderr,
         )
     return 0

@@ -5,6 +5,15 @@ returns a :class:`Recording`: camera-space joints ``[T, 25, 3]`` in the NTU / Ki
 order (docs/data.md), the source frame of each row and the frame rate. ``c3po retarget``,
 ``c3po stream``, ``c3po eval`` and ``c3po data show`` read recordings here; a new format is a new
 reader in this module and an entry of the table.
+
+Tracking losses. A frame that cannot be retargeted (no body in it, a NaN or inf coordinate, all
+joints zero, no torso, an arm bone of zero length: :func:`frame_problems`) is *bridged* when its
+run of such frames lasts at most :data:`~c3po.data.skeleton.MAX_GAP_S` (0.5 s, 15 frames
+at 30 Hz: a brief tracking loss, not a stretch of motion made up): its joints are
+interpolated linearly between the neighbouring usable frames, or the nearest usable frame is held
+at the start and end of a ``.npy`` / ``.csv``. The recording says which rows were bridged
+(:attr:`Recording.bridged`) and where (:attr:`Recording.gaps`). A longer run, a recording with no
+usable frame, or any run with ``strict=True`` is a one-line error naming the file and the frames.
 """
 
 from __future__ import annotations
@@ -19,42 +28,85 @@ from typing import Any
 
 import numpy as np
 
-from c3po.data.skeleton import CONTROL_DT, FPS, NUM_JOINTS
+from c3po.data.skeleton import ARM_KEYPOINTS, CONTROL_DT, FPS, JOINT, MAX_GAP_S, NUM_JOINTS
 from c3po.utils.errors import C3POError, InputFileError
 
 INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv")
 CSV_COLUMNS = NUM_JOINTS * 3
+#: Shorter than this (metres), the spine, the shoulder line or an arm bone is degenerate: real
+#: ones measure 20 to 40 cm, and the torso frame (paper Eq. 4-5) and the arm directions the
+#: reward compares (Eq. 6-7) are undefined without them.
+MIN_SEGMENT_M = 0.01
+#: Below this sine of the angle between the spine and the shoulder line, no torso frame: a
+#: person's are about perpendicular.
+MIN_TORSO_SINE = 0.1
+
+# Why a frame cannot be retargeted (:func:`frame_problems`), as the messages write it.
+NO_BODY = "no body"
+NON_FINITE = "NaN or inf"
+ALL_ZERO = "all joints zero"
+NO_TORSO = "no torso (SpineBase, SpineMid and the shoulders coincide or line up)"
+ZERO_ARM_BONE = "an arm bone of zero length"
+
+_SPINE_BASE, _SPINE_MID = JOINT["SpineBase"], JOINT["SpineMid"]
+_SHOULDER_L, _SHOULDER_R = JOINT["ShoulderLeft"], JOINT["ShoulderRight"]
+_ARM = np.array(ARM_KEYPOINTS)  # shoulder, elbow, wrist of the left then the right arm
+
+
+@dataclass(frozen=True)
+class Gap:
+    """A run of bridged frames: ``first`` and ``last`` source frames (0-based, inclusive),
+    ``frames`` their count, ``problem`` why the first was unusable (e.g. ``no body``),
+    ``held``: at an end of the recording (the nearest usable frame held, not interpolated)."""
+
+    first: int
+    last: int
+    frames: int
+    problem: str
+    held: bool = False
+
+    def summary(self, fps: float) -> dict[str, Any]:
+        """JSON-ready: ``first``, ``last``, ``frames``, ``seconds`` (``frames / fps``), ``problem``,
+        ``held``."""
+        return {"first": self.first, "last": self.last, "frames": self.frames,
+                "seconds": self.frames / fps, "problem": self.problem, "held": self.held}  # fmt: skip
 
 
 @dataclass
 class Recording:
     """Camera-space joints of one performer, in temporal order.
 
-    ``joints``: float64 ``[T, 25, 3]`` (metres, Kinect camera space, NTU joint order);
-    ``frames``: float64 ``[T]``, the position of each row in the source (frame index; fractional
-    after resampling); ``fps``: the source's frame rate; ``source``: what was read.
+    ``joints``: float64 ``[T, 25, 3]`` (metres, Kinect camera space, NTU joint order), every frame
+    usable; ``frames``: float64 ``[T]``, the position of each row in the source (frame index;
+    fractional after resampling); ``fps``: the source's frame rate; ``source``: what was read;
+    ``bridged``: bool ``[T]``, rows made from interpolated (or held) joints, not measured ones;
+    ``gaps``: the runs of source frames that were bridged (module docstring).
     """
 
     joints: np.ndarray
     frames: np.ndarray
     fps: float
     source: str
+    bridged: np.ndarray | None = None
+    gaps: tuple[Gap, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.bridged is None:
+            self.bridged = np.zeros(len(self.joints), dtype=bool)
 
     def __len__(self) -> int:
         return len(self.joints)
 
+    @property
+    def bridged_frames(self) -> int:
+        """Source frames bridged (the sum of the gaps' lengths)."""
+        return sum(g.frames for g in self.gaps)
 
-def read_recording(path: str | os.PathLike, fps: float = FPS, body: int | None = None) -> Recording:
-    """Read a ``.skeleton``, ``.npy`` or ``.csv`` recording (chosen by the suffix).
 
-    ``body``: for ``.skeleton`` files, the 0-based index of the body to follow among the file's
-    bodies in order of first appearance (None: the only body, else the main actor that
-    ``c3po data prepare --main-actor`` picks). Leading and trailing frames without that body
-    are dropped; a frame without it in between is an error (nothing to retarget there).
-    """
+def check_recording_path(path: str | os.PathLike) -> str:
+    """The lower-case suffix of ``path`` if it is a recording c3po reads and exists; a one-line
+    error naming the file else (``unknown recording type '.txt'``, ``no such file``)."""
     path = Path(path)
-    if not math.isfinite(fps) or fps <= 0:
-        raise C3POError(f"--fps: must be a positive number, got {fps}")
     suffix = path.suffix.lower()
     if suffix not in INPUT_SUFFIXES:
         raise InputFileError(
@@ -62,40 +114,190 @@ def read_recording(path: str | os.PathLike, fps: float = FPS, body: int | None =
         )
     if not path.is_file():
         raise InputFileError(path, "no such file")
+    return suffix
+
+
+def read_recording(
+    path: str | os.PathLike,
+    fps: float = FPS,
+    body: int | None = None,
+    max_gap: float = MAX_GAP_S,
+    strict: bool = False,
+) -> Recording:
+    """Read a ``.skeleton``, ``.npy`` or ``.csv`` recording (chosen by the suffix).
+
+    ``body``: for ``.skeleton`` files, the 0-based index of the body to follow among the file's
+    bodies in order of first appearance (None: the only body, else the main actor that
+    ``c3po data prepare --main-actor`` picks). Leading and trailing frames without that body
+    are dropped. Unusable frames in between (and at the ends of a ``.npy`` / ``.csv``) are
+    bridged up to ``max_gap`` seconds a run (:func:`bridge_gaps`); ``strict``: none is.
+    """
+    path = Path(path)
+    if not math.isfinite(fps) or fps <= 0:
+        raise C3POError(f"--fps: must be a positive number, got {fps}")
+    if not math.isfinite(max_gap) or max_gap < 0:
+        raise C3POError(f"--max-gap: must be a number of seconds >= 0, got {max_gap}")
+    suffix = check_recording_path(path)
     if body is not None and suffix != ".skeleton":
         raise C3POError(f"--body: only .skeleton files hold several bodies, not {path.name}")
+    lines = None
     if suffix == ".skeleton":
-        joints, frames = _skeleton_joints(path, body)
-    elif suffix == ".npy":
-        joints = _npy_joints(path)
-        frames = np.arange(len(joints), dtype=np.float64)
+        joints, frames, problems = _skeleton_joints(path, body)
     else:
-        joints = read_joints_csv(path)
+        if suffix == ".npy":
+            joints = _npy_joints(path)
+        else:
+            joints, lines = read_csv_rows(path)
+        if len(joints) == 0:
+            raise InputFileError(path, "holds no frame")
         frames = np.arange(len(joints), dtype=np.float64)
-    if len(joints) == 0:
-        raise InputFileError(path, "holds no frame")
-    return Recording(joints, frames, float(fps), str(path))
+        problems = frame_problems(joints)
+    return bridge_gaps(path, joints, frames, problems, fps, max_gap, strict, lines)
 
 
-def _skeleton_joints(path: Path, body: int | None) -> tuple[np.ndarray, np.ndarray]:
+def frame_problems(joints: np.ndarray) -> list[str]:
+    """Per frame of camera-space joints ``[T, 25, 3]``, why it cannot be retargeted, ``""`` for
+    a usable frame: :data:`NON_FINITE`, :data:`ALL_ZERO` (what trackers write for a lost body),
+    :data:`NO_TORSO` (a spine or shoulder line shorter than :data:`MIN_SEGMENT_M`, or the two
+    nearly parallel: the torso frame of paper Eq. 4-5 is undefined), :data:`ZERO_ARM_BONE` (an
+    upper arm or forearm shorter than :data:`MIN_SEGMENT_M`: no direction for the reward)."""
+    j = np.asarray(joints, dtype=np.float64).reshape(-1, NUM_JOINTS, 3)
+    finite = np.isfinite(j).all(axis=(1, 2))
+    safe = np.where(np.isfinite(j), j, 0.0)
+    zero = (safe == 0.0).all(axis=(1, 2))
+    spine = safe[:, _SPINE_BASE] - safe[:, _SPINE_MID]
+    across = safe[:, _SHOULDER_L] - safe[:, _SHOULDER_R]
+    l_spine, l_across = np.linalg.norm(spine, axis=-1), np.linalg.norm(across, axis=-1)
+    sine = np.linalg.norm(np.cross(spine, across), axis=-1) / np.maximum(l_spine * l_across, 1e-300)
+    torso = (l_spine >= MIN_SEGMENT_M) & (l_across >= MIN_SEGMENT_M) & (sine >= MIN_TORSO_SINE)
+    arm = safe[:, _ARM]
+    bones = np.linalg.norm(arm[:, [1, 2, 4, 5]] - arm[:, [0, 1, 3, 4]], axis=-1)
+    arms = (bones >= MIN_SEGMENT_M).all(-1)
+    out = []
+    for ok_finite, is_zero, ok_torso, ok_arms in zip(finite, zero, torso, arms, strict=True):
+        if not ok_finite:
+            out.append(NON_FINITE)
+        elif is_zero:
+            out.append(ALL_ZERO)
+        elif not ok_torso:
+            out.append(NO_TORSO)
+        elif not ok_arms:
+            out.append(ZERO_ARM_BONE)
+        else:
+            out.append("")
+    return out
+
+
+def frame_span(first: float, last: float) -> str:
+    """``frame 8`` or ``frames 8-12``: source frames (0-based) as the messages count them, from 1
+    (as NTU and ``c3po data prepare`` do)."""
+    a, b = int(first) + 1, int(last) + 1
+    return f"frame {a}" if a == b else f"frames {a}-{b}"
+
+
+def describe_gaps(gaps: tuple[Gap, ...] | list[Gap], limit: int = 3) -> str:
+    """``no body in frames 28-30, NaN or inf in frame 41, ...``: the first ``limit`` gaps."""
+    parts = [f"{g.problem} in {frame_span(g.first, g.last)}" for g in gaps[:limit]]
+    if len(gaps) > limit:
+        parts.append(f"{len(gaps) - limit} more")
+    return ", ".join(parts)
+
+
+def bridge_gaps(
+    path: str | os.PathLike,
+    joints: np.ndarray,
+    frames: np.ndarray,
+    problems: list[str],
+    fps: float,
+    max_gap: float = MAX_GAP_S,
+    strict: bool = False,
+    lines: list[int] | None = None,
+) -> Recording:
+    """The :class:`Recording` of ``joints [T, 25, 3]`` (source ``frames [T]``, contiguous) whose
+    rows with a ``problems`` entry are bridged: linearly interpolated between the neighbouring
+    usable rows, or the nearest usable row held at either end.
+
+    A run longer than ``max_gap`` seconds (``floor(max_gap * fps)`` frames), any run when
+    ``strict``, or no usable row at all is an :class:`InputFileError` naming ``path``, the frames
+    (from 1) and the problem; ``lines``: the file line of each row (CSV), named in the error.
+    """
+    joints = np.array(joints, dtype=np.float64)
+    frames = np.asarray(frames, dtype=np.float64)
+    bad = np.array([bool(p) for p in problems], dtype=bool)
+    n = len(joints)
+
+    def line(row: int) -> int | None:
+        return lines[row] if lines is not None else None
+
+    if bad.all():
+        kinds = ", ".join(dict.fromkeys(problems))
+        raise InputFileError(
+            path, f"no usable frame in {frame_span(frames[0], frames[-1])} ({kinds}): nothing "
+            "to retarget", line=line(0),
+        )  # fmt: skip
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], bad.astype(np.int8), [0]))))
+    runs = list(zip(edges[::2].tolist(), (edges[1::2] - 1).tolist(), strict=True))
+    limit = int(math.floor(max_gap * fps + 1e-9))
+    for a, b in runs:
+        count = b - a + 1
+        what = f"{problems[a]} in {frame_span(frames[a], frames[b])}"
+        if strict:
+            raise InputFileError(path, f"{what} (--strict: no gap is bridged)", line=line(a))
+        if count > limit:
+            raise InputFileError(
+                path, f"{what}: {count} frames ({count / fps:.2f} s), longer than the "
+                f"{max_gap:g} s ({limit} frames at {fps:g} Hz) that are bridged (--max-gap)",
+                line=line(a),
+            )  # fmt: skip
+    bridged = bad.copy()
+    gaps = []
+    for a, b in runs:
+        if a == 0:
+            joints[: b + 1] = joints[b + 1]
+        elif b == n - 1:
+            joints[a:] = joints[a - 1]
+        else:
+            w = ((np.arange(a, b + 1) - (a - 1)) / (b + 2 - a))[:, None, None]
+            joints[a : b + 1] = (1.0 - w) * joints[a - 1] + w * joints[b + 1]
+        gaps.append(
+            Gap(int(frames[a]), int(frames[b]), b - a + 1, problems[a], a == 0 or b == n - 1)
+        )
+    return Recording(joints, frames, float(fps), str(path), bridged, tuple(gaps))
+
+
+def _skeleton_joints(path: Path, body: int | None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """``(joints [T, 25, 3], frames [T], problems [T])`` of the followed body, from its first to
+    its last frame; a frame without it has NaN joints and the problem ``no body``."""
     from c3po.data.ntu import body_positions, read_skeleton
-    from c3po.data.refine import RefineResult, select_main_actor, select_single_body
+    from c3po.data.refine import RefineResult, main_actor_track, trimmed
 
     sk = read_skeleton(path)
+    counts = sk.body_counts()
     if body is not None:
-        chosen: Any = _select_body(sk, body, path)
+        present, slot = _select_body(sk, body, path)
+    elif (counts > 1).any():
+        track = main_actor_track(sk)
+        if isinstance(track, RefineResult):
+            hint = " (choose a body with --body K)" if track.reason == "multi_body" else ""
+            raise InputFileError(path, f"{track.detail}{hint}")
+        _, present, slot = track
     else:
-        counts = sk.body_counts()
-        chosen = select_main_actor(sk) if (counts > 1).any() else select_single_body(sk)
-    if isinstance(chosen, RefineResult):
-        hint = " (choose a body with --body K)" if chosen.reason == "multi_body" else ""
-        raise InputFileError(path, f"{chosen.detail}{hint}")
-    frames, slot = chosen
-    return body_positions(sk, frames, slot), frames.astype(np.float64)
+        present, slot = counts > 0, np.zeros(len(counts), dtype=np.int64)
+    span = trimmed(present)
+    if span is None:
+        raise InputFileError(path, "no frame holds a body")
+    frames = np.arange(span[0], span[1], dtype=np.int64)
+    present, slot = present[span[0] : span[1]], slot[span[0] : span[1]]
+    joints = np.full((len(frames), NUM_JOINTS, 3), np.nan)
+    joints[present] = body_positions(sk, frames[present], slot[present])
+    problems = [
+        p if here else NO_BODY for p, here in zip(frame_problems(joints), present, strict=True)
+    ]
+    return joints, frames.astype(np.float64), problems
 
 
 def _select_body(sk: Any, body: int, path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(frames, slots) of the ``body``-th body (by first appearance) of a skeleton file."""
+    """(present, slot) over every frame of the ``body``-th body (by first appearance) of ``sk``."""
     order: list[int] = []
     where: dict[int, list[tuple[int, int]]] = {}
     for f, bodies in enumerate(sk.frames):
@@ -109,16 +311,15 @@ def _select_body(sk: Any, body: int, path: Path) -> tuple[np.ndarray, np.ndarray
             f"--body: {path.name} holds {len(order)} body(ies) (K = 0..{len(order) - 1}), "
             f"got {body}"
         )
-    seen = where[order[body]]
-    frames = np.array([f for f, _ in seen], dtype=np.int64)
-    missing = np.flatnonzero(np.diff(frames) != 1)
-    if missing.size:
-        gap = int(frames[missing[0]]) + 1
-        raise InputFileError(path, f"body {body} is missing in frame {gap + 1}")
-    return frames, np.array([s for _, s in seen], dtype=np.int64)
+    present = np.zeros(len(sk.frames), dtype=bool)
+    slot = np.zeros(len(sk.frames), dtype=np.int64)
+    for f, s in where[order[body]]:
+        present[f], slot[f] = True, s
+    return present, slot
 
 
 def _npy_joints(path: Path) -> np.ndarray:
+    """float64 ``[T, 25, 3]`` of a ``.npy`` (NaN and inf kept: :func:`frame_problems` flags them)."""
     try:
         arr = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:
@@ -127,13 +328,9 @@ def _npy_joints(path: Path) -> np.ndarray:
         arr = arr.reshape(len(arr), NUM_JOINTS, 3)
     if arr.ndim != 3 or arr.shape[1:] != (NUM_JOINTS, 3):
         raise InputFileError(path, f"shape {arr.shape}, expected (T, 25, 3) or (T, 75)")
-    if not np.issubdtype(arr.dtype, np.number):
-        raise InputFileError(path, f"dtype {arr.dtype} is not numeric")
-    arr = arr.astype(np.float64)
-    bad = np.flatnonzero(~np.isfinite(arr).reshape(len(arr), -1).all(-1))
-    if bad.size:
-        raise InputFileError(path, f"frame {int(bad[0])} holds NaN or inf")
-    return arr
+    if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
+        raise InputFileError(path, f"dtype {arr.dtype} is not real numbers")
+    return arr.astype(np.float64)
 
 
 def read_joints_csv(path: str | os.PathLike) -> np.ndarray:
@@ -141,14 +338,20 @@ def read_joints_csv(path: str | os.PathLike) -> np.ndarray:
 
     One frame per line: 75 comma-separated numbers, ``x, y, z`` of each joint in NTU order
     (SpineBase x, y, z, SpineMid x, y, z, ...); an optional first line of column names (any
-    line 1 that is not all numbers) is skipped, blank lines are ignored.
+    line 1 that is not all numbers) is skipped, blank lines are ignored. ``nan`` and ``inf``
+    are read as such (a lost frame; :func:`read_recording` bridges it).
     """
+    return read_csv_rows(path)[0]
+
+
+def read_csv_rows(path: str | os.PathLike) -> tuple[np.ndarray, list[int]]:
+    """:func:`read_joints_csv` and the 1-based file line of each frame."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(path, f"cannot read: {exc}") from None
-    rows = []
+    rows, lines = [], []
     for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
         if not row or all(not cell.strip() for cell in row):
             continue
@@ -166,10 +369,24 @@ def read_joints_csv(path: str | os.PathLike) -> np.ndarray:
                 path, f"{len(values)} values, expected {CSV_COLUMNS} (x,y,z of 25 joints)",
                 line=number,
             )  # fmt: skip
-        if not all(math.isfinite(v) for v in values):
-            raise InputFileError(path, "non-finite value", line=number)
         rows.append(values)
-    return np.asarray(rows, dtype=np.float64).reshape(len(rows), NUM_JOINTS, 3)
+        lines.append(number)
+    return np.asarray(rows, dtype=np.float64).reshape(len(rows), NUM_JOINTS, 3), lines
+
+
+def read_bodies(path: str | os.PathLike) -> list[list[np.ndarray]]:
+    """Per frame, the camera-space joints ``[25, 3]`` of each body in it, as the file holds them
+    (what ``c3po data show`` draws): every body of a ``.skeleton`` frame; for a ``.npy`` /
+    ``.csv``, the frame's one body, or none where :func:`frame_problems` finds no usable one."""
+    path = Path(path)
+    suffix = check_recording_path(path)
+    if suffix == ".skeleton":
+        from c3po.data.ntu import read_skeleton
+
+        sk = read_skeleton(path)
+        return [[b.joints[:, :3].astype(np.float64) for b in frame] for frame in sk.frames]
+    joints = _npy_joints(path) if suffix == ".npy" else read_csv_rows(path)[0]
+    return [[] if p else [j] for j, p in zip(joints, frame_problems(joints), strict=True)]
 
 
 def _is_float(text: str) -> bool:
@@ -181,7 +398,11 @@ def _is_float(text: str) -> bool:
 
 
 def resample(rec: Recording, dt: float = CONTROL_DT) -> Recording:
-    """``rec`` linearly interpolated in camera space at ``t = 0, dt, 2 dt, ...`` (its length)."""
+    """``rec`` linearly interpolated in camera space at ``t = 0, dt, 2 dt, ...`` (its length).
+
+    A resampled row is bridged when a bridged source row weighs in it; the gaps stay as they were
+    (in source frames).
+    """
     duration = (len(rec) - 1) / rec.fps
     steps = int(math.floor(duration / dt + 1e-9)) + 1
     pos = np.arange(steps) * dt * rec.fps  # fractional row index
@@ -190,4 +411,6 @@ def resample(rec: Recording, dt: float = CONTROL_DT) -> Recording:
     w = (pos - lo)[:, None, None]
     joints = (1.0 - w) * rec.joints[lo] + w * rec.joints[hi]
     frames = rec.frames[0] + pos
-    return Recording(joints, frames, 1.0 / dt, rec.source)
+    w = w[:, 0, 0]
+    bridged = (rec.bridged[lo] & (w < 1.0 - 1e-9)) | (rec.bridged[hi] & (w > 1e-9))
+    return Recording(joints, frames, 1.0 / dt, rec.source, bridged, rec.gaps)

@@ -108,7 +108,7 @@ def noise_score(joints: np.ndarray) -> float:
     return float(100.0 * frame_noise(joints).mean())
 
 
-def _trimmed(present: np.ndarray) -> tuple[int, int] | None:
+def trimmed(present: np.ndarray) -> tuple[int, int] | None:
     """First and one-past-last index where ``present`` is true, or None."""
     idx = np.flatnonzero(present)
     if idx.size == 0:
@@ -119,7 +119,7 @@ def _trimmed(present: np.ndarray) -> tuple[int, int] | None:
 def select_single_body(sk: SkeletonFile) -> tuple[np.ndarray, np.ndarray] | RefineResult:
     """The one-body rule: (frames, slots) of the lone body, or a rejection."""
     counts = sk.body_counts()
-    span = _trimmed(counts > 0)
+    span = trimmed(counts > 0)
     if span is None:
         return _rejected("empty", "no frame holds a body")
     inner = counts[span[0] : span[1]]
@@ -133,13 +133,13 @@ def select_single_body(sk: SkeletonFile) -> tuple[np.ndarray, np.ndarray] | Refi
     return frames, np.zeros(len(frames), dtype=np.int64)
 
 
-def select_main_actor(sk: SkeletonFile) -> tuple[np.ndarray, np.ndarray] | RefineResult:
-    """NTU main-actor heuristic: follow the most moving plausible body (by bodyID).
+def main_actor_track(sk: SkeletonFile) -> tuple[int, np.ndarray, np.ndarray] | RefineResult:
+    """NTU main-actor heuristic: the most moving plausible body (by bodyID), or a rejection.
 
     Bodies tracked for fewer than :data:`MIN_TRACK` frames, or wider than tall (median per-frame
     height/width below :data:`MIN_HEIGHT_WIDTH_RATIO`), are discarded; of the rest the one with
-    the largest summed x/y/z variance of its joints is the actor. Its frames must then be
-    contiguous (after dropping leading/trailing frames without it), as in the one-body rule.
+    the largest summed x/y/z variance of its joints is the actor. Returns ``(body_id, present,
+    slot)``: over every frame of ``sk``, whether the actor is in it and its index there.
     """
     tracks: dict[int, list[tuple[int, int]]] = {}
     for f, bodies in enumerate(sk.frames):
@@ -167,7 +167,20 @@ def select_main_actor(sk: SkeletonFile) -> tuple[np.ndarray, np.ndarray] | Refin
     for f, s in tracks[best]:
         present[f] = True
         slot[f] = s
-    span = _trimmed(present)
+    return best, present, slot
+
+
+def select_main_actor(sk: SkeletonFile) -> tuple[np.ndarray, np.ndarray] | RefineResult:
+    """(frames, slots) of the main actor (:func:`main_actor_track`), or a rejection.
+
+    Its frames must be contiguous (after dropping leading/trailing frames without it), as in the
+    one-body rule.
+    """
+    track = main_actor_track(sk)
+    if isinstance(track, RefineResult):
+        return track
+    best, present, slot = track
+    span = trimmed(present)
     assert span is not None
     inner = present[span[0] : span[1]]
     if not inner.all():

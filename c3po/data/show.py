@@ -3,7 +3,9 @@
 The performer's left side is drawn in blue, the right in red and the spine/legs' centre line in
 grey, so a mirrored skeleton is visible at a glance. Camera-space recordings are drawn with the
 sensor's view axes (X across, Z depth, Y up); ``aligned=True`` draws the torso frame instead
-(x forward, y left, z up).
+(x forward, y left, z up). Recordings are read by :func:`c3po.data.recording.read_bodies`, the
+reader table of every command (``.skeleton``: every body of each frame; ``.npy`` / ``.csv``: the
+one body, none in a frame without a usable skeleton).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from c3po.data.recording import read_bodies
 from c3po.data.skeleton import BONES, JOINT_NAMES
 from c3po.utils.errors import C3POError, InputFileError
 
@@ -22,23 +25,6 @@ _LEFT, _RIGHT, _MID = "#1f77b4", "#d62728", "#555555"
 def _side(joint: int) -> str:
     name = JOINT_NAMES[joint]
     return _LEFT if name.endswith("Left") else _RIGHT if name.endswith("Right") else _MID
-
-
-def load_recording(path: str | os.PathLike) -> list[list[np.ndarray]]:
-    """Per frame, the camera-space joints ``[25, 3]`` of each body of a ``.skeleton`` or ``.npy``."""
-    path = Path(path)
-    if path.suffix == ".npy":
-        try:
-            arr = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as exc:
-            raise InputFileError(path, f"not a .npy array: {exc}") from None
-        if arr.ndim != 3 or arr.shape[1:] != (25, 3):
-            raise InputFileError(path, f"expected a [T, 25, 3] array, got shape {arr.shape}")
-        return [[frame] for frame in np.asarray(arr, dtype=np.float64)]
-    from c3po.data.ntu import read_skeleton
-
-    sk = read_skeleton(path)
-    return [[body.joints[:, :3] for body in frame] for frame in sk.frames]
 
 
 def _view(joints: np.ndarray, aligned: bool) -> np.ndarray:
@@ -64,7 +50,8 @@ def render(
     max_frames: int = 150,
     size: int = 4,
 ) -> int:
-    """Draw the recording at ``path`` to ``out`` (.png: one frame; .gif: an animation).
+    """Draw the recording at ``path`` (``.skeleton``, ``.npy`` or ``.csv``) to ``out`` (.png: one
+    frame; .gif: an animation).
 
     ``frame`` (0-based) picks the PNG frame (default: the middle); a GIF takes every
     ``stride``-th frame, at most ``max_frames``. Returns the number of frames drawn.
@@ -77,7 +64,7 @@ def render(
     out = Path(out)
     if out.suffix.lower() not in (".png", ".gif"):
         raise C3POError(f"--out: {out.name} must end in .png or .gif")
-    frames = load_recording(path)
+    frames = read_bodies(path)
     if not any(frames):
         raise InputFileError(path, "no frame holds a body: nothing to draw")
     if out.suffix.lower() == ".png":

@@ -75,3 +75,7 @@ FPS = 30.0  # NTU RGB+D capture rate
 # command per step, and the rate of reference recordings and of every retargeted stream. This is
 # its one definition; robots, evaluation, metrics and the generators import it from here.
 CONTROL_DT = 0.05  # s
+
+# The longest tracking loss (a run of frames without a usable skeleton) that reading a recording
+# bridges by interpolation, seconds at the recording's frame rate (c3po.data.recording).
+MAX_GAP_S = 0.5

@@ -70,7 +70,9 @@ class Trajectory:
     (radians; NAO/Pepper hands: the fraction open, 0..1, as NAOqi takes them), within the
     limits; ``frames`` float64 ``[T]``, the source frame each row stands for; ``skeleton``
     float32 ``[T, 25, 3]``, the aligned skeleton (torso frame, paper Eq. 4-5) each row was
-    retargeted from (what ``--video`` draws and scores).
+    retargeted from (what ``--video`` draws and scores); ``bridged`` bool ``[T]``, rows whose
+    skeleton was interpolated (or held) over a tracking loss rather than measured
+    (:func:`c3po.data.recording.bridge_gaps`).
     """
 
     time: np.ndarray
@@ -84,6 +86,11 @@ class Trajectory:
     timing: str
     seconds: float = 0.0  # processing time (alignment, method, clamping)
     skeleton: np.ndarray | None = None
+    bridged: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.bridged is None:
+            self.bridged = np.zeros(len(self.time), dtype=bool)
 
     def __len__(self) -> int:
         return len(self.time)
@@ -195,6 +202,7 @@ def retarget_recording(
         timing=timing,
         seconds=seconds,
         skeleton=aligned.numpy(),
+        bridged=np.asarray(rec.bridged, dtype=bool).copy(),
     )
 
 
@@ -272,6 +280,7 @@ def write_trajectory(traj: Trajectory, out: str | os.PathLike) -> Path:
                 "method": np.array(traj.method),
                 "source": np.array(traj.source),
                 "timing": np.array(traj.timing),
+                "bridged": np.asarray(traj.bridged, dtype=bool),
             },
         )
     else:

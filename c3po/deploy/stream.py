@@ -2,11 +2,18 @@
 
 Input (docs/retarget.md): JSON lines, one skeleton frame each, 25 Kinect camera-space joints in
 NTU order as ``[[x, y, z], ...]``, as ``{"joints": [[x, y, z], ...]}`` (other keys ignored) or
-as a flat list of 75 numbers. Blank lines are ignored. Output: one JSON line per valid frame,
+as a flat list of 75 numbers. Blank lines are ignored. Output: one JSON line per frame,
 ``{"t": k, "line": n, "q": {joint: value}}`` (``k``: 0-based index of the answered frame,
 ``n``: its 1-based input line, values in radians; NAO/Pepper hands: fraction open), flushed at
 once. A malformed line is reported on stderr with its line number and skipped; the stream goes
 on; the end of input ends it.
+
+A frame the tracker lost (``[]``, ``null``, ``{"joints": []}`` or ``{"joints": null}``) or one
+that cannot be retargeted (a NaN or inf coordinate, all joints zero, no torso, a zero-length arm
+bone: :func:`c3po.data.recording.frame_problems`) cannot be interpolated live (the next frame is
+not there yet): the last command is held, answered again with ``"held": true`` and counted, and
+the first frame of each such run is reported on stderr. ``strict``: it stops the stream instead
+(as does a malformed line).
 
 Each frame goes through what ``c3po retarget`` does to a recording: the alignment of paper
 Eq. 4-5, the method (its state carried from frame to frame; a closed-loop method fed the
@@ -37,16 +44,20 @@ class FrameError(ValueError):
     """A line that is not a skeleton frame; the message says why, in a few words."""
 
 
-def parse_frame(line: str) -> np.ndarray:
-    """Camera-space joints float64 ``[25, 3]`` of one input line (module docstring)."""
+def parse_frame(line: str) -> np.ndarray | None:
+    """Camera-space joints float64 ``[25, 3]`` of one input line (module docstring), None for a
+    frame without a body; NaN, Infinity and -Infinity are read (the frame then holds NaN or
+    inf, which :func:`c3po.data.recording.frame_problems` reports)."""
     try:
-        value = json.loads(line, parse_constant=_reject_constant)
+        value = json.loads(line)
     except json.JSONDecodeError as exc:
         raise FrameError(f"not JSON ({exc.msg}, column {exc.colno})") from None
     if isinstance(value, dict):
         if "joints" not in value:
             raise FrameError('an object without "joints"')
         value = value["joints"]
+    if value is None or value == []:
+        return None
     if not isinstance(value, list):
         raise FrameError(f"expected a list of {NUM_JOINTS} [x, y, z], got {type(value).__name__}")
     if len(value) == NUM_JOINTS * 3 and all(_is_number(v) for v in value):
@@ -59,14 +70,7 @@ def parse_frame(line: str) -> np.ndarray:
             if not (isinstance(p, list) and len(p) == 3 and all(_is_number(v) for v in p)):
                 raise FrameError(f"joint {j} is not [x, y, z] numbers")
             flat.extend(p)
-    joints = np.asarray(flat, dtype=np.float64).reshape(NUM_JOINTS, 3)
-    if not np.isfinite(joints).all():
-        raise FrameError("a coordinate is not finite")
-    return joints
-
-
-def _reject_constant(name: str) -> float:
-    raise FrameError(f"{name} is not a coordinate")
+    return np.asarray(flat, dtype=np.float64).reshape(NUM_JOINTS, 3)
 
 
 def _is_number(v: Any) -> bool:
@@ -142,19 +146,39 @@ class LiveRetargeter:
             self._q = self._sim.step(sent[None])[0]
         return self.robot.clamp(sent)
 
+    @property
+    def started(self) -> bool:
+        """Whether a command was given (something to :meth:`hold`)."""
+        return self._sent is not None
+
+    def hold(self) -> torch.Tensor:
+        """The last command again (clamped), for a frame without a usable skeleton: the method
+        is not called and its state, the filter's included, stays; a closed-loop method's servo
+        simulation steps on with the held command, as the robot would."""
+        from c3po.utils.errors import C3POError
+
+        if self._sent is None:
+            raise C3POError("stream: no command to hold yet")
+        if self.closed_loop and self._sim is not None:
+            self._q = self._sim.step(self._sent[None])[0]
+        return self.robot.clamp(self._sent)
+
 
 @dataclass
 class StreamStats:
-    """What one stream did: frames answered, bad lines, per-frame latencies (ms)."""
+    """What one stream did: frames answered, bad lines, the lines answered with a held
+    command (tracking lost), per-frame latencies (ms)."""
 
     frames: int = 0
     bad: list[int] = field(default_factory=list)
+    held: list[int] = field(default_factory=list)
     latency_ms: list[float] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """Counts and latency figures (mean, median, 95th percentile, max), JSON-ready."""
         lat = np.asarray(self.latency_ms, dtype=np.float64)
-        out: dict[str, Any] = {"frames": self.frames, "bad_lines": len(self.bad)}
+        out: dict[str, Any] = {"frames": self.frames, "bad_lines": len(self.bad),
+                               "held": len(self.held)}  # fmt: skip
         for key, fn in (("mean", np.mean), ("median", np.median), ("max", np.max)):
             out[f"latency_ms_{key}"] = float(fn(lat)) if lat.size else None
         out["latency_ms_p95"] = float(np.percentile(lat, 95)) if lat.size else None
@@ -167,14 +191,21 @@ def run_stream(
     stdout: IO[str] = sys.stdout,
     stderr: IO[str] = sys.stderr,
     latency: bool = False,
+    strict: bool = False,
 ) -> StreamStats:
     """Answer every frame of ``stdin`` on ``stdout`` (module docstring), until end of input.
 
     ``latency``: add ``"ms"``, the time from the line read to its answer, to every output line.
+    ``strict``: a malformed line or a frame without a usable skeleton is an
+    :class:`~c3po.utils.errors.InputFileError` naming its line, instead of skipped or held.
     """
+    from c3po.data.recording import NO_BODY, frame_problems
+    from c3po.utils.errors import InputFileError
+
     names = list(retargeter.robot.joint_names)
     stats = StreamStats()
     number = 0
+    holding = False
     while True:
         line = stdin.readline()
         if not line:
@@ -186,18 +217,40 @@ def run_stream(
         try:
             joints = parse_frame(line)
         except FrameError as exc:
+            if strict:
+                raise InputFileError("<stdin>", f"{exc} (--strict)", line=number) from None
             stats.bad.append(number)
             print(f"<stdin>:{number}: {exc} (skipped)", file=stderr, flush=True)
             continue
-        if not retargeter._warm:
-            retargeter.warm_up(joints)
-            tic = time.perf_counter()
-        q = retargeter.step(joints).tolist()
+        problem = NO_BODY if joints is None else frame_problems(joints[None])[0]
+        if problem and strict:
+            raise InputFileError("<stdin>", f"{problem} (--strict)", line=number)
+        if problem and not retargeter.started:
+            stats.bad.append(number)
+            print(f"<stdin>:{number}: {problem}, no command yet to hold (skipped)", file=stderr,
+                  flush=True)  # fmt: skip
+            continue
+        if problem:
+            if not holding:
+                print(f"<stdin>:{number}: {problem}: holding the last command", file=stderr,
+                      flush=True)  # fmt: skip
+            holding = True
+            q = retargeter.hold().tolist()
+            stats.held.append(number)
+        else:
+            assert joints is not None
+            holding = False
+            if not retargeter._warm:
+                retargeter.warm_up(joints)
+                tic = time.perf_counter()
+            q = retargeter.step(joints).tolist()
         out: dict[str, Any] = {
             "t": stats.frames,
             "line": number,
             "q": {n: _round(v) for n, v in zip(names, q, strict=True)},
         }
+        if problem:
+            out["held"] = True
         ms = 1e3 * (time.perf_counter() - tic)
         if latency:
             out["ms"] = round(ms, 3)

@@ -9,7 +9,9 @@ is the robot's torso frame, so it is drawn there, in the robot's world, scaled b
 recording so that its arms are as long as the robot's (the reward of Eq. 6-7 compares
 directions only, so the scale changes nothing it measures) and shifted so that its mean
 shoulder midpoint sits on the robot's. Each frame carries its time and its reward (Eq. 6-7 of
-the shown pose against that frame's skeleton, :func:`c3po.objectives.metrics.frame_rewards`).
+the shown pose against that frame's skeleton, :func:`c3po.objectives.metrics.frame_rewards`);
+a frame whose skeleton was bridged over a tracking loss (``Trajectory.bridged``) has a red time
+band that says ``tracking lost, bridged``.
 
 Video time runs with the trajectory's time stamps: by default one video frame per command at
 the trajectory's rate; another ``fps`` shows, at each video time, the command in force then
@@ -54,6 +56,9 @@ _JOINT_RGBA = np.array([0.15, 0.15, 0.15, 1.0], np.float32)
 # Radii as fractions of the robot's arm length (shoulder to wrist).
 _BONE_RADIUS, _ARM_RADIUS, _JOINT_RADIUS = 0.04, 0.065, 0.07
 _BAND_RGB, _TEXT_RGB = (24, 24, 24), (240, 240, 240)
+#: A bridged frame (a tracking loss interpolated over): its time band turns red and says so.
+_BRIDGED_RGB = (170, 24, 24)
+BRIDGED_LABEL = "tracking lost, bridged"
 
 
 # --------------------------------------------------------------------------------------------
@@ -293,24 +298,44 @@ class SideBySide:
         return self.renderer.render_scene(q)
 
     def frame(
-        self, joints: np.ndarray, q: np.ndarray, t: float, reward: float, label: str = ""
+        self,
+        joints: np.ndarray,
+        q: np.ndarray,
+        t: float,
+        reward: float,
+        label: str = "",
+        bridged: bool = False,
     ) -> np.ndarray:
-        """One video frame ``[H, W, 3]`` uint8: both panes, the time and the reward written."""
+        """One video frame ``[H, W, 3]`` uint8: both panes, the time and the reward written;
+        ``bridged``: the skeleton was interpolated over a tracking loss (a red time band that
+        says so, :data:`BRIDGED_LABEL`)."""
         image = np.concatenate((self.skeleton_pane(joints), self.robot_pane(q)), axis=1)
-        return self.write_text(image, f"t = {t:.2f} s", f"reward {reward:.3f}", label)
+        return self.write_text(image, f"t = {t:.2f} s", f"reward {reward:.3f}", label, bridged)
 
-    def write_text(self, image: np.ndarray, left: str, right: str, label: str = "") -> np.ndarray:
+    def write_text(
+        self, image: np.ndarray, left: str, right: str, label: str = "", bridged: bool = False
+    ) -> np.ndarray:
         """``image`` with ``left`` in :attr:`time_box` and ``right`` (+ ``label``) in
-        :attr:`reward_box`, light on a dark band (the bands hold nothing else)."""
+        :attr:`reward_box`, light on a dark band (the bands hold nothing else). ``bridged``: the
+        time band is red and adds :data:`BRIDGED_LABEL` (or ``bridged``) where it fits."""
         from PIL import Image, ImageDraw
 
         pil = Image.fromarray(image)
         draw = ImageDraw.Draw(pil)
         for box in (self.time_box, self.reward_box):
-            draw.rectangle((box[0], box[1], box[2] - 1, box[3] - 1), fill=_BAND_RGB)
+            fill = _BRIDGED_RGB if bridged and box == self.time_box else _BAND_RGB
+            draw.rectangle((box[0], box[1], box[2] - 1, box[3] - 1), fill=fill)
         pane = self.size[0] // 2
-        if label and draw.textlength(f"{right}   {label}", font=self._font) <= pane - 2 * self._pad:
+
+        def fits(text: str) -> bool:
+            return draw.textlength(text, font=self._font) <= pane - 2 * self._pad
+
+        if label and fits(f"{right}   {label}"):
             right = f"{right}   {label}"
+        if bridged:
+            left = next(
+                (f"{left}  {m}" for m in (BRIDGED_LABEL, "bridged") if fits(f"{left}  {m}")), left
+            )
         for box, text in ((self.time_box, left), (self.reward_box, right)):
             draw.text((box[0] + self._pad, box[1] + self._pad), text, font=self._font,
                       fill=_TEXT_RGB)  # fmt: skip
@@ -408,10 +433,13 @@ def write_video(
     rewards = frame_rewards_of(robot, traj.q, traj.skeleton)
     panes = SideBySide(robot, traj.skeleton, size)
     label = f"{robot.name} {traj.method}"
+    bridged = np.asarray(traj.bridged, dtype=bool)
 
     def frames() -> Iterator[np.ndarray]:
         for row, t in zip(rows.tolist(), times.tolist(), strict=True):
-            yield panes.frame(traj.skeleton[row], traj.q[row], t, rewards[row], label)
+            yield panes.frame(
+                traj.skeleton[row], traj.q[row], t, rewards[row], label, bool(bridged[row])
+            )
 
     try:
         with atomic_path(out) as tmp:
