@@ -1,28 +1,27 @@
 """Objectives: the phase-2 arm-direction reward, value estimators and the phase-3 reward.
 
-The value estimators (:mod:`c3po.objectives.value`) import TorchRL and load on first use; their
-names (:data:`ESTIMATOR_NAMES`) come from the TorchRL-free :mod:`c3po.objectives.names`.
+The reward, the teaching reward and the value estimators (:mod:`c3po.objectives.value`, which
+imports TorchRL) load on first use; the estimators' names (:data:`ESTIMATOR_NAMES`) come from
+the torch-free :mod:`c3po.objectives.names`, so reading a recipe imports no torch.
 """
 
 from c3po.objectives.names import ESTIMATOR_NAMES, TAIL_MODES, parse_value_shortcut
-from c3po.objectives.reward import (
-    arm_keypoints,
-    arm_skeleton,
-    arm_vectors,
-    phase2_reward,
-    segment_angles,
-    skeleton_reward,
-)
-from c3po.objectives.teaching import TEACHING_REWARDS, teaching_error, teaching_reward
 
-_LAZY = {  # name -> module, imported on first access
-    "ESTIMATORS": "c3po.objectives.value",
-    "NStepMCEstimator": "c3po.objectives.value",
-    "VALID_KEY": "c3po.objectives.value",
-    "configure_estimator": "c3po.objectives.value",
-    "make_value_estimator": "c3po.objectives.value",
-    "nstep_mc_return": "c3po.objectives.value",
-}
+_LAZY = {  # name -> module, imported on first access (torch, TorchRL)
+    **dict.fromkeys(
+        ("arm_keypoints", "arm_skeleton", "arm_vectors", "phase2_reward", "segment_angles",
+         "skeleton_reward"),
+        "c3po.objectives.reward",
+    ),
+    **dict.fromkeys(
+        ("TEACHING_REWARDS", "teaching_error", "teaching_reward"), "c3po.objectives.teaching"
+    ),
+    **dict.fromkeys(
+        ("ESTIMATORS", "NStepMCEstimator", "VALID_KEY", "configure_estimator",
+         "make_value_estimator", "nstep_mc_return"),
+        "c3po.objectives.value",
+    ),
+}  # fmt: skip
 
 
 def __getattr__(name: str):

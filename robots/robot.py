@@ -20,6 +20,7 @@ import torch
 
 from c3po.data.skeleton import KEYPOINT_NAMES
 from c3po.robots.kinematics import TorchFK
+from c3po.robots.names import PACKAGE_DIR, list_robots, resolve_robot_yaml  # noqa: F401 (re-exported)
 from c3po.robots.spec import (
     MotionsSpec,
     RobotSpec,
@@ -27,42 +28,12 @@ from c3po.robots.spec import (
     parse_motions_yaml,
     parse_robot_yaml,
 )
-from c3po.utils.errors import C3POError, InputFileError
+from c3po.utils.errors import InputFileError
 
 if TYPE_CHECKING:
     from dm_control.mujoco import Physics
 
     from c3po.robots.sim import RobotSim
-
-PACKAGE_DIR = Path(__file__).resolve().parent
-
-
-def list_robots() -> list[str]:
-    """Names of the robots shipped with the package (folders holding a ``robot.yaml``)."""
-    return sorted(p.parent.name for p in PACKAGE_DIR.glob("*/robot.yaml"))
-
-
-def resolve_robot_yaml(name_or_path: str | Path) -> Path:
-    """The ``robot.yaml`` of a packaged robot name, a folder, or the file itself.
-
-    A bare name (no ``/``) given as a string means the packaged robot when one exists; write
-    ``./name`` for a folder of the same name in the current directory.
-    """
-    text = str(name_or_path)
-    packaged = PACKAGE_DIR / text / "robot.yaml"
-    if isinstance(name_or_path, str) and "/" not in text and packaged.is_file():
-        return packaged  # a bare name is a packaged robot, even if a folder of that name exists
-    path = Path(name_or_path).expanduser()
-    if path.is_dir():
-        if not (path / "robot.yaml").is_file():
-            raise C3POError(f"{path}: no robot.yaml in this folder")
-        return path / "robot.yaml"
-    if path.is_file():
-        return path
-    available = ", ".join(list_robots()) or "none"
-    raise C3POError(
-        f"unknown robot {str(name_or_path)!r} (available: {available}; or give a robot folder)"
-    )
 
 
 class Robot:
@@ -321,7 +292,7 @@ def _folder_stamp(folder: Path) -> tuple[tuple[str, int, int], ...]:
 
 
 def load_robot(name_or_path: str | Path) -> Robot:
-    """Load a robot by packaged name (``"nao"``), folder, or path of its ``robot.yaml``.
+    """Load a robot by packaged name (``"nao"``, in any case), folder, or its ``robot.yaml``.
 
     Loading validates the folder; errors are one line naming the file and the field.
     Loads are cached per file, and a change to any file of the folder (``robot.yaml``, the

@@ -23,12 +23,11 @@ import torch
 from mujoco import rollout
 
 from c3po.data.skeleton import CONTROL_DT
+from c3po.robots.names import SIM_MODES  # re-exported: c3po.robots.sim.SIM_MODES
 
 if TYPE_CHECKING:
     from c3po.robots.robot import Robot
 
-#: The simulation modes, by the one name (``sim``) recipes, commands and this class use.
-SIM_MODES: tuple[str, ...] = ("servo", "kinematic")
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 

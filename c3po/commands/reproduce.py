@@ -8,6 +8,21 @@ from c3po.train.grid import LAUNCHERS
 from c3po.train.reproduce import EXPERIMENTS, FIG7_REWARDS, METRICS, PAPER_ROBOTS, ROBOTS
 
 
+def paper_robot(name: str) -> str:
+    """``--robot``'s value in its canonical spelling (any case: ``NAO`` is ``nao``); an unknown
+    name is a usage error that suggests the closest robot with a paper recipe."""
+    import difflib
+
+    if name.lower() in ROBOTS:
+        return name.lower()
+    close = difflib.get_close_matches(name.lower(), ROBOTS, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]}?" if close else ""
+    raise argparse.ArgumentTypeError(
+        f"invalid choice: {name!r} (choose from {', '.join(ROBOTS)}: the robots with a paper "
+        f"recipe){hint}"
+    )
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "reproduce",
@@ -31,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="recipe overrides for every run (e.g. phase2.frames=50000)",
     )  # fmt: skip
     p.add_argument(
-        "--robot", action="append", choices=ROBOTS, metavar="NAME",
+        "--robot", action="append", choices=ROBOTS, metavar="NAME", type=paper_robot,
         help=f"a robot (repeat for several; default the paper's: {', '.join(PAPER_ROBOTS)})",
     )  # fmt: skip
     p.add_argument(

@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"phase {phase}: " + ", ".join(f"{k}={v:.4g}" for k, v in shown.items()))
     if "comparison" in summary:
         print("\nheld-out test frames, reward of the servoed robot (paper Eq. 7):")
-        print(comparison_table(summary["comparison"]))
+        print(comparison_table(summary["comparison"], budget=str(recipe.budget)))
     print(f"run folder: {summary['run_dir']} ({summary['seconds']:.1f} s)")
     if args.json:
         emit_json(summary)

@@ -259,7 +259,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
 def choices() -> dict[str, tuple[str, ...]]:
     """:data:`CHOICES` plus the enumerations owned by other modules."""
     from c3po.objectives.names import ESTIMATOR_NAMES
-    from c3po.robots.sim import SIM_MODES
+    from c3po.robots.names import SIM_MODES
 
     return {**CHOICES, "phase2.env.sim": SIM_MODES, "phase2.ppo.estimator": ESTIMATOR_NAMES}
 
@@ -320,17 +320,27 @@ def available_recipes() -> dict[str, str]:
 
 
 def find_recipe(name_or_path: str | Path) -> Path:
-    """A recipe name (shipped) or a path to a YAML file -> its path."""
+    """A recipe name (shipped; any case: ``NAO`` is ``nao``) or a path to a YAML file -> its
+    path. An unknown name is a one-line error that suggests the closest shipped one."""
     candidate = Path(name_or_path)
-    shipped = recipes_dir() / f"{name_or_path}{RECIPE_SUFFIX}"
-    if candidate.suffix not in (".yaml", ".yml") and shipped.is_file():
-        return shipped
+    text = str(name_or_path)
+    if candidate.suffix not in (".yaml", ".yml") and "/" not in text:
+        shipped = {path.stem.lower(): path for path in recipes_dir().glob(f"*{RECIPE_SUFFIX}")}
+        match = shipped.get(text.lower())
+        if match is not None and not match.name.startswith("_"):
+            return match
+        if match is not None and text == match.stem:  # a base (``_default``) by its exact name
+            return match
     if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
         if not candidate.is_file():
             raise C3POError(f"recipe file {candidate} does not exist")
         return candidate
-    names = ", ".join(available_recipes()) or "none"
-    raise C3POError(f"unknown recipe {str(name_or_path)!r} (available: {names}; or a .yaml path)")
+    names = list(available_recipes())
+    close = difflib.get_close_matches(text.lower(), names, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]}?" if close else ""
+    raise C3POError(
+        f"unknown recipe {text!r} (available: {', '.join(names) or 'none'}; or a .yaml path){hint}"
+    )
 
 
 def _read_yaml(path: Path) -> Any:

@@ -185,7 +185,11 @@ def completed_phase(ctx: RunContext, phase: int) -> dict | None:
     return dict(ckpt.extra.get("summary", {}))
 
 
-def _prepare_run_dir(recipe: DictConfig) -> Path:
+def check_run_dir(recipe: DictConfig) -> Path:
+    """The run folder of ``recipe`` (``run_dir``, else :func:`default_run_dir`), checked but
+    not created: a one-line error when it is a file, or when it already holds a run of the
+    recipe's phases and neither ``resume`` nor ``overwrite`` is set. Cheap (no torch), so
+    ``c3po train`` fails at once rather than after its imports."""
     run_dir = Path(recipe.run_dir) if recipe.run_dir else default_run_dir(recipe)
     if run_dir.exists() and not run_dir.is_dir():
         raise C3POError(f"run_dir {run_dir} exists and is not a folder")
@@ -199,8 +203,25 @@ def _prepare_run_dir(recipe: DictConfig) -> Path:
             f"run_dir {run_dir} already holds a run of phases {list(recipe.phases)}; pass "
             "resume=true to continue it, overwrite=true to replace it, or another run_dir"
         )
-    run_dir.mkdir(parents=True, exist_ok=True)
     return run_dir
+
+
+def check_cheap_inputs(recipe: DictConfig) -> Path:
+    """What can be checked without torch, before anything heavy is imported: the phases, the
+    robot's name or folder (a packaged name in any case, rewritten in its canonical spelling),
+    that the dataset file exists and the run folder (:func:`check_run_dir`). Returns the run
+    folder."""
+    from c3po.robots.names import check_robot
+
+    for phase in recipe.phases:
+        if phase not in PHASE_RUNNERS:
+            phase_runner(phase)  # the one-line error for a phase not in this version
+    robot = check_robot(str(recipe.robot))
+    if robot != recipe.robot:
+        recipe.robot = robot
+    if recipe.data and not Path(recipe.data).is_file():
+        raise InputFileError(recipe.data, "prepared dataset not found (recipe key 'data')")
+    return check_run_dir(recipe)
 
 
 def _tags(recipe: DictConfig) -> list[str]:
@@ -248,15 +269,18 @@ def check_inputs(recipe: DictConfig) -> tuple[dict[int, Callable[[RunContext], d
 def train(recipe: DictConfig, *, progress: bool = True, echo: bool = True) -> dict[str, Any]:
     """Run the phases of a resolved recipe; returns the summary also written to summary.json.
 
-    The inputs are checked before anything is printed or written; then a two-line header names
-    the run (the resolved recipe, ``run_dir`` filled in, is saved in the run folder).
+    The inputs are checked before anything is printed or written, the cheap ones
+    (:func:`check_cheap_inputs`) before torch is imported; then a two-line header names the run
+    (the resolved recipe, ``run_dir`` filled in, is saved in the run folder).
     """
+    run_dir = check_cheap_inputs(recipe)  # before the heavy imports: a bad input fails at once
+
     from c3po.policies.checkpoint import package_versions
     from c3po.train.loggers import make_logger
     from c3po.train.recipe import to_dict, to_yaml
 
     runners, robot = check_inputs(recipe)
-    run_dir = _prepare_run_dir(recipe)
+    run_dir.mkdir(parents=True, exist_ok=True)
     recipe.run_dir = str(run_dir)
     if echo:
         print(_header(recipe, run_dir), flush=True)
@@ -355,8 +379,33 @@ def compare_with_baselines(ctx: RunContext) -> dict[str, dict[str, float | None]
     }
 
 
-def comparison_table(comparison: dict[str, dict[str, float | None]]) -> str:
-    """The comparison as a short Markdown table."""
+#: The legend under the closing table: which column is the headline and what the others are.
+COMPARISON_LEGEND = (
+    "headline: reached, clean (the pose the servoed robot reaches, scored against the "
+    "noise-free motion the performer made); raw: against the noisy input skeleton the methods "
+    "see; commanded: the command itself, before the servos; 1 is a perfect match."
+)
+#: The legend where the data holds no clean skeleton (a real, not a synthetic, dataset).
+COMPARISON_LEGEND_RAW = (
+    "headline: reached, raw (the pose the servoed robot reaches, scored against the input "
+    "skeleton; this data has no noise-free motion, so no clean column); commanded: the command "
+    "itself, before the servos; 1 is a perfect match."
+)
+#: The note under the closing table of a smoke run.
+SMOKE_NOTE = (
+    "budget smoke: a seconds-long check that every phase runs; its policy is barely trained "
+    "and is not expected to beat the solvers (budget=quick, the robot recipes' default, "
+    "trains one that does)."
+)
+
+
+def comparison_table(
+    comparison: dict[str, dict[str, float | None]], budget: str | None = None
+) -> str:
+    """The comparison as a short Markdown table, then its legend (which column is the
+    headline, :data:`COMPARISON_LEGEND`, or :data:`COMPARISON_LEGEND_RAW` for data without a
+    clean skeleton) and, when ``budget`` is ``smoke``, :data:`SMOKE_NOTE`:
+    a reader of the closing table knows which figure to read and what to expect of it."""
     rows = [
         "| method | reached, raw | reached, clean | commanded, raw | frames/s (batched) |",
         "|---|---:|---:|---:|---:|",
@@ -364,6 +413,10 @@ def comparison_table(comparison: dict[str, dict[str, float | None]]) -> str:
     for name, c in comparison.items():
         cells = ["-" if c[k] is None else f"{c[k]:.3f}" for k in COMPARISON_COLUMNS[:3]]
         rows.append(f"| {name} | " + " | ".join(cells) + f" | {c['frames_per_s']:,.0f} |")
+    has_clean = any(c.get("reached_clean") is not None for c in comparison.values())
+    rows += ["", COMPARISON_LEGEND if has_clean else COMPARISON_LEGEND_RAW]
+    if budget == "smoke":
+        rows.append(SMOKE_NOTE)
     return "\n".join(rows)
 
 
