@@ -219,6 +219,9 @@ def test_a_failing_run_dir_check_exits_2_without_importing_torch(tmp_path):
     [
         (["train", "nao", "robot=NAU"], "unknown robot 'NAU' (available: "),
         (["train", "nao", "data=/nonexistent/data.npz"], "/nonexistent/data.npz: prepared"),
+        (["eval", "--method", "ik", "--robot", "nau"], "; did you mean nao?"),
+        (["compare", "--robot", "nao", "--recording", "/nonexistent/walk.csv"],
+         "/nonexistent/walk.csv: no such file"),
     ],
 )  # fmt: skip
 def test_cheap_checks_fail_before_torch_is_imported(argv, needle):

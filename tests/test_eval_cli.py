@@ -198,8 +198,9 @@ def test_compare_table_and_noise_plot(small_data, tmp_path, capsys):
     err = captured.err
     assert "\r" not in err
     lines = err.strip().splitlines()
-    compare_lines = [x.split(" methods")[0] for x in lines if x.startswith("compare: ")]
-    assert compare_lines == ["compare: analytic: 0/2", "compare: ik: 1/2", "compare: done: 2/2"]
+    where = "compare on the test split of data.npz"
+    compare_lines = [x.split(" methods")[0] for x in lines if x.startswith("compare ")]
+    assert compare_lines == [f"{where}: analytic: 0/2", f"{where}: ik: 1/2", f"{where}: done: 2/2"]
     noise_lines = [x for x in lines if x.startswith("noise")]
     assert len(noise_lines) == 5 and noise_lines[0].startswith("noise σ=0 cm: analytic: 0/4 runs")
     assert noise_lines[-1].startswith("noise: done: 4/4 runs (100%)")
@@ -275,3 +276,120 @@ def test_json_is_strict_when_a_figure_is_undefined(small_data, capsys):
     result = json.loads(line, parse_constant=reject)
     assert result["smoothness"] == {"acc_sq": None, "acc_rms": None}
     assert result["frames"] == 2 and result["reward"]["raw"]["mean"] > 0
+
+
+# ---------------------------------------------------------------------------------------------
+# One recording instead of a prepared dataset: --recording FILE
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    """A 40-frame camera-space recording (the left arm waves), as .npy and as .csv."""
+    import numpy as np
+    from skeleton_fixtures import motion
+
+    root = tmp_path_factory.mktemp("recording")
+    joints = motion(40, seed=1)
+    np.save(root / "wave.npy", joints)
+    np.savetxt(root / "wave.csv", joints.reshape(len(joints), -1), delimiter=",")
+    return {"npy": root / "wave.npy", "csv": root / "wave.csv", "joints": joints}
+
+
+def test_recording_stream_is_the_aligned_recording(recording):
+    import numpy as np
+
+    from c3po.data.align import align
+    from c3po.evaluate import recording_stream
+
+    stream = recording_stream(recording["npy"])
+    assert len(stream) == 40 and stream.requested is None and stream.origin == "recording"
+    expected = align(recording["joints"]).astype(np.float32)  # as c3po retarget aligns it
+    assert torch.equal(stream.raw, torch.from_numpy(expected))
+    assert stream.clean is None and stream.filtered is None
+    assert stream.scene.unique().tolist() == [0] and stream.label == "wave.npy"
+    assert len(recording_stream(recording["csv"], frames=10)) == 10
+    # at another rate than the datasets' 30 Hz: resampled to 30 Hz (39 / 60 s -> 20 frames)
+    assert len(recording_stream(recording["npy"], fps=60.0)) == 20
+
+
+def test_compare_on_a_recording(recording, capsys):
+    code = main(
+        ["compare", "--recording", str(recording["npy"]), "--robot", "NAO",
+         "--methods", "analytic,ik", "--no-contacts", "--json"]
+    )  # fmt: skip
+    assert code == 0
+    captured = capsys.readouterr()
+    out = json.loads(captured.out.strip().splitlines()[-1])
+    assert out["robot"] == "nao" and out["origin"] == "recording" and out["frames"] == 40
+    assert out["data"] == str(recording["npy"]) and list(out["methods"]) == ["analytic", "ik"]
+    # The same figures as scoring the method directly on the recording's frames.
+    from c3po.evaluate import recording_stream
+
+    robot = load_robot("nao")
+    direct = evaluate(make_method("analytic", robot), robot, recording_stream(recording["npy"]))
+    analytic = out["methods"]["analytic"]
+    assert analytic["reward"]["raw"]["mean"] == pytest.approx(direct["reward"]["raw"]["mean"])
+    assert analytic["reward"]["clean"] is None and analytic["reward"]["filtered"] is None
+    table = out["table"].splitlines()
+    assert "angle err raw (deg)" in table[0] and len(table) == 4
+    cells = [c.strip() for c in table[2].split("|")]
+    assert cells[1] == "analytic" and cells[3] == "-" and cells[6] == "-"  # no clean columns
+    assert captured.out.strip().splitlines()[0] == table[0]  # the table on stdout, then JSON
+    # Progress on stderr names the recording and each method.
+    starts = [x.split(":")[1] for x in captured.err.splitlines() if x.startswith("compare on")]
+    assert starts == [" analytic", " ik", " done"]
+    assert all("compare on wave.npy: " in x for x in captured.err.splitlines() if "compare" in x)
+
+
+def test_eval_on_a_recording(recording, capsys):
+    argv = ["eval", "--recording", str(recording["csv"]), "--robot", "nao", "--method",
+            "analytic", "--no-contacts", "--no-progress", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    result = json.loads(captured.out.strip().splitlines()[-1])
+    head = captured.out.splitlines()[0]
+    assert head.startswith("analytic on nao: 40 recording frames of ") and "wave.csv" in head
+    assert result["origin"] == "recording" and result["frames"] == 40
+    assert "reward (reached):  filtered absent   raw 0." in captured.out
+    assert captured.err == ""
+    assert main([*argv, "--frames", "100", "--fps", "60"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out.strip().splitlines()[-1])["frames"] == 20
+    assert captured.err.strip().splitlines() == [
+        f"note: --fps 60: {recording['csv']} is resampled to 30 Hz, the datasets' rate, so "
+        "that each frame is one 50 ms control step as in the protocol",
+        "note: --frames 100: the recording has 20 frames; evaluating those",
+    ]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["eval", "--method", "ik", "--robot", "nao", "--recording", "/nonexistent.npy"],
+            "c3po: error: /nonexistent.npy: no such file",
+        ),
+        (
+            ["eval", "--method", "ik", "--robot", "nao", "--recording", "{npy}", "--data", "x.npz"],
+            "c3po: error: --recording and --data: give one (the frames come from one of them)",
+        ),
+        (
+            ["eval", "--method", "ik", "--robot", "nao", "--body", "1"],
+            "c3po: error: --body: applies to --recording only",
+        ),
+        (
+            ["compare", "--robot", "nao", "--recording", "{npy}", "--plot", "n.png"],
+            "c3po: error: --plot: the noise sweep scores against the clean skeleton, which a "
+            "recording has not; leave it out with --recording",
+        ),
+        (
+            ["compare", "--robot", "nao", "--recording", "{npy}", "--input", "clean"],
+            "c3po: error: --input clean: the clean skeleton is absent: only synthetic data has one "
+            "(c3po data synth)",
+        ),
+    ],
+)
+def test_bad_recording_input_is_one_line(argv, message, recording, capsys):
+    argv = [a.format(npy=recording["npy"]) for a in argv]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [message]

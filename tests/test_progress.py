@@ -64,3 +64,48 @@ def test_a_terminal_gets_a_tqdm_bar():
     bar.close()
     assert "phase 1" in term.getvalue()
     assert isinstance(progress(total=10, file=io.StringIO()), LineProgress)
+
+
+def test_a_heartbeat_repeats_the_line_while_a_step_runs_on():
+    """A long step (an oracle's search) prints its line again every ``heartbeat`` seconds, and
+    nothing more once the display is closed."""
+    import time
+
+    log = io.StringIO()
+    with progress(total=2, desc="oracle: commands", unit="stage", lines=2, delay=0.0,
+                  file=log, heartbeat=0.05) as bar:  # fmt: skip
+        time.sleep(0.4)
+        bar.set_description("oracle: metrics")
+        bar.update(1)
+        bar.update(1)
+    lines = log.getvalue().splitlines()
+    beats = [line for line in lines if line.startswith("oracle: commands: 0/2 stages (0%), ")]
+    assert len(beats) >= 3  # the first line, then the heartbeat's
+    assert lines[-1].startswith("oracle: metrics: 2/2 stages (100%)")
+    time.sleep(0.2)
+    assert log.getvalue().splitlines() == lines  # closed: the heartbeat has stopped
+
+
+def test_a_heartbeat_waits_for_the_delay_and_is_silent_when_disabled():
+    import time
+
+    log = io.StringIO()
+    with progress(total=2, desc="quick", delay=60.0, file=log, heartbeat=0.02):
+        time.sleep(0.15)
+    with progress(total=2, desc="off", enabled=False, delay=0.0, file=log, heartbeat=0.02):
+        time.sleep(0.15)
+    assert log.getvalue() == ""
+
+
+def test_a_heartbeat_redraws_a_terminal_bar():
+    import time
+
+    term = Terminal()
+    bar = progress(total=3, desc="oracle", delay=0.0, file=term, heartbeat=0.05)
+    drawn = term.getvalue().count("\r")
+    time.sleep(0.4)
+    assert term.getvalue().count("\r") >= drawn + 3  # redrawn while nothing advanced
+    bar.close()
+    closed = term.getvalue()
+    time.sleep(0.2)
+    assert term.getvalue() == closed

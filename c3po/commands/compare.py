@@ -16,9 +16,12 @@ DESCRIPTION = (
     "rewards of the reached and of the commanded poses, angle error, limit violations, "
     "self-collisions, smoothness, throughput and latency. By default the methods are the "
     "run's policy (with a phase-2 run), analytic (where the robot has a closed form), ik and "
-    "the oracle. With --plot or --noise-cm it also sweeps extra Kinect-like noise on the "
-    "input and reports the reward against the clean skeleton per noise level. Progress goes "
-    "to stderr, one line per method and per noise level away from a terminal."
+    "the oracle. With --recording FILE the frames are those of one recording (any file "
+    "`c3po retarget` takes) rather than a dataset's test split: the same table for one's own "
+    "motion, without the clean columns. With --plot or --noise-cm it also sweeps extra "
+    "Kinect-like noise on the input and reports the reward against the clean skeleton per "
+    "noise level (synthetic data only). Progress goes to stderr: which method runs on which "
+    "frames, its stages when it runs long, and a line every 15 s while one stage runs on."
 )
 
 
@@ -69,18 +72,10 @@ def parse_levels_cm(text: str | None) -> list[float]:
 
 def run(args: argparse.Namespace) -> int:
     """``c3po compare``: the table, the noise sweep and plot on request, the JSON object."""
+    from c3po.commands.eval import protocol_frames, read_frames_source
     from c3po.commands.output import emit_json, note
     from c3po.evaluate.methods import check_names
-    from c3po.evaluate.noise import noise_sweep
     from c3po.evaluate.protocol import check_sim
-    from c3po.evaluate.report import (
-        SPEED_NOTE,
-        compare_table,
-        frames_note,
-        noise_table,
-        write_plot,
-    )
-    from c3po.evaluate.session import compare_methods, open_session
     from c3po.utils.errors import C3POError
 
     if args.plot is not None and not args.plot.lower().endswith(".png"):
@@ -102,13 +97,34 @@ def run(args: argparse.Namespace) -> int:
             f"--input {args.input}: the noise sweep adds its noise to the raw skeleton; "
             "run it without --input"
         )
-    session = open_session(
-        args.robot, args.run, args.data, args.frames, names or (), args.oracle_target, args.input
+    if sweep and args.recording is not None:
+        raise C3POError(
+            f"{'--plot' if args.plot is not None else '--noise-cm'}: the noise sweep scores "
+            "against the clean skeleton, which a recording has not; leave it out with "
+            "--recording"
+        )
+    recording = read_frames_source(args)  # cheap checks first: no torch imported yet
+
+    from c3po.evaluate.noise import noise_sweep
+    from c3po.evaluate.report import (
+        SPEED_NOTE,
+        compare_table,
+        frames_note,
+        noise_table,
+        write_plot,
     )
+    from c3po.evaluate.session import compare_methods, open_session
+
+    session = open_session(
+        args.robot, args.run, args.data, protocol_frames(args), names or (),
+        args.oracle_target, args.input, recording=recording,
+    )  # fmt: skip
     if names is None:
         names = default_methods(session.robot, session.run)
         session.add(names, args.oracle_target, args.input)
-    message = frames_note(len(session.stream), session.stream.requested)
+    message = frames_note(
+        len(session.stream), session.stream.requested, origin=session.stream.origin
+    )
     if message:
         note(message)
     progress = not args.no_progress
@@ -129,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
         "low_pass": args.low_pass,
         "input": args.input,
         "data": session.stream.source,
+        "origin": session.stream.origin,
         "methods": results,
         "table": table,
     }

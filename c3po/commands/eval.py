@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
+from c3po.data.skeleton import FPS
 from c3po.evaluate.methods import help_text, method_names
 from c3po.evaluate.protocol import DEFAULT_FRAMES
+
+if TYPE_CHECKING:
+    from c3po.data.recording import Recording
 
 DESCRIPTION = (
     "Score one retargeting method on the held-out test frames with the protocol of the "
@@ -15,8 +20,11 @@ DESCRIPTION = (
     "commanded poses against the filtered (with a phase-1 run), raw and clean (synthetic data) "
     "skeletons, per-segment angle errors, joint-limit violations, self-collisions, smoothness, "
     "how often the commands outrun the joints' velocity limits, throughput and latency. A "
-    "closed-loop method is played frame by frame, fed the simulated robot's joint state. Methods and what they need are listed under --method; "
-    "docs/baselines.md explains each one and every figure."
+    "closed-loop method is played frame by frame, fed the simulated robot's joint state. With "
+    "--recording FILE the frames are instead those of one recording (any file `c3po retarget` "
+    "takes), aligned as the datasets are: the same figures, without the clean ones (a real "
+    "performer has no noise-free skeleton). Methods and what they need are listed under "
+    "--method; docs/baselines.md explains each one and every figure."
 )
 
 
@@ -25,9 +33,20 @@ def add_protocol_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", default=None, metavar="FILE.npz",
                    help="prepared dataset; default: the run's, else the embedded synthetic "
                    "set")  # fmt: skip
-    p.add_argument("--frames", type=int, default=DEFAULT_FRAMES, metavar="N",
-                   help=f"evaluate the first N test frames (default {DEFAULT_FRAMES}; a note "
-                   "says when the split holds fewer)")  # fmt: skip
+    p.add_argument("--recording", default=None, metavar="FILE",
+                   help="score on one recording instead of a dataset's test split: a "
+                   ".skeleton, .npy or .csv file, as `c3po retarget` takes (no clean "
+                   "figures: a real recording has no noise-free skeleton)")  # fmt: skip
+    p.add_argument("--body", type=int, default=None, metavar="K",
+                   help="--recording .skeleton only: follow the K-th body (0-based, in order "
+                   "of first appearance) instead of the main actor")  # fmt: skip
+    p.add_argument("--fps", type=float, default=FPS, metavar="HZ",
+                   help=f"--recording only: its frame rate (default {FPS:g}, NTU's); another "
+                   f"rate is resampled to {FPS:g} Hz, the datasets' rate, each frame one 50 ms "
+                   "step")  # fmt: skip
+    p.add_argument("--frames", type=int, default=None, metavar="N",
+                   help=f"evaluate the first N frames (default: {DEFAULT_FRAMES} test frames, "
+                   "every frame of a --recording; a note says when there are fewer)")  # fmt: skip
     p.add_argument("--low-pass", type=float, default=None, metavar="ALPHA",
                    help="filter commands y = ALPHA*y + (1-ALPHA)*q (the authors used 0.9; "
                    "default off)")  # fmt: skip
@@ -65,28 +84,68 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def read_frames_source(args: argparse.Namespace) -> Recording | None:
+    """The checks of the options that choose the frames, done before the heavy imports, and
+    the ``--recording`` read (None without it): a bad file fails in a second, naming it."""
+    from c3po.commands.output import note
+    from c3po.robots.names import check_robot
+    from c3po.utils.errors import C3POError
+
+    if args.frames is not None and args.frames < 1:
+        raise C3POError(f"--frames: must be at least 1, got {args.frames}")
+    args.robot = check_robot(args.robot)
+    if args.recording is None:
+        for option, value, default in (("--body", args.body, None), ("--fps", args.fps, FPS)):
+            if value != default:
+                raise C3POError(f"{option}: applies to --recording only")
+        return None
+    if args.data is not None:
+        raise C3POError("--recording and --data: give one (the frames come from one of them)")
+    from c3po.data.recording import read_recording
+
+    recording = read_recording(args.recording, fps=args.fps, body=args.body)
+    if abs(recording.fps - FPS) > 1e-9:
+        note(
+            f"--fps {args.fps:g}: {args.recording} is resampled to {FPS:g} Hz, the datasets' "
+            "rate, so that each frame is one 50 ms control step as in the protocol"
+        )
+    return recording
+
+
+def protocol_frames(args: argparse.Namespace) -> int | None:
+    """``--frames``, else the default: :data:`DEFAULT_FRAMES` test frames, a whole recording."""
+    if args.frames is not None:
+        return args.frames
+    return None if args.recording is not None else DEFAULT_FRAMES
+
+
 def run(args: argparse.Namespace) -> int:
     """``c3po eval``: print the report (and the JSON object with ``--json``)."""
     from c3po.commands.output import emit_json, note
-    from c3po.deploy.retarget import policy_source
     from c3po.evaluate.protocol import check_sim
-    from c3po.evaluate.report import eval_report, frames_note
-    from c3po.evaluate.session import evaluate_method, open_session
     from c3po.utils.errors import C3POError
 
     check_sim(args.sim)
     name = args.method or ("policy" if args.run else None)
     if name is None:
         raise C3POError(f"give --run DIR (a trained policy) or --method {'|'.join(method_names())}")
+    recording = read_frames_source(args)  # cheap checks first: no torch imported yet
+
+    from c3po.deploy.retarget import policy_source
+    from c3po.evaluate.report import eval_report, frames_note
+    from c3po.evaluate.session import evaluate_method, open_session
+
     if name == "policy" and args.run is None and args.robot is not None:
         from c3po.evaluate.methods import policy_name
         from c3po.robots import load_robot
 
         name = policy_name(load_robot(args.robot), None)  # the pretrained one, if it ships
     session = open_session(
-        args.robot, args.run, args.data, args.frames, [name], args.oracle_target, args.input
-    )
-    message = frames_note(len(session.stream), session.stream.requested)
+        args.robot, args.run, args.data, protocol_frames(args), [name], args.oracle_target,
+        args.input, recording=recording,
+    )  # fmt: skip
+    stream = session.stream
+    message = frames_note(len(stream), stream.requested, origin=stream.origin)
     if message:
         note(message)
     result = evaluate_method(

@@ -6,7 +6,8 @@ the filtered and the raw skeleton, plus (synthetic data) the clean one, plus per
 errors, limit violations, self-collisions, smoothness and speed. One concern per module:
 
 - :mod:`~c3po.evaluate.protocol`: the frames (:class:`EvalStream`, :func:`protocol_stream`,
-  :func:`with_filtered`) and the protocol's defaults;
+  :func:`recording_stream` for one recording, :func:`with_filtered`) and the protocol's
+  defaults;
 - :mod:`~c3po.evaluate.runs`: what a run folder provides (:class:`RunInfo`, :func:`read_run`);
 - :mod:`~c3po.evaluate.scoring`: one method on the frames (:func:`evaluate`, :func:`play`,
   :func:`run_method`, :func:`rollout`, :func:`closed_loop_rollout`, :func:`over_velocity`,
@@ -30,8 +31,8 @@ from typing import Any
 
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "protocol": (
-        "TARGETS", "DEFAULT_FRAMES", "DEFAULT_SIGMAS_M", "DEFAULT_NOISE_FRAMES",
-        "check_sim", "EvalStream", "protocol_stream", "with_filtered",
+        "TARGETS", "ORIGINS", "DEFAULT_FRAMES", "DEFAULT_SIGMAS_M", "DEFAULT_NOISE_FRAMES",
+        "check_sim", "EvalStream", "protocol_stream", "recording_stream", "with_filtered",
     ),
     "runs": ("RunInfo", "read_run"),
     "scoring": (

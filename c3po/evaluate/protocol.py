@@ -15,10 +15,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from c3po.data.skeleton import FPS
 from c3po.utils.errors import C3POError, InputFileError
 
 if TYPE_CHECKING:
     import torch
+
+    from c3po.data.recording import Recording
 
 #: The skeletons a pose is scored against, in the order reports show them.
 TARGETS: tuple[str, ...] = ("filtered", "raw", "clean")
@@ -28,13 +31,15 @@ DEFAULT_FRAMES = 5000
 DEFAULT_SIGMAS_M: tuple[float, ...] = (0.0, 0.01, 0.02, 0.04, 0.08)
 #: Default frames per noise level: the first 1,000 protocol frames.
 DEFAULT_NOISE_FRAMES = 1000
+#: Where the frames of a stream come from: the test split of a prepared dataset, or a recording.
+ORIGINS: tuple[str, ...] = ("test", "recording")
 
 
 def check_sim(sim: str) -> str:
-    """``sim`` if it is a simulation mode (:data:`c3po.robots.sim.SIM_MODES`: ``servo`` plays
+    """``sim`` if it is a simulation mode (:data:`c3po.robots.names.SIM_MODES`: ``servo`` plays
     the commands through the position servos, ``kinematic`` is perfect tracking), else a
     one-line error."""
-    from c3po.robots.sim import SIM_MODES
+    from c3po.robots.names import SIM_MODES
 
     if sim not in SIM_MODES:
         raise C3POError(f"--sim: expected {' or '.join(SIM_MODES)}, got {sim!r}")
@@ -55,9 +60,10 @@ class EvalStream:
 
     ``raw``, ``clean`` and ``filtered`` are ``[T, 25, 3]`` aligned skeletons (the latter two may
     be None: no clean skeleton in the data, no phase-1 model given); ``scene`` and ``cls`` are
-    ``[T]`` int64 (scene index, class index), used to keep smoothness within scenes.
-    ``requested`` is the number of frames asked for (None: all); ``len(stream)`` may be fewer
-    when the split holds fewer.
+    ``[T]`` int64 (scene index, class index; a recording is one scene of class -1), used to
+    keep smoothness within scenes. ``requested`` is the number of frames asked for (None: all);
+    ``len(stream)`` may be fewer when the split holds fewer. ``origin``: ``test`` (the test
+    split of the prepared dataset ``source``) or ``recording`` (the recording file ``source``).
     """
 
     raw: torch.Tensor
@@ -67,9 +73,17 @@ class EvalStream:
     cls: torch.Tensor
     source: str = ""
     requested: int | None = None
+    origin: str = "test"
 
     def __len__(self) -> int:
         return int(self.raw.shape[0])
+
+    @property
+    def label(self) -> str:
+        """What the frames are, for progress lines and notes: the recording's file name, or
+        ``the test split of data.npz``."""
+        name = Path(self.source).name if self.source else "the data"
+        return name if self.origin == "recording" else f"the test split of {name}"
 
     @property
     def capped(self) -> bool:
@@ -130,6 +144,48 @@ def protocol_stream(
         cls=torch.from_numpy(part.cls[rows].astype(np.int64)),
         source=str(path),
         requested=frames,
+    )
+
+
+def recording_stream(
+    recording: Recording | str | Path,
+    frames: int | None = None,
+    fps: float = FPS,
+    body: int | None = None,
+) -> EvalStream:
+    """The frames of one recording as an evaluation stream (``origin`` ``recording``).
+
+    ``recording``: a :class:`c3po.data.recording.Recording`, or the path of any file
+    ``c3po retarget`` reads (``.skeleton``, ``.npy``, ``.csv``; read with ``fps`` and
+    ``body`` as :func:`c3po.data.recording.read_recording` reads it). The camera-space joints
+    are aligned to the torso frame exactly as the prepared data are (paper Eq. 4-5); a recording
+    at another rate than the datasets' 30 Hz is resampled to it first, so every frame is again
+    one 50 ms control step as in the protocol. One scene, no clean skeleton (a real performer
+    has no noise-free twin), the first ``frames`` frames (None: all).
+    """
+    import numpy as np
+    import torch
+
+    from c3po.data.align import align
+    from c3po.data.recording import Recording, read_recording, resample
+
+    if frames is not None and frames < 1:
+        raise C3POError(f"--frames: must be at least 1, got {frames}")
+    rec = recording if isinstance(recording, Recording) else read_recording(recording, fps, body)
+    if abs(rec.fps - FPS) > 1e-9:
+        rec = resample(rec, dt=1.0 / FPS)
+    joints = rec.joints if frames is None else rec.joints[:frames]
+    raw = torch.from_numpy(np.ascontiguousarray(align(joints), dtype=np.float32))
+    t = len(raw)
+    return EvalStream(
+        raw=raw,
+        clean=None,
+        filtered=None,
+        scene=torch.zeros(t, dtype=torch.int64),
+        cls=torch.full((t,), -1, dtype=torch.int64),
+        source=rec.source,
+        requested=frames,
+        origin="recording",
     )
 
 

@@ -21,23 +21,33 @@ def format_stat(entry: dict[str, float] | None, absent: str = "absent") -> str:
     return absent if entry is None else f"{entry['mean']:.3f} ± {entry['std']:.3f}"
 
 
-def frames_text(frames: int, requested: int | None) -> str:
-    """``3,511 test frames``, with ``(5,000 asked)`` when the split held fewer."""
+def frames_text(frames: int, requested: int | None, origin: str = "test") -> str:
+    """``3,511 test frames`` (``origin`` ``recording``: ``300 recording frames``), with
+    ``(5,000 asked)`` when the split or the recording held fewer."""
     asked = f" ({requested:,} asked)" if requested is not None and frames < requested else ""
-    return f"{frames:,} test frames{asked}"
+    kind = "recording" if origin == "recording" else "test"
+    return f"{frames:,} {kind} frames{asked}"
 
 
-def frames_note(frames: int, requested: int | None, option: str = "--frames") -> str | None:
-    """The note for a request the test split could not fill (None when it could)."""
+def frames_note(
+    frames: int, requested: int | None, option: str = "--frames", origin: str = "test"
+) -> str | None:
+    """The note for a request the test split (or the recording) could not fill (None when
+    it could)."""
     if requested is None or frames >= requested:
         return None
-    return f"{option} {requested}: the test split has {frames:,} frames; evaluating those"
+    where = "the recording has" if origin == "recording" else "the test split has"
+    return f"{option} {requested}: {where} {frames:,} frames; evaluating those"
 
 
 def eval_report(result: dict[str, Any]) -> str:
     """Human-readable summary of one :func:`c3po.evaluate.evaluate` result."""
     lp = "off" if result["low_pass"] is None else f"alpha {result['low_pass']}"
-    frames = frames_text(result["frames"], result.get("frames_requested"))
+    frames = frames_text(
+        result["frames"], result.get("frames_requested"), result.get("origin", "test")
+    )
+    if result.get("origin") == "recording":
+        frames += f" of {result['data']}"
     head = f"{result['method']} on {result['robot']}: {frames}, {result['sim']}, low-pass {lp}"
     if result.get("method_input", "raw") != "raw":
         head += f", input {result['method_input']}"
@@ -87,11 +97,14 @@ def eval_report(result: dict[str, Any]) -> str:
 
 def compare_table(results: dict[str, dict[str, Any]]) -> str:
     """One Markdown row per method: rewards of the reached and of the commanded poses, angle
-    error, limit violations, over-velocity steps (the command change exceeds a joint's
+    error (against the clean skeleton, else the raw one: a recording has no clean one), limit
+    violations, over-velocity steps (the command change exceeds a joint's
     velocity limit x 50 ms), self-collisions, smoothness, throughput and latency."""
+    # the angle error against the clean skeleton where the frames have one, else the raw one
+    against = "clean" if any(r["reward"]["clean"] is not None for r in results.values()) else "raw"
     head = (
         "| method | raw | clean | filtered | commanded raw | commanded clean "
-        f"| angle err clean (deg) | limit viol. | over vel. | self-coll. | acc rms (rad/s²) "
+        f"| angle err {against} (deg) | limit viol. | over vel. | self-coll. | acc rms (rad/s²) "
         f"| {THROUGHPUT} | {LATENCY} |"
     )
 
@@ -101,7 +114,7 @@ def compare_table(results: dict[str, dict[str, Any]]) -> str:
     rule = "|" + "|".join(["---"] + ["---:"] * 12) + "|"
     rows = [head, rule]
     for name, r in results.items():
-        ang = r["angle_err_deg"].get("clean") or r["angle_err_deg"].get("raw")
+        ang = r["angle_err_deg"].get(against) or r["angle_err_deg"].get("raw")
         coll = r["self_collision"]
         cmd = r["commanded"]["reward"]
         ov = r["commanded"].get("over_velocity")

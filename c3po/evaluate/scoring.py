@@ -273,6 +273,7 @@ def evaluate(
     contacts: bool = True,
     latency_frames: int = 20,
     progress: bool = False,
+    heartbeat: float | None = None,
 ) -> dict[str, Any]:
     """All metrics of ``method`` on ``stream`` (see the module docstring).
 
@@ -288,7 +289,10 @@ def evaluate(
             oracle is given the skeleton it should match.
         contacts: count self-collisions (MuJoCo contacts) at the reached poses.
         latency_frames: single-frame calls timed for the latency of batched methods.
-        progress: show the stage running (commands, simulation, metrics) on stderr.
+        progress: show the stage running (commands, simulation, metrics) and the frames
+            (:attr:`EvalStream.label`) on stderr, for a method that runs longer than a second.
+        heartbeat: with ``progress``, show the running stage again every this many seconds
+            while it runs on (None: only as stages change).
 
     Returns:
         A JSON-ready dict: ``reward`` / ``angle_err_deg`` per skeleton on the reached poses,
@@ -298,7 +302,8 @@ def evaluate(
         the step's start than that), ``limit_violations`` of the commands, ``closed_loop``,
         ``self_collision``, ``smoothness`` (reached) and ``smoothness_commanded``, ``fps``,
         ``latency_ms``, ``info`` (the method's own figures, e.g. the oracle's convergence),
-        ``frames`` (used) and ``frames_requested``.
+        ``frames`` (used), ``frames_requested``, ``data`` (the dataset or recording file) and
+        ``origin`` (``test``: the dataset's test split; ``recording``).
     """
     from c3po.utils.progress import progress as progress_display
 
@@ -307,11 +312,13 @@ def evaluate(
     inputs = stream.skeleton(method_input)
     if inputs is None:
         raise C3POError(missing_skeleton(method_input, "--oracle-target"))
+    label = f"{method.name} on {stream.label}"
     with progress_display(
-        total=3, desc=f"{method.name}: commands", unit="stage", enabled=progress, lines=3
-    ) as bar:
+        total=3, desc=f"{label}: commands", unit="stage", enabled=progress, lines=3,
+        heartbeat=heartbeat,
+    ) as bar:  # fmt: skip
         if getattr(method, "closed_loop", False):
-            bar.set_description(f"{method.name}: closed loop, {sim} simulation")
+            bar.set_description(f"{label}: closed loop, {sim} simulation")
             commands, sent, reached, speed, info = closed_loop_rollout(
                 method, robot, inputs, sim, low_pass
             )
@@ -319,11 +326,11 @@ def evaluate(
         else:
             commands, speed, info = run_method(method, inputs, latency_frames)
             sent = metrics.low_pass(commands, low_pass) if low_pass is not None else commands
-            bar.set_description(f"{method.name}: {sim} simulation")
+            bar.set_description(f"{label}: {sim} simulation")
             bar.update(1)
             reached = play(robot, sent, sim)
         violations = metrics.limit_violations(commands, robot.limits)
-        bar.set_description(f"{method.name}: metrics")
+        bar.set_description(f"{label}: metrics")
         bar.update(1)
         result: dict[str, Any] = {
             "method": method.name,
@@ -335,6 +342,7 @@ def evaluate(
             "method_input": method_input,
             "closed_loop": bool(getattr(method, "closed_loop", False)),
             "data": stream.source,
+            "origin": stream.origin,
         }
         result.update(score(robot, stream, reached))
         result["commanded"] = score(robot, stream, robot.clamp(sent))
@@ -353,6 +361,6 @@ def evaluate(
         result["fps"] = speed["fps"]
         result["latency_ms"] = speed["latency_ms"]
         result["info"] = info
-        bar.set_description(f"{method.name}: done")
+        bar.set_description(f"{label}: done")
         bar.update(1)
     return result

@@ -1,7 +1,7 @@
 """One evaluation session: the robot, the protocol frames and the run, and methods by name.
 
 :func:`open_session` resolves what ``c3po eval`` / ``c3po compare`` are given (a robot, a run
-folder, a dataset, a number of frames, the methods) into a :class:`Session`;
+folder, a dataset or one recording, a number of frames, the methods) into a :class:`Session`;
 :func:`evaluate_method` scores one registered method on it and :func:`compare_methods`
 several, with the same protocol options (docs/baselines.md, "Protocol"). Every method is built
 and its input checked when it is added to the session, so a method that cannot run fails in
@@ -21,6 +21,7 @@ from c3po.evaluate.protocol import (
     EvalStream,
     check_sim,
     protocol_stream,
+    recording_stream,
     with_filtered,
 )
 from c3po.evaluate.runs import RunInfo, read_run
@@ -31,8 +32,12 @@ from c3po.utils.errors import C3POError
 #: one (synthetic data), the noise-free reference a causal method should approach.
 METHOD_INPUTS: tuple[str, ...] = ("raw", "clean")
 
+#: Seconds between the progress lines of a method step that runs long (an oracle's search).
+HEARTBEAT_S = 15.0
+
 if TYPE_CHECKING:
     from c3po.baselines.base import Method
+    from c3po.data.recording import Recording
 
 
 @dataclass
@@ -85,17 +90,23 @@ def open_session(
     methods: Sequence[str] = (),
     oracle_target: str = "raw",
     method_input: str = "raw",
+    recording: Recording | str | Path | None = None,
 ) -> Session:
-    """The robot (default: the run's), the protocol frames of ``data`` (default: the run's
-    dataset, else the embedded synthetic set), the filtered skeleton when the run has a
+    """The robot (default: the run's), the frames, the filtered skeleton when the run has a
     phase-1 checkpoint, and the ``methods`` built (:meth:`Session.add`).
 
-    The needs of ``methods`` (a run, a checkpoint) are checked against the run first, so a
-    method that cannot run fails before the robot and the data are loaded.
+    The frames are the protocol frames of ``data`` (default: the run's dataset, else the
+    embedded synthetic set), or with ``recording`` (a :class:`~c3po.data.recording.Recording`
+    or a file ``c3po retarget`` reads) that recording's frames
+    (:func:`~c3po.evaluate.protocol.recording_stream`; ``frames`` None: all of them). The needs
+    of ``methods`` (a run, a checkpoint) are checked against the run first, so a method that
+    cannot run fails before the robot and the data are loaded.
     """
     from c3po.robots import load_robot
 
     check_input(method_input)
+    if recording is not None and data is not None:
+        raise C3POError("--recording and --data: give one (the frames come from one of them)")
     info = read_run(run) if run is not None else None
     for name in methods:
         get_method(name).check(info)
@@ -103,7 +114,10 @@ def open_session(
     if robot_name is None:
         raise C3POError("--robot: required (no --run with a recorded robot)")
     loaded = load_robot(robot_name)
-    stream = protocol_stream(data or (info.data if info else None), frames)
+    if recording is not None:
+        stream = recording_stream(recording, frames)
+    else:
+        stream = protocol_stream(data or (info.data if info else None), frames)
     if info is not None and info.phase1 is not None:
         stream = with_filtered(stream, info.phase1, loaded)
     session = Session(loaded, stream, info)
@@ -138,6 +152,7 @@ def evaluate_method(
         contacts=contacts,
         latency_frames=get_method(name).latency_frames,
         progress=progress,
+        heartbeat=HEARTBEAT_S,
     )
 
 
@@ -151,8 +166,13 @@ def compare_methods(
     progress: bool = False,
     method_input: str = "raw",
 ) -> dict[str, dict[str, Any]]:
-    """:func:`evaluate_method` of each of ``names`` on the same frames, in order, with one
-    progress line per method away from a terminal."""
+    """:func:`evaluate_method` of each of ``names`` on the same frames, in order.
+
+    With ``progress``, stderr shows which method runs on which frames (the recording's file
+    name, or the dataset's test split): one line as each method starts away from a terminal,
+    then that method's stages (commands, simulation, metrics) for a method that runs longer
+    than a second, repeated every :data:`HEARTBEAT_S` seconds while a stage runs on.
+    """
     from c3po.utils.progress import progress as progress_display
 
     check_sim(sim)
@@ -160,13 +180,26 @@ def compare_methods(
         [name for name in names if name not in session.methods], oracle_target, method_input
     )
     results = {}
-    upcoming = [*names[1:], None]
+    where = session.stream.label
+    count = len(names)
+    labels = [f"compare on {where}: {name}" for name in names] + [f"compare on {where}: done"]
     with progress_display(
-        total=len(names), desc=f"compare: {names[0] if names else ''}", unit="method",
-        enabled=progress, lines=len(names), delay=0.0,
+        total=count, desc=labels[0], unit="method", enabled=progress, lines=max(count, 1),
+        delay=0.0,
     ) as bar:  # fmt: skip
-        for name, following in zip(names, upcoming, strict=True):
-            results[name] = evaluate_method(name, session, sim, low_pass, contacts=contacts)
-            bar.set_description(f"compare: {following or 'done'}")
+        for k, name in enumerate(names):
+            results[name] = evaluate(
+                session.methods[name],
+                session.robot,
+                session.stream,
+                sim=sim,
+                low_pass=low_pass,
+                method_input=session.inputs[name],
+                contacts=contacts,
+                latency_frames=get_method(name).latency_frames,
+                progress=progress,
+                heartbeat=HEARTBEAT_S,
+            )
+            bar.set_description(labels[k + 1])
             bar.update(1)
     return results

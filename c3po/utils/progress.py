@@ -4,12 +4,16 @@ A bar redraws itself with carriage returns; written to a log file or a CI consol
 hundreds of updates on one line. :func:`progress` therefore draws a tqdm bar only when its
 stream is a terminal, and otherwise prints a few plain lines (by default at 0, 25, 50, 75 and
 100 %), each ending in a newline. Both kinds stay silent for loops shorter than ``delay``
-seconds, so quick commands (and their one-line errors) print nothing extra.
+seconds, so quick commands (and their one-line errors) print nothing extra. A step that may run
+for minutes (an oracle's search, a simulation) asks for a ``heartbeat``: the display is then
+redrawn (a terminal) or its line printed again (elsewhere) every so many seconds while nothing
+advances, so a slow step never looks like a hung one.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from collections.abc import Iterable, Iterator
 from typing import IO, Any
@@ -26,6 +30,7 @@ def progress(
     delay: float = 1.0,
     leave: bool = True,
     file: IO[str] | None = None,
+    heartbeat: float | None = None,
 ) -> Any:
     """A progress display over ``iterable`` (or ``total`` steps advanced with ``update(n)``).
 
@@ -40,6 +45,8 @@ def progress(
         delay: print nothing until this many seconds have passed.
         leave: on a terminal, keep the finished bar on screen.
         file: the stream (default: stderr at the time of the call).
+        heartbeat: while nothing advances, redraw the bar (terminal) or print the current line
+            again (elsewhere) every this many seconds, elapsed time updated (None: never).
 
     Returns:
         An object with ``update(n=1)``, ``set_description(desc)``, ``set_postfix(**fields)``,
@@ -52,14 +59,40 @@ def progress(
     if enabled and _is_terminal(stream):
         from tqdm.auto import tqdm
 
-        return tqdm(
+        bar = tqdm(
             iterable, total=total, desc=desc, unit=unit, delay=delay, leave=leave,
             file=stream, dynamic_ncols=True,
         )  # fmt: skip
+        if heartbeat is not None:  # ends with the bar: tqdm's close() sets ``disable``
+            _Heartbeat(heartbeat, bar.refresh, lambda: bar.disable)
+        return bar
     return LineProgress(
         iterable, total=total, desc=desc, unit=unit, enabled=enabled, lines=lines, delay=delay,
-        file=stream,
+        file=stream, heartbeat=heartbeat,
     )  # fmt: skip
+
+
+class _Heartbeat:
+    """Calls ``beat()`` every ``every`` seconds on a daemon thread until ``done()`` is true."""
+
+    def __init__(self, every: float, beat: Any, done: Any) -> None:
+        self.every = max(float(every), 0.01)
+        self.beat = beat
+        self.done = done
+        self.stopped = threading.Event()
+        threading.Thread(target=self._run, name="c3po-progress-heartbeat", daemon=True).start()
+
+    def _run(self) -> None:
+        while not self.stopped.wait(self.every):
+            if self.done():
+                return
+            try:
+                self.beat()
+            except (ValueError, OSError):  # the stream was closed under us
+                return
+
+    def stop(self) -> None:
+        self.stopped.set()
 
 
 def _is_terminal(stream: IO[str]) -> bool:
@@ -74,6 +107,8 @@ class LineProgress:
 
     A line is printed when the count crosses one of ``lines`` equal intervals of ``total``
     (and at 0 % on the first update past ``delay``); without a total, one line at the end.
+    With ``heartbeat`` seconds, the current line is printed again whenever that long has passed
+    without one (past ``delay``), until :meth:`close`.
     """
 
     def __init__(
@@ -87,6 +122,7 @@ class LineProgress:
         lines: int = 4,
         delay: float = 0.0,
         file: IO[str] | None = None,
+        heartbeat: float | None = None,
     ) -> None:
         self.iterable = iterable
         self.total = total
@@ -101,7 +137,12 @@ class LineProgress:
         self.start = time.perf_counter()
         self._printed = -1  # index of the last interval boundary printed
         self._closed = False
+        self._lock = threading.Lock()  # the heartbeat prints from its own thread
+        self._last_line = self.start
         self._show(force_start=True)
+        self._heartbeat = None
+        if heartbeat is not None and enabled:
+            self._heartbeat = _Heartbeat(heartbeat, self._beat, lambda: self._closed)
 
     # ------------------------------------------------------------------ tqdm's interface
     def __iter__(self) -> Iterator[Any]:
@@ -138,6 +179,8 @@ class LineProgress:
         if self._closed:
             return
         self._closed = True
+        if self._heartbeat is not None:
+            self._heartbeat.stop()
         if self.total is None and self.n:
             self._line()
 
@@ -153,9 +196,22 @@ class LineProgress:
         self._printed = boundary
         self._line()
 
+    def _beat(self) -> None:
+        """The heartbeat: the current line again, if none came for ``heartbeat`` seconds."""
+        now = time.perf_counter()
+        if self._closed or now - self.start < self.delay:
+            return
+        if self._heartbeat is not None and now - self._last_line >= self._heartbeat.every:
+            self._line()
+
     def _line(self) -> None:
         if not self.enabled:
             return
+        with self._lock:
+            self._last_line = time.perf_counter()
+            self._print_line()
+
+    def _print_line(self) -> None:
         elapsed = time.perf_counter() - self.start
         count = f"{self.n}/{self.total}" if self.total else f"{self.n}"
         units = self.unit if (self.total or self.n) == 1 else _plural(self.unit)
