@@ -50,8 +50,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     show = sub.add_parser("show", help="draw a recording as a 3-D stick figure (.png or .gif)")
     show.add_argument(
-        "file", help="the recording: .skeleton, .npy or .csv (as c3po retarget reads)"
+        "file", help="the recording: .skeleton, .npy, .csv or .json (as c3po retarget reads)"
     )
+    from c3po.commands.retarget import add_layout_argument
+
+    add_layout_argument(show)
     show.add_argument("--out", required=True, help="image to write: .png (one frame) or .gif")
     show.add_argument("--frame", type=int, default=None, help="0-based frame for a .png")
     show.add_argument("--aligned", action="store_true", help="draw in the torso frame")
@@ -140,6 +143,7 @@ def run_show(args: argparse.Namespace) -> int:
         aligned=args.aligned,
         stride=args.stride,
         max_frames=args.max_frames,
+        layout=args.layout,
     )
     print(f"wrote {args.out} ({n} frame{'s' if n != 1 else ''})")
     return 0

@@ -14,7 +14,8 @@ DESCRIPTION = (
     "Retarget a recorded human motion to a robot: an NTU .skeleton file (the only body, else "
     "the main actor as `c3po data prepare --main-actor` picks it, or --body K), or a .npy / "
     ".csv of T x 25 x 3 Kinect camera-space joints (CSV: 75 columns, x,y,z of each joint in "
-    "NTU order, optional header line). The skeleton is aligned to the torso frame (paper Eq. "
+    "NTU order, optional header line), or of another joint layout with --layout "
+    "(mediapipe33, coco17, smpl24), or a MediaPipe Pose .json dump. The skeleton is aligned to the torso frame (paper Eq. "
     "4-5) as the prepared data are, a retargeting method gives the joint commands (a "
     "closed-loop one is played through the servo simulator), optionally low-passed, clamped "
     "to the joint limits, time-stamped and written by --out's suffix: .csv (a time "
@@ -48,6 +49,19 @@ def add_method_arguments(p: argparse.ArgumentParser) -> None:
                    "authors' 0.9/0.1 filter; default off)")  # fmt: skip
 
 
+def add_layout_argument(p: argparse.ArgumentParser, only: str = "") -> None:
+    """``--layout``: the joint layout of a ``.npy`` / ``.csv`` recording (c3po.data.landmarks),
+    shared with ``c3po eval``, ``c3po compare`` and ``c3po data show``."""
+    from c3po.data.landmarks import LAYOUT_NAMES
+
+    p.add_argument("--layout", default=None, choices=LAYOUT_NAMES, metavar="|".join(LAYOUT_NAMES),
+                   help=f"{only}the points of a .npy/.csv recording: kinect25 (default: the 25 "
+                   "Kinect v2 joints in NTU order, camera space), mediapipe33 (MediaPipe Pose's "
+                   "33 world landmarks), coco17 (COCO's 17 keypoints), smpl24 (SMPL's 24 "
+                   "joints); x,y,z per point, or x,y,z,visibility. Mapped to the Kinect joints "
+                   "as docs/data.md tabulates")  # fmt: skip
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``c3po retarget`` to the subcommand parsers."""
     p = subparsers.add_parser(
@@ -55,7 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="retarget a recording (.skeleton/.npy/.csv) to a joint trajectory file",
         description=DESCRIPTION,
     )
-    p.add_argument("input", metavar="INPUT", help="the recording: .skeleton, .npy or .csv")
+    p.add_argument("input", metavar="INPUT",
+                   help="the recording: .skeleton, .npy, .csv or a MediaPipe Pose .json")  # fmt: skip
     p.add_argument("--out", required=True, metavar="OUT.csv|OUT.npz|OUT.json",
                    help="the trajectory file; its suffix chooses the format")  # fmt: skip
     add_method_arguments(p)
@@ -64,6 +79,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "appearance) instead of the main actor")  # fmt: skip
     p.add_argument("--fps", type=float, default=FPS, metavar="HZ",
                    help=f"the input's frame rate (default {FPS:g}, NTU's)")  # fmt: skip
+    add_layout_argument(p)
     p.add_argument("--max-gap", type=float, default=MAX_GAP_S, metavar="SECONDS",
                    help="bridge a run of unusable frames (no body, NaN or inf, all zeros, no "
                    "torso, a zero-length arm bone) lasting at most this long by linear "
@@ -135,8 +151,9 @@ def run(args: argparse.Namespace) -> int:
     suffix = check_output(args.out, robot)
     start = args.start if args.start is not None else (NAOQI_START_S if suffix == ".json" else 0.0)
     recording = read_recording(
-        args.input, fps=args.fps, body=args.body, max_gap=args.max_gap, strict=args.strict
-    )
+        args.input, fps=args.fps, body=args.body, max_gap=args.max_gap, strict=args.strict,
+        layout=args.layout,
+    )  # fmt: skip
     name, method = load_method(args.method, robot, args.run)
     traj = retarget_recording(recording, robot, method, name, args.timing, args.lowpass, start)
     out = write_trajectory(traj, args.out)

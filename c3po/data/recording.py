@@ -31,7 +31,7 @@ import numpy as np
 from c3po.data.skeleton import ARM_KEYPOINTS, CONTROL_DT, FPS, JOINT, MAX_GAP_S, NUM_JOINTS
 from c3po.utils.errors import C3POError, InputFileError
 
-INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv")
+INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv", ".json")
 CSV_COLUMNS = NUM_JOINTS * 3
 #: Shorter than this (metres), the spine, the shoulder line or an arm bone is degenerate: real
 #: ones measure 20 to 40 cm, and the torso frame (paper Eq. 4-5) and the arm directions the
@@ -123,14 +123,18 @@ def read_recording(
     body: int | None = None,
     max_gap: float = MAX_GAP_S,
     strict: bool = False,
+    layout: str | None = None,
 ) -> Recording:
-    """Read a ``.skeleton``, ``.npy`` or ``.csv`` recording (chosen by the suffix).
+    """Read a ``.skeleton``, ``.npy``, ``.csv`` or MediaPipe ``.json`` recording (by the suffix).
 
     ``body``: for ``.skeleton`` files, the 0-based index of the body to follow among the file's
     bodies in order of first appearance (None: the only body, else the main actor that
     ``c3po data prepare --main-actor`` picks). Leading and trailing frames without that body
     are dropped. Unusable frames in between (and at the ends of a ``.npy`` / ``.csv``) are
     bridged up to ``max_gap`` seconds a run (:func:`bridge_gaps`); ``strict``: none is.
+    ``layout``: the joint layout of a ``.npy`` / ``.csv`` (:mod:`c3po.data.landmarks`; None:
+    ``kinect25``); a ``.json`` is a MediaPipe Pose dump, whose ``fps`` or timestamps give the
+    rate unless ``fps`` is another than the default.
     """
     path = Path(path)
     if not math.isfinite(fps) or fps <= 0:
@@ -140,18 +144,16 @@ def read_recording(
     suffix = check_recording_path(path)
     if body is not None and suffix != ".skeleton":
         raise C3POError(f"--body: only .skeleton files hold several bodies, not {path.name}")
+    check_layout(path, suffix, layout)
     lines = None
     if suffix == ".skeleton":
         joints, frames, problems = _skeleton_joints(path, body)
     else:
-        if suffix == ".npy":
-            joints = _npy_joints(path)
-        else:
-            joints, lines = read_csv_rows(path)
-        if len(joints) == 0:
-            raise InputFileError(path, "holds no frame")
+        joints, lines, lost, file_fps = _point_joints(path, suffix, layout)
+        if file_fps is not None and fps == FPS:
+            fps = file_fps
         frames = np.arange(len(joints), dtype=np.float64)
-        problems = frame_problems(joints)
+        problems = [a or b for a, b in zip(lost, frame_problems(joints), strict=True)]
     return bridge_gaps(path, joints, frames, problems, fps, max_gap, strict, lines)
 
 
@@ -318,16 +320,71 @@ def _select_body(sk: Any, body: int, path: Path) -> tuple[np.ndarray, np.ndarray
     return present, slot
 
 
-def _npy_joints(path: Path) -> np.ndarray:
-    """float64 ``[T, 25, 3]`` of a ``.npy`` (NaN and inf kept: :func:`frame_problems` flags them)."""
+def check_layout(path: str | os.PathLike, suffix: str, layout: str | None) -> None:
+    """A one-line error when ``--layout`` does not apply to the file: only a ``.npy`` / ``.csv``
+    takes any layout; a ``.json`` is ``mediapipe33``, a ``.skeleton`` ``kinect25``."""
+    if layout is None:
+        return
+    from c3po.data.landmarks import get_layout
+
+    get_layout(layout)
+    own = {".skeleton": "kinect25", ".json": "mediapipe33"}.get(suffix)
+    if own is not None and layout != own:
+        raise C3POError(
+            f"--layout {layout}: applies to .npy / .csv files; {Path(path).name} is {own}"
+        )
+
+
+def _point_joints(
+    path: Path, suffix: str, layout: str | None
+) -> tuple[np.ndarray, list[int] | None, list[str], float | None]:
+    """``(joints [T, 25, 3], CSV lines or None, lost [T], the file's fps or None)`` of a
+    ``.npy``, ``.csv`` or MediaPipe ``.json``: the file's points in its layout mapped to the
+    Kinect joints (:func:`c3po.data.landmarks.to_kinect`); ``lost``: per frame, why the file
+    says it has no usable body (no pose, low visibility), ``""`` else."""
+    from c3po.data.landmarks import read_mediapipe_json, to_kinect, visibility_problems
+
+    lines, fps = None, None
+    if suffix == ".json":
+        layout = "mediapipe33"
+        points, lost, fps = read_mediapipe_json(path)
+    else:
+        layout = layout or "kinect25"
+        if suffix == ".npy":
+            points = _npy_joints(path, layout)
+        else:
+            points, lines = read_csv_rows(path, layout)
+        lost = [""] * len(points)
+        if points.shape[-1] == 4:
+            lost = visibility_problems(points[..., 3], layout)
+            points = points[..., :3]
+    if len(points) == 0:
+        raise InputFileError(path, "holds no frame")
+    return to_kinect(points, layout), lines, lost, fps
+
+
+def _layout_shape(layout: str) -> tuple[int, tuple[int, ...]]:
+    """(points a frame holds, the values per point a file may give) of ``layout``: 3, or 3 or
+    4 (x, y, z, visibility or score) for a layout other than ``kinect25``."""
+    from c3po.data.landmarks import get_layout
+
+    return get_layout(layout).size, (3,) if layout == "kinect25" else (3, 4)
+
+
+def _npy_joints(path: Path, layout: str = "kinect25") -> np.ndarray:
+    """float64 ``[T, N, 3]`` (or ``[T, N, 4]`` with visibility) of a ``.npy`` of ``layout``'s
+    ``N`` points (NaN and inf kept: :func:`frame_problems` flags them)."""
     try:
         arr = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as exc:
         raise InputFileError(path, f"not a .npy array: {' '.join(str(exc).split())}") from None
-    if arr.ndim == 2 and arr.shape[1] == CSV_COLUMNS:
-        arr = arr.reshape(len(arr), NUM_JOINTS, 3)
-    if arr.ndim != 3 or arr.shape[1:] != (NUM_JOINTS, 3):
-        raise InputFileError(path, f"shape {arr.shape}, expected (T, 25, 3) or (T, 75)")
+    n, widths = _layout_shape(layout)
+    if arr.ndim == 2 and arr.shape[1] in [n * w for w in widths]:
+        arr = arr.reshape(len(arr), n, arr.shape[1] // n)
+    if arr.ndim != 3 or arr.shape[1] != n or arr.shape[2] not in widths:
+        shapes = " or ".join([f"(T, {n}, {w})" for w in widths] + [f"(T, {n * w})" for w in widths])
+        what = "" if layout == "kinect25" else f" ({layout})"
+        raise InputFileError(path, f"shape {arr.shape}, expected {shapes}{what}")
     if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
         raise InputFileError(path, f"dtype {arr.dtype} is not real numbers")
     return arr.astype(np.float64)
@@ -344,13 +401,18 @@ def read_joints_csv(path: str | os.PathLike) -> np.ndarray:
     return read_csv_rows(path)[0]
 
 
-def read_csv_rows(path: str | os.PathLike) -> tuple[np.ndarray, list[int]]:
-    """:func:`read_joints_csv` and the 1-based file line of each frame."""
+def read_csv_rows(
+    path: str | os.PathLike, layout: str = "kinect25"
+) -> tuple[np.ndarray, list[int]]:
+    """:func:`read_joints_csv` and the 1-based file line of each frame; ``layout``: the points
+    of a row (:mod:`c3po.data.landmarks`): ``[T, N, 3]``, or ``[T, N, 4]`` for rows of
+    ``x, y, z, visibility`` per point."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(path, f"cannot read: {exc}") from None
+    n, widths = _layout_shape(layout)
     rows, lines = [], []
     for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
         if not row or all(not cell.strip() for cell in row):
@@ -364,29 +426,35 @@ def read_csv_rows(path: str | os.PathLike) -> tuple[np.ndarray, list[int]]:
             raise InputFileError(
                 path, f"column {col + 1}: not a number: {row[col].strip()[:30]!r}", line=number
             ) from None
-        if len(values) != CSV_COLUMNS:
-            raise InputFileError(
-                path, f"{len(values)} values, expected {CSV_COLUMNS} (x,y,z of 25 joints)",
-                line=number,
-            )  # fmt: skip
+        if len(values) not in [n * w for w in widths] or (rows and len(values) != len(rows[0])):
+            what = "25 joints" if layout == "kinect25" else f"{n} {layout} points"
+            want = " or ".join(f"{n * w} (x,y,z{',visibility' if w == 4 else ''} of {what})"
+                               for w in widths)  # fmt: skip
+            if rows and len(values) != len(rows[0]):
+                want = f"{len(rows[0])} as the first row"
+            raise InputFileError(path, f"{len(values)} values, expected {want}", line=number)
         rows.append(values)
         lines.append(number)
-    return np.asarray(rows, dtype=np.float64).reshape(len(rows), NUM_JOINTS, 3), lines
+    width = len(rows[0]) // n if rows else 3
+    return np.asarray(rows, dtype=np.float64).reshape(len(rows), n, width), lines
 
 
-def read_bodies(path: str | os.PathLike) -> list[list[np.ndarray]]:
+def read_bodies(path: str | os.PathLike, layout: str | None = None) -> list[list[np.ndarray]]:
     """Per frame, the camera-space joints ``[25, 3]`` of each body in it, as the file holds them
     (what ``c3po data show`` draws): every body of a ``.skeleton`` frame; for a ``.npy`` /
-    ``.csv``, the frame's one body, or none where :func:`frame_problems` finds no usable one."""
+    ``.csv`` (in ``layout``) or ``.json``, the frame's one body, or none where the file has
+    none or :func:`frame_problems` finds no usable one."""
     path = Path(path)
     suffix = check_recording_path(path)
+    check_layout(path, suffix, layout)
     if suffix == ".skeleton":
         from c3po.data.ntu import read_skeleton
 
         sk = read_skeleton(path)
         return [[b.joints[:, :3].astype(np.float64) for b in frame] for frame in sk.frames]
-    joints = _npy_joints(path) if suffix == ".npy" else read_csv_rows(path)[0]
-    return [[] if p else [j] for j, p in zip(joints, frame_problems(joints), strict=True)]
+    joints, _, lost, _ = _point_joints(path, suffix, layout)
+    problems = [a or b for a, b in zip(lost, frame_problems(joints), strict=True)]
+    return [[] if p else [j] for j, p in zip(joints, problems, strict=True)]
 
 
 def _is_float(text: str) -> bool:

@@ -49,9 +49,10 @@ def render(
     stride: int = 2,
     max_frames: int = 150,
     size: int = 4,
+    layout: str | None = None,
 ) -> int:
-    """Draw the recording at ``path`` (``.skeleton``, ``.npy`` or ``.csv``) to ``out`` (.png: one
-    frame; .gif: an animation).
+    """Draw the recording at ``path`` (``.skeleton``, ``.npy``, ``.csv`` in ``layout``, or a
+    MediaPipe ``.json``) to ``out`` (.png: one frame; .gif: an animation).
 
     ``frame`` (0-based) picks the PNG frame (default: the middle); a GIF takes every
     ``stride``-th frame, at most ``max_frames``. Returns the number of frames drawn.
@@ -64,7 +65,7 @@ def render(
     out = Path(out)
     if out.suffix.lower() not in (".png", ".gif"):
         raise C3POError(f"--out: {out.name} must end in .png or .gif")
-    frames = read_bodies(path)
+    frames = read_bodies(path, layout)
     if not any(frames):
         raise InputFileError(path, "no frame holds a body: nothing to draw")
     if out.suffix.lower() == ".png":
