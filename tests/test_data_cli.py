@@ -180,7 +180,7 @@ def test_show_reads_every_recording_type_through_the_one_reader_table(synth, tmp
         f"c3po: error: {tmp_path / 'bad.csv'}:1: 3 values, expected 75 (x,y,z of 25 joints)"
     )
     for name, message in (
-        ("rec.txt", "unknown recording type '.txt' (use .skeleton, .npy, .csv, .json)"),
+        ("rec.txt", "unknown recording type '.txt' (use .skeleton, .npy, .csv, .json, .c3d)"),
         ("missing.csv", "no such file"),
     ):
         path = tmp_path / name

@@ -263,3 +263,76 @@ def test_the_docs_hold_the_mapping_table():
     from c3po.data.landmarks import mapping_table
 
     assert mapping_table() in (ROOT / "docs" / "data.md").read_text(encoding="utf-8")
+
+
+# --- C3D marker files -------------------------------------------------------------------------
+
+C3D_FILE = Path(__file__).parent / "data" / "c3d" / "wave_left.c3d"
+
+
+def test_the_c3d_file_reads_as_the_motion_it_was_made_from(tmp_path, capsys):
+    from c3po.data.synth import generate_scene
+
+    rec = read_recording(C3D_FILE)
+    assert rec.fps == pytest.approx(10.0) and len(rec) == 33
+    assert [(g.first, g.problem) for g in rec.gaps] == [(12, "markers lost (LWRA)")]
+    j = rec.joints
+    np.testing.assert_allclose(j[0, JOINT["SpineBase"]], PLACE, atol=1e-9)
+    assert (j[:, JOINT["ShoulderLeft"], 0] < j[:, JOINT["ShoulderRight"], 0]).all()  # facing it
+    assert (j[:, JOINT["Head"], 1] > j[:, JOINT["SpineBase"], 1] + 0.4).all()  # y up
+    for parent, child in BONES:
+        length = np.linalg.norm(j[:, child] - j[:, parent], axis=-1)
+        assert 0.02 < length.min() and length.max() < 0.6, (JOINT_NAMES[parent], JOINT_NAMES[child])
+    # the robot's commands are those of the Kinect joints the markers were placed around
+    kinect = tmp_path / "kinect.npy"
+    np.save(kinect, generate_scene("hand_waving", 13).clean[::3])
+    outs = {}
+    for src in (C3D_FILE, kinect):
+        out = tmp_path / f"{src.stem}.npz"
+        assert main(["retarget", str(src), "--robot", "nao", "--method", "analytic", "--fps",
+                     "10", "--out", str(out)]) == 0  # fmt: skip
+        with np.load(out) as z:
+            outs[src.suffix], names = z["q"], list(z["joint_names"])
+    capsys.readouterr()
+    keep = np.arange(33) != 12
+    arm = [names.index(n) for n in names if "Shoulder" in n or "Elbow" in n]
+    np.testing.assert_allclose(outs[".c3d"][keep][:, arm], outs[".npy"][keep][:, arm], atol=0.05)
+    left, right = _arms(capsys, tmp_path, C3D_FILE)
+    assert left < 0.8 and right > 1.4  # the LEFT hand waves: the robot's left arm
+
+
+def _write_c3d(path: Path, labels: list[str], frames: int = 3, units: str = "mm  ") -> None:
+    import c3d
+
+    rng = np.random.default_rng(0)
+    writer = c3d.Writer(point_rate=100.0, point_units=units)
+    for _ in range(frames):
+        pts = np.zeros((len(labels), 5), dtype=np.float32)
+        pts[:, :3] = rng.normal(size=(len(labels), 3)) * 300 + 1000
+        writer.add_frames([(pts, np.zeros((0, 0), dtype=np.float32))])
+    writer.set_point_labels(labels)
+    with open(path, "wb") as handle:
+        writer.write(handle)
+
+
+@pytest.mark.filterwarnings("ignore:No analog data")
+def test_c3d_without_the_needed_markers_is_one_line_and_writes_nothing(tmp_path, capsys):
+    from c3po.data.c3d import MARKERS
+
+    bad = tmp_path / "bad.c3d"
+    _write_c3d(bad, [m for m in MARKERS if m not in ("LWRA", "RELB")])
+    junk = tmp_path / "junk.c3d"
+    junk.write_bytes(b"\x00" * 600)
+    out = tmp_path / "o.npz"
+    for src, message in ((bad, f"{bad}: no LWRA, RELB marker(s): the Plug-in Gait markers"),
+                         (junk, f"{junk}: not a C3D file")):  # fmt: skip
+        assert main(["retarget", str(src), "--robot", "nao", "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"c3po: error: {message}"), err
+        assert not out.exists()
+
+
+def test_the_docs_hold_the_c3d_table():
+    from c3po.data.c3d import mapping_table
+
+    assert mapping_table() in (ROOT / "docs" / "data.md").read_text(encoding="utf-8")

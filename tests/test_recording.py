@@ -168,7 +168,7 @@ def test_resample_keeps_the_bridged_flags():
 
 
 def test_every_reader_has_one_suffix_table(tmp_path):
-    assert INPUT_SUFFIXES == (".skeleton", ".npy", ".csv", ".json")
+    assert INPUT_SUFFIXES == (".skeleton", ".npy", ".csv", ".json", ".c3d")
     (tmp_path / "rec.txt").write_text("1,2,3\n")
     for read in (read_recording, read_bodies):
         with pytest.raises(InputFileError, match=r"rec\.txt: unknown recording type '\.txt'"):

@@ -50,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     show = sub.add_parser("show", help="draw a recording as a 3-D stick figure (.png or .gif)")
     show.add_argument(
-        "file", help="the recording: .skeleton, .npy, .csv or .json (as c3po retarget reads)"
+        "file", help="the recording: .skeleton, .npy, .csv, .json or .c3d (as c3po retarget reads)"
     )
     from c3po.commands.retarget import add_layout_argument
 

@@ -15,7 +15,8 @@ DESCRIPTION = (
     "the main actor as `c3po data prepare --main-actor` picks it, or --body K), or a .npy / "
     ".csv of T x 25 x 3 Kinect camera-space joints (CSV: 75 columns, x,y,z of each joint in "
     "NTU order, optional header line), or of another joint layout with --layout "
-    "(mediapipe33, coco17, smpl24), or a MediaPipe Pose .json dump. The skeleton is aligned to the torso frame (paper Eq. "
+    "(mediapipe33, coco17, smpl24), a MediaPipe Pose .json dump, or a .c3d file of Plug-in "
+    "Gait markers. The skeleton is aligned to the torso frame (paper Eq. "
     "4-5) as the prepared data are, a retargeting method gives the joint commands (a "
     "closed-loop one is played through the servo simulator), optionally low-passed, clamped "
     "to the joint limits, time-stamped and written by --out's suffix: .csv (a time "
@@ -70,7 +71,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=DESCRIPTION,
     )
     p.add_argument("input", metavar="INPUT",
-                   help="the recording: .skeleton, .npy, .csv or a MediaPipe Pose .json")  # fmt: skip
+                   help="the recording: .skeleton, .npy, .csv, a MediaPipe Pose .json or a .c3d")  # fmt: skip
     p.add_argument("--out", required=True, metavar="OUT.csv|OUT.npz|OUT.json",
                    help="the trajectory file; its suffix chooses the format")  # fmt: skip
     add_method_arguments(p)

@@ -31,7 +31,7 @@ import numpy as np
 from c3po.data.skeleton import ARM_KEYPOINTS, CONTROL_DT, FPS, JOINT, MAX_GAP_S, NUM_JOINTS
 from c3po.utils.errors import C3POError, InputFileError
 
-INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv", ".json")
+INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv", ".json", ".c3d")
 CSV_COLUMNS = NUM_JOINTS * 3
 #: Shorter than this (metres), the spine, the shoulder line or an arm bone is degenerate: real
 #: ones measure 20 to 40 cm, and the torso frame (paper Eq. 4-5) and the arm directions the
@@ -125,7 +125,8 @@ def read_recording(
     strict: bool = False,
     layout: str | None = None,
 ) -> Recording:
-    """Read a ``.skeleton``, ``.npy``, ``.csv`` or MediaPipe ``.json`` recording (by the suffix).
+    """Read a ``.skeleton``, ``.npy``, ``.csv``, MediaPipe ``.json`` or ``.c3d`` recording (by
+    the suffix).
 
     ``body``: for ``.skeleton`` files, the 0-based index of the body to follow among the file's
     bodies in order of first appearance (None: the only body, else the main actor that
@@ -134,7 +135,8 @@ def read_recording(
     bridged up to ``max_gap`` seconds a run (:func:`bridge_gaps`); ``strict``: none is.
     ``layout``: the joint layout of a ``.npy`` / ``.csv`` (:mod:`c3po.data.landmarks`; None:
     ``kinect25``); a ``.json`` is a MediaPipe Pose dump, whose ``fps`` or timestamps give the
-    rate unless ``fps`` is another than the default.
+    rate unless ``fps`` is another than the default; a ``.c3d`` a marker file
+    (:mod:`c3po.data.c3d`), its ``POINT:RATE`` the rate likewise.
     """
     path = Path(path)
     if not math.isfinite(fps) or fps <= 0:
@@ -322,13 +324,14 @@ def _select_body(sk: Any, body: int, path: Path) -> tuple[np.ndarray, np.ndarray
 
 def check_layout(path: str | os.PathLike, suffix: str, layout: str | None) -> None:
     """A one-line error when ``--layout`` does not apply to the file: only a ``.npy`` / ``.csv``
-    takes any layout; a ``.json`` is ``mediapipe33``, a ``.skeleton`` ``kinect25``."""
+    takes any layout; a ``.json`` is ``mediapipe33``, a ``.skeleton`` ``kinect25``, a ``.c3d``
+    none (markers)."""
     if layout is None:
         return
     from c3po.data.landmarks import get_layout
 
     get_layout(layout)
-    own = {".skeleton": "kinect25", ".json": "mediapipe33"}.get(suffix)
+    own = {".skeleton": "kinect25", ".json": "mediapipe33", ".c3d": "markers"}.get(suffix)
     if own is not None and layout != own:
         raise C3POError(
             f"--layout {layout}: applies to .npy / .csv files; {Path(path).name} is {own}"
@@ -339,12 +342,18 @@ def _point_joints(
     path: Path, suffix: str, layout: str | None
 ) -> tuple[np.ndarray, list[int] | None, list[str], float | None]:
     """``(joints [T, 25, 3], CSV lines or None, lost [T], the file's fps or None)`` of a
-    ``.npy``, ``.csv`` or MediaPipe ``.json``: the file's points in its layout mapped to the
-    Kinect joints (:func:`c3po.data.landmarks.to_kinect`); ``lost``: per frame, why the file
-    says it has no usable body (no pose, low visibility), ``""`` else."""
+    ``.npy``, ``.csv``, MediaPipe ``.json`` or ``.c3d``: the file's points in its layout mapped
+    to the Kinect joints (:func:`c3po.data.landmarks.to_kinect`, :func:`c3po.data.c3d.read_c3d`);
+    ``lost``: per frame, why the file says it has no usable body (no pose, low visibility,
+    markers lost), ``""`` else."""
     from c3po.data.landmarks import read_mediapipe_json, to_kinect, visibility_problems
 
     lines, fps = None, None
+    if suffix == ".c3d":
+        from c3po.data.c3d import read_c3d
+
+        joints, lost, fps = read_c3d(path)
+        return joints, None, lost, fps
     if suffix == ".json":
         layout = "mediapipe33"
         points, lost, fps = read_mediapipe_json(path)
