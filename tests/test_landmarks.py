@@ -336,3 +336,37 @@ def test_the_docs_hold_the_c3d_table():
     from c3po.data.c3d import mapping_table
 
     assert mapping_table() in (ROOT / "docs" / "data.md").read_text(encoding="utf-8")
+
+
+def test_stream_takes_a_layout_and_answers_as_retarget_does(tmp_path, capsys):
+    import io
+
+    from c3po.deploy.retarget import load_method
+    from c3po.deploy.stream import FrameError, LiveRetargeter, parse_layout_frame, run_stream
+    from c3po.robots import load_robot
+
+    doc = json.loads(DUMP.read_text())
+    lines = [json.dumps(frame) for frame in doc["frames"]]
+    robot = load_robot("nao")
+    _, method = load_method("analytic", robot, None)
+    stdout, stderr = io.StringIO(), io.StringIO()
+    stats = run_stream(
+        LiveRetargeter(method, robot), io.StringIO("\n".join(lines) + "\n"), stdout, stderr,
+        layout="mediapipe33",
+    )  # fmt: skip
+    assert stats.frames == 33 and stats.held == [11, 21] and not stats.bad
+    assert "visibility below 0.5: holding the last command" in stderr.getvalue()
+    answers = [json.loads(x) for x in stdout.getvalue().splitlines()]
+    out = tmp_path / "wave.npz"
+    assert main(["retarget", str(DUMP), "--robot", "nao", "--method", "analytic", "--out",
+                 str(out)]) == 0  # fmt: skip
+    capsys.readouterr()
+    with np.load(out) as z:
+        names, q = list(z["joint_names"]), z["q"]
+    for t in (0, 5, 30):  # frames neither held nor bridged
+        np.testing.assert_allclose([answers[t]["q"][n] for n in names], q[t], atol=1e-4)
+    flat = json.dumps(_pose("coco17")[0].ravel().tolist())
+    joints, lost = parse_layout_frame(flat, "coco17")
+    assert joints.shape == (25, 3) and lost == ""
+    with pytest.raises(FrameError, match=r"expected 17 points \(coco17\), got 2"):
+        parse_layout_frame("[[0, 0, 0], [1, 1, 1]]", "coco17")

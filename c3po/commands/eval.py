@@ -110,8 +110,9 @@ def read_frames_source(args: argparse.Namespace) -> Recording | None:
 
     recording = read_recording(args.recording, fps=args.fps, body=args.body, layout=args.layout)
     if abs(recording.fps - FPS) > 1e-9:
+        rate = f"--fps {args.fps:g}" if args.fps != FPS else f"{recording.fps:g} Hz (the file's)"
         note(
-            f"--fps {args.fps:g}: {args.recording} is resampled to {FPS:g} Hz, the datasets' "
+            f"{rate}: {args.recording} is resampled to {FPS:g} Hz, the datasets' "
             "rate, so that each frame is one 50 ms control step as in the protocol"
         )
     return recording

@@ -39,6 +39,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="stop at the first malformed line or frame without a usable skeleton "
                    "(exit 2) instead of skipping it or holding the last command")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no summary line on stderr at the end")
+    from c3po.data.landmarks import LAYOUT_NAMES
+
+    p.add_argument("--layout", default=None, choices=LAYOUT_NAMES, metavar="|".join(LAYOUT_NAMES),
+                   help="the points of each line: kinect25 (default, the 25 joints), "
+                   "mediapipe33, coco17 or smpl24, as [[x,y,z(,visibility)], ...], a flat list, "
+                   '{"joints": ...} or a MediaPipe frame {"pose_world_landmarks": [{"x", "y", '
+                   '"z", "visibility"}, ...]}; mapped to the Kinect joints as docs/data.md '
+                   "tabulates")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -65,8 +73,9 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"stream: {robot.name} ({name}): {describe(source)}", file=sys.stderr, flush=True)
     stats = run_stream(
-        LiveRetargeter(method, robot, args.lowpass), latency=args.latency, strict=args.strict
-    )
+        LiveRetargeter(method, robot, args.lowpass), latency=args.latency, strict=args.strict,
+        layout=args.layout,
+    )  # fmt: skip
     if not args.quiet:
         s = stats.summary()
         lat = (

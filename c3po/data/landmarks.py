@@ -407,7 +407,7 @@ def read_mediapipe_json(path: object) -> tuple[np.ndarray, list[str], float | No
             )
         vis = np.ones(n)
         for k, mark in enumerate(marks):
-            xyzv = _landmark(mark)
+            xyzv = landmark_values(mark)
             if xyzv is None:
                 raise InputFileError(
                     p, f"frame {f}: landmark {k} ({MEDIAPIPE33[k]}) is not x, y, z numbers"
@@ -422,8 +422,9 @@ def read_mediapipe_json(path: object) -> tuple[np.ndarray, list[str], float | No
     return points, problems, fps
 
 
-def _landmark(mark: object) -> tuple[float, float, float, float] | None:
-    """``(x, y, z, visibility)`` of a landmark dict or list, None when it is not numbers."""
+def landmark_values(mark: object) -> tuple[float, float, float, float] | None:
+    """``(x, y, z, visibility)`` of a landmark ``{"x", "y", "z"[, "visibility"]}`` or
+    ``[x, y, z(, visibility)]`` (visibility 1 when absent), None when it is not numbers."""
     if isinstance(mark, dict):
         vals = [mark.get(c) for c in ("x", "y", "z")]
         vis = mark.get("visibility", 1.0)

@@ -73,6 +73,44 @@ def parse_frame(line: str) -> np.ndarray | None:
     return np.asarray(flat, dtype=np.float64).reshape(NUM_JOINTS, 3)
 
 
+def parse_layout_frame(line: str, layout: str) -> tuple[np.ndarray | None, str]:
+    """``(joints [25, 3] or None, lost)`` of one input line of ``layout``'s points
+    (c3po.data.landmarks; docs/retarget.md): ``[[x, y, z(, v)], ...]``, a flat list of ``3N``
+    or ``4N`` numbers, ``{"joints": ...}`` or a MediaPipe frame ``{"pose_world_landmarks":
+    [{"x", "y", "z", "visibility"}, ...]}``; mapped to the Kinect joints (no offset: the
+    alignment does not need one). None for a frame without a body; ``lost``: ``""`` or why the
+    frame's visibilities make it lost."""
+    from c3po.data.landmarks import get_layout, landmark_values, to_kinect, visibility_problems
+
+    lay = get_layout(layout)
+    try:
+        value = json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise FrameError(f"not JSON ({exc.msg}, column {exc.colno})") from None
+    if isinstance(value, dict):
+        key = next((k for k in ("pose_world_landmarks", "joints") if k in value), None)
+        if key is None:
+            raise FrameError('an object without "joints" or "pose_world_landmarks"')
+        value = value[key]
+    if value is None or value == []:
+        return None, ""
+    if not isinstance(value, list):
+        raise FrameError(f"expected a list of {lay.size} points, got {type(value).__name__}")
+    n = lay.size
+    if len(value) in (3 * n, 4 * n) and all(_is_number(v) for v in value):
+        width = len(value) // n
+        value = [value[k * width : (k + 1) * width] for k in range(n)]
+    if len(value) != n:
+        raise FrameError(f"expected {n} points ({layout}), got {len(value)}")
+    rows = [landmark_values(p) for p in value]
+    bad = next((k for k, r in enumerate(rows) if r is None), None)
+    if bad is not None:
+        raise FrameError(f"point {bad} is not x, y, z numbers")
+    arr = np.asarray(rows, dtype=np.float64)
+    joints = to_kinect(arr[None, :, :3], lay, place=False)[0]
+    return joints, visibility_problems(arr[None, :, 3], lay)[0]
+
+
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
@@ -192,12 +230,14 @@ def run_stream(
     stderr: IO[str] = sys.stderr,
     latency: bool = False,
     strict: bool = False,
+    layout: str | None = None,
 ) -> StreamStats:
     """Answer every frame of ``stdin`` on ``stdout`` (module docstring), until end of input.
 
     ``latency``: add ``"ms"``, the time from the line read to its answer, to every output line.
     ``strict``: a malformed line or a frame without a usable skeleton is an
     :class:`~c3po.utils.errors.InputFileError` naming its line, instead of skipped or held.
+    ``layout``: the points of each line (:func:`parse_layout_frame`; None: 25 Kinect joints).
     """
     from c3po.data.recording import NO_BODY, frame_problems
     from c3po.utils.errors import InputFileError
@@ -214,15 +254,19 @@ def run_stream(
         if not line.strip():
             continue
         tic = time.perf_counter()
+        lost = ""
         try:
-            joints = parse_frame(line)
+            if layout is None or layout == "kinect25":
+                joints = parse_frame(line)
+            else:
+                joints, lost = parse_layout_frame(line, layout)
         except FrameError as exc:
             if strict:
                 raise InputFileError("<stdin>", f"{exc} (--strict)", line=number) from None
             stats.bad.append(number)
             print(f"<stdin>:{number}: {exc} (skipped)", file=stderr, flush=True)
             continue
-        problem = NO_BODY if joints is None else frame_problems(joints[None])[0]
+        problem = NO_BODY if joints is None else (lost or frame_problems(joints[None])[0])
         if problem and strict:
             raise InputFileError("<stdin>", f"{problem} (--strict)", line=number)
         if problem and not retargeter.started:
