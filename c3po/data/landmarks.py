@@ -14,8 +14,9 @@ camera-space joints every c3po command reads, in two steps:
    ``+z``, ``x`` to the body's left) seen by a camera on its ``+z`` side: a half turn about
    ``y``, ``(x, y, z) -> (-x, y, -z)``. Both are rotations, not mirrorings: the performer's left
    stays their left.
-2. *Joints.* Each Kinect joint is a fixed weighted sum of the layout's points (:data:`MAPPINGS`;
-   the weights of a joint add up to 1, so the mapping commutes with moving the body): a joint
+2. *Joints.* Each Kinect joint is a fixed weighted sum of the layout's points (its
+   ``recipes`` in :data:`LAYOUTS`, tabulated by :func:`mapping_table`; the weights of a joint
+   add up to 1, so the mapping commutes with moving the body): a joint
    the layout has is copied, one it lacks (SpineMid, Neck, HandTip, ...) is interpolated or
    extrapolated from neighbours with the proportions of an adult Kinect skeleton.
    ``coco17`` has no foot points: FootLeft/FootRight are placed :data:`FOOT_M` in front of the
@@ -30,10 +31,13 @@ is kept. ``kinect25`` is the identity: no rotation, no offset.
 Missing points are NaN: a Kinect joint made from a NaN point is NaN, and
 :func:`c3po.data.recording.frame_problems` flags such a frame as lost (then bridged or an error
 as for any tracking loss). Nothing is invented beyond that.
+
+:func:`read_mediapipe_json` reads MediaPipe Pose's world landmarks dumped as JSON (docs/data.md).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,9 +101,10 @@ def _one(a: str) -> Recipe:
     return ((a, 1.0),)
 
 
-def _sides(table: dict[str, Recipe], make: object) -> None:
+def _sides(table: dict[str, Recipe], make: Callable[[str, str], dict[str, Recipe]]) -> None:
+    """Add ``make("Left", "left")`` and ``make("Right", "right")`` to ``table``."""
     for side, s in (("Left", "left"), ("Right", "right")):
-        table.update(make(side, s))  # type: ignore[operator]
+        table.update(make(side, s))
 
 
 def _mediapipe() -> dict[str, Recipe]:

@@ -4,15 +4,19 @@
 returns a :class:`Recording`: camera-space joints ``[T, 25, 3]`` in the NTU / Kinect v2 joint
 order (docs/data.md), the source frame of each row and the frame rate. ``c3po retarget``,
 ``c3po stream``, ``c3po eval`` and ``c3po data show`` read recordings here; a new format is a new
-reader in this module and an entry of the table.
+reader in this module and an entry of the table. A ``.npy`` / ``.csv`` of another joint layout
+(``layout``: MediaPipe's 33 landmarks, COCO's 17 keypoints, SMPL's 24 joints) and a MediaPipe
+Pose ``.json`` dump are mapped to the 25 joints by :mod:`c3po.data.landmarks`, a ``.c3d`` marker
+file by :mod:`c3po.data.c3d`.
 
 Tracking losses. A frame that cannot be retargeted (no body in it, a NaN or inf coordinate, all
-joints zero, no torso, an arm bone of zero length: :func:`frame_problems`) is *bridged* when its
-run of such frames lasts at most :data:`~c3po.data.skeleton.MAX_GAP_S` (0.5 s, 15 frames
-at 30 Hz: a brief tracking loss, not a stretch of motion made up): its joints are
-interpolated linearly between the neighbouring usable frames, or the nearest usable frame is held
-at the start and end of a ``.npy`` / ``.csv``. The recording says which rows were bridged
-(:attr:`Recording.bridged`) and where (:attr:`Recording.gaps`). A longer run, a recording with no
+joints zero, no torso, an arm bone of zero length: :func:`frame_problems`; a needed landmark of
+low visibility, a marker lost) is *bridged* when its run of such frames lasts at most
+:data:`~c3po.data.skeleton.MAX_GAP_S` (0.5 s, 15 frames at 30 Hz: a brief tracking loss, not a
+stretch of motion made up): its joints are interpolated linearly between the neighbouring
+usable frames, or the nearest usable frame is held at the start and end of a file other than a
+``.skeleton``. The recording says which rows were bridged (:attr:`Recording.bridged`) and where
+(:attr:`Recording.gaps`). A longer run, a recording with no
 usable frame, or any run with ``strict=True`` is a one-line error naming the file and the frames.
 """
 
