@@ -370,3 +370,26 @@ def test_stream_takes_a_layout_and_answers_as_retarget_does(tmp_path, capsys):
     assert joints.shape == (25, 3) and lost == ""
     with pytest.raises(FrameError, match=r"expected 17 points \(coco17\), got 2"):
         parse_layout_frame("[[0, 0, 0], [1, 1, 1]]", "coco17")
+
+
+@pytest.mark.filterwarnings("ignore:No analog data")
+def test_a_y_up_lab_and_metres_read_as_the_z_up_file_in_mm(tmp_path):
+    import c3d
+
+    with open(C3D_FILE, "rb") as handle:
+        reader = c3d.Reader(handle)
+        labels = [str(x).strip() for x in reader.point_labels]
+        frames = [p.copy() for _, p, _ in reader.read_frames()]
+    writer = c3d.Writer(point_rate=10.0, point_units="m   ")
+    for p in frames:
+        q = p.copy()
+        q[:, :3] = p[:, [1, 2, 0]] / 1000.0  # (X, Y, Z) -> (Y, Z, X): a rotation, Z up -> Y up
+        q[p[:, 3] < 0, :3] = 0.0
+        writer.add_frames([(q, np.zeros((0, 0), dtype=np.float32))])
+    writer.set_point_labels(labels)
+    other = tmp_path / "y_up.c3d"
+    with open(other, "wb") as handle:
+        writer.write(handle)
+    a, b = read_recording(C3D_FILE), read_recording(other)
+    np.testing.assert_allclose(b.joints, a.joints, atol=1e-5)
+    assert b.gaps == a.gaps
