@@ -393,3 +393,26 @@ def test_a_y_up_lab_and_metres_read_as_the_z_up_file_in_mm(tmp_path):
     a, b = read_recording(C3D_FILE), read_recording(other)
     np.testing.assert_allclose(b.joints, a.joints, atol=1e-5)
     assert b.gaps == a.gaps
+
+
+REAL_C3D = Path(__file__).parent / "data" / "c3d" / "pycgm_movement.c3d"
+
+
+def test_a_real_c3d_trial_reads_as_a_plausible_body_walking_forward(tmp_path, capsys):
+    rec = read_recording(REAL_C3D)
+    assert rec.fps == 30.0 and len(rec) == 81 and not rec.gaps
+    j = rec.joints
+    assert (j[:, JOINT["ShoulderLeft"], 0] < j[:, JOINT["ShoulderRight"], 0]).all()
+    assert (j[:, JOINT["Head"], 1] > j[:, JOINT["SpineBase"], 1] + 0.4).all()
+    # it walks the way it faces: towards the virtual sensor (not mirrored, not backwards)
+    assert j[-1, JOINT["SpineBase"], 2] < j[0, JOINT["SpineBase"], 2] - 1.0
+    ranges = {("HipLeft", "KneeLeft"): (0.35, 0.55), ("KneeLeft", "AnkleLeft"): (0.3, 0.5),
+              ("ShoulderLeft", "ElbowLeft"): (0.25, 0.38), ("ElbowLeft", "WristLeft"): (0.2, 0.3),
+              ("ShoulderRight", "ElbowRight"): (0.25, 0.38),
+              ("SpineBase", "SpineShoulder"): (0.35, 0.55),
+              ("ShoulderLeft", "ShoulderRight"): (0.3, 0.45)}  # fmt: skip
+    for (a, b), (lo, hi) in ranges.items():
+        length = np.linalg.norm(j[:, JOINT[a]] - j[:, JOINT[b]], axis=-1)
+        assert lo < length.min() and length.max() < hi, (a, b, length.min(), length.max())
+    left, right = _arms(capsys, tmp_path, REAL_C3D)
+    assert left > 1.2 and right > 1.2  # both arms hang
