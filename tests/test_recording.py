@@ -168,7 +168,8 @@ def test_resample_keeps_the_bridged_flags():
 
 
 def test_every_reader_has_one_suffix_table(tmp_path):
-    assert INPUT_SUFFIXES == (".skeleton", ".npy", ".csv")
+    assert INPUT_SUFFIXES[:3] == (".skeleton", ".npy", ".csv")
+    assert {".bvh", ".amc"} <= set(INPUT_SUFFIXES)  # mocap: tests/test_mocap.py
     (tmp_path / "rec.txt").write_text("1,2,3\n")
     for read in (read_recording, read_bodies):
         with pytest.raises(InputFileError, match=r"rec\.txt: unknown recording type '\.txt'"):

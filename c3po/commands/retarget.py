@@ -14,7 +14,8 @@ DESCRIPTION = (
     "Retarget a recorded human motion to a robot: an NTU .skeleton file (the only body, else "
     "the main actor as `c3po data prepare --main-actor` picks it, or --body K), or a .npy / "
     ".csv of T x 25 x 3 Kinect camera-space joints (CSV: 75 columns, x,y,z of each joint in "
-    "NTU order, optional header line). The skeleton is aligned to the torso frame (paper Eq. "
+    "NTU order, optional header line), or a motion-capture .bvh or .amc (+ .asf) file, its "
+    "skeleton mapped to the Kinect joints and resampled to 30 Hz (docs/data.md). The skeleton is aligned to the torso frame (paper Eq. "
     "4-5) as the prepared data are, a retargeting method gives the joint commands (a "
     "closed-loop one is played through the servo simulator), optionally low-passed, clamped "
     "to the joint limits, time-stamped and written by --out's suffix: .csv (a time "
@@ -52,10 +53,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``c3po retarget`` to the subcommand parsers."""
     p = subparsers.add_parser(
         "retarget",
-        help="retarget a recording (.skeleton/.npy/.csv) to a joint trajectory file",
+        help="retarget a recording (.skeleton/.npy/.csv/.bvh/.amc) to a joint trajectory file",
         description=DESCRIPTION,
     )
-    p.add_argument("input", metavar="INPUT", help="the recording: .skeleton, .npy or .csv")
+    p.add_argument("input", metavar="INPUT",
+                   help="the recording: .skeleton, .npy, .csv, or mocap .bvh / .amc")  # fmt: skip
     p.add_argument("--out", required=True, metavar="OUT.csv|OUT.npz|OUT.json",
                    help="the trajectory file; its suffix chooses the format")  # fmt: skip
     add_method_arguments(p)
@@ -89,8 +91,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--video-fps", type=float, default=None, metavar="HZ",
                    help="video frames per second (default: the trajectory's rate, one frame per "
                    "command; another rate shows the command in force at each frame's time)")  # fmt: skip
+    add_mocap_arguments(p)
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
+
+
+def add_mocap_arguments(p: argparse.ArgumentParser) -> None:
+    """``--units``, ``--joint-map`` and ``--asf``: how a .bvh / .amc mocap file is read."""
+    from c3po.data.kinect_map import UNITS
+
+    p.add_argument("--units", choices=tuple(UNITS), default=None,
+                   help=".bvh/.amc: the file's length unit (default: the ASF's, else the one "
+                   "that gives the skeleton a human height)")  # fmt: skip
+    p.add_argument("--joint-map", default=None, metavar="FILE.yaml",
+                   help=".bvh/.amc: map an unknown skeleton's joints, 'KinectJoint: mocap "
+                   "joint name' per line (docs/data.md, Motion-capture files)")  # fmt: skip
+    p.add_argument("--asf", default=None, metavar="FILE.asf",
+                   help=".amc: its ASF skeleton (default: the .asf beside it)")  # fmt: skip
 
 
 def resolve_robot(robot: str | None, run: str | None):  # noqa: ANN201 (Robot, lazily imported)
@@ -135,8 +152,9 @@ def run(args: argparse.Namespace) -> int:
     suffix = check_output(args.out, robot)
     start = args.start if args.start is not None else (NAOQI_START_S if suffix == ".json" else 0.0)
     recording = read_recording(
-        args.input, fps=args.fps, body=args.body, max_gap=args.max_gap, strict=args.strict
-    )
+        args.input, fps=args.fps, body=args.body, max_gap=args.max_gap, strict=args.strict,
+        units=args.units, joint_map=args.joint_map, asf=args.asf,
+    )  # fmt: skip
     name, method = load_method(args.method, robot, args.run)
     traj = retarget_recording(recording, robot, method, name, args.timing, args.lowpass, start)
     out = write_trajectory(traj, args.out)

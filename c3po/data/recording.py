@@ -31,7 +31,15 @@ import numpy as np
 from c3po.data.skeleton import ARM_KEYPOINTS, CONTROL_DT, FPS, JOINT, MAX_GAP_S, NUM_JOINTS
 from c3po.utils.errors import C3POError, InputFileError
 
-INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv")
+INPUT_SUFFIXES: tuple[str, ...] = (
+    ".skeleton",
+    ".npy",
+    ".csv",
+    ".bvh",  # motion capture: c3po.data.bvh, mapped by c3po.data.kinect_map
+    ".amc",  # motion capture with its .asf: c3po.data.asf_amc
+)
+#: Mocap suffixes: read by :func:`c3po.data.kinect_map.read_mocap`, resampled to 30 Hz.
+MOCAP_SUFFIXES: tuple[str, ...] = (".bvh", ".amc")
 CSV_COLUMNS = NUM_JOINTS * 3
 #: Shorter than this (metres), the spine, the shoulder line or an arm bone is degenerate: real
 #: ones measure 20 to 40 cm, and the torso frame (paper Eq. 4-5) and the arm directions the
@@ -123,14 +131,21 @@ def read_recording(
     body: int | None = None,
     max_gap: float = MAX_GAP_S,
     strict: bool = False,
+    units: str | None = None,
+    joint_map: str | os.PathLike | None = None,
+    asf: str | os.PathLike | None = None,
 ) -> Recording:
-    """Read a ``.skeleton``, ``.npy`` or ``.csv`` recording (chosen by the suffix).
+    """Read a ``.skeleton``, ``.npy``, ``.csv``, ``.bvh`` or ``.amc`` recording (by the suffix).
 
     ``body``: for ``.skeleton`` files, the 0-based index of the body to follow among the file's
     bodies in order of first appearance (None: the only body, else the main actor that
     ``c3po data prepare --main-actor`` picks). Leading and trailing frames without that body
     are dropped. Unusable frames in between (and at the ends of a ``.npy`` / ``.csv``) are
     bridged up to ``max_gap`` seconds a run (:func:`bridge_gaps`); ``strict``: none is.
+
+    Mocap (``.bvh``, ``.amc``): the joints mapped to the Kinect layout and camera
+    (:mod:`c3po.data.kinect_map`; ``units``, ``joint_map``, ``asf`` are its options) and
+    resampled from the file's rate to 30 Hz, the recording's rate (``fps`` is not used).
     """
     path = Path(path)
     if not math.isfinite(fps) or fps <= 0:
@@ -141,7 +156,17 @@ def read_recording(
     if body is not None and suffix != ".skeleton":
         raise C3POError(f"--body: only .skeleton files hold several bodies, not {path.name}")
     lines = None
-    if suffix == ".skeleton":
+    if suffix not in MOCAP_SUFFIXES and (units, joint_map, asf) != (None, None, None):
+        raise C3POError(f"--units, --joint-map and --asf apply to mocap files, not {path.name}")
+    if suffix in MOCAP_SUFFIXES:
+        from c3po.data.kinect_map import read_mocap
+
+        joints = read_mocap(path, units, joint_map, asf, FPS)[0]
+        # the rows are the source resampled at 30 Hz: frames count them (the source's are not
+        # at the recording's rate)
+        fps, frames = FPS, np.arange(len(joints), dtype=np.float64)
+        problems = frame_problems(joints)
+    elif suffix == ".skeleton":
         joints, frames, problems = _skeleton_joints(path, body)
     else:
         if suffix == ".npy":
@@ -385,7 +410,12 @@ def read_bodies(path: str | os.PathLike) -> list[list[np.ndarray]]:
 
         sk = read_skeleton(path)
         return [[b.joints[:, :3].astype(np.float64) for b in frame] for frame in sk.frames]
-    joints = _npy_joints(path) if suffix == ".npy" else read_csv_rows(path)[0]
+    if suffix in MOCAP_SUFFIXES:
+        from c3po.data.kinect_map import read_mocap
+
+        joints = read_mocap(path)[0]
+    else:
+        joints = _npy_joints(path) if suffix == ".npy" else read_csv_rows(path)[0]
     return [[] if p else [j] for j, p in zip(joints, frame_problems(joints), strict=True)]
 
 
