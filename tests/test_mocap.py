@@ -201,3 +201,40 @@ def test_position_channels_on_any_joint_and_rotation_order(tmp_path: Path) -> No
     assert np.allclose(m.positions[1], [[1, 0, 0], [-1, 0, 0], [-1, 0, 1]])
     with pytest.raises(InputFileError, match="unknown skeleton"):
         to_kinect(m)
+
+
+def test_mixamo_names_and_a_z_up_skeleton_map_the_same_joints(tmp_path: Path) -> None:
+    """The CMU clip with Mixamo-style names (``mixamorig:`` prefix) maps to the same joints, and
+    so does its skeleton turned Z-up."""
+    import dataclasses
+
+    text = CMU_BVH.read_text()
+    names = {"Hips": "Hips", "lowerneck": "Neck", "Neck": "Neck1x", "Head": "Head"}
+    for side in ("Left", "Right"):
+        names.update({f"{side}Shoulder": f"{side}Arm", f"{side}Elbow": f"{side}ForeArm",
+                      f"{side}Wrist": f"{side}Hand", f"{side}Hip": f"{side}UpLeg",
+                      f"{side}Knee": f"{side}Leg", f"{side}Ankle": f"{side}Foot"})  # fmt: skip
+    lines = []
+    for line in text.splitlines():
+        fields = line.split()
+        if len(fields) == 2 and fields[0] in ("ROOT", "JOINT") and fields[1] in names:
+            line = line.replace(fields[1], "mixamorig:" + names[fields[1]])
+        lines.append(line)
+    mixamo = tmp_path / "mixamo.bvh"
+    mixamo.write_text("\n".join(lines) + "\n")
+    reference = read_mocap(CMU_BVH)[0]
+    mapped, _, info = read_mocap(mixamo)
+    assert info["naming"] in ("cmu", "mixamo", "lafan1")
+    # the same up to the floor height (the 3ds Max release has toe joints, this copy none)
+    shift = mapped[:, JOINT["SpineBase"]] - reference[:, JOINT["SpineBase"]]
+    assert np.allclose(shift[:, [0, 2]], 0.0) and np.allclose(shift, shift[0])
+    for joint in ("ShoulderLeft", "ElbowLeft", "WristLeft", "WristRight", "KneeLeft", "Head"):
+        assert np.allclose(mapped[:, JOINT[joint]] - shift, reference[:, JOINT[joint]])
+    motion = read_bvh(CMU_BVH)
+    turn = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # y up -> z up
+    z_up = dataclasses.replace(
+        motion, positions=motion.positions @ turn.T, rest=motion.rest @ turn.T
+    )
+    joints, info = to_kinect(z_up)
+    assert info["up"] == "z"
+    assert np.allclose(joints, to_kinect(motion)[0], atol=1e-9)
