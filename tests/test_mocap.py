@@ -238,3 +238,37 @@ def test_mixamo_names_and_a_z_up_skeleton_map_the_same_joints(tmp_path: Path) ->
     joints, info = to_kinect(z_up)
     assert info["up"] == "z"
     assert np.allclose(joints, to_kinect(motion)[0], atol=1e-9)
+
+
+def test_the_same_cmu_motion_as_bvh_and_as_amc() -> None:
+    """CMU 02_05 read from the MotionBuilder BVH release and from the original ASF/AMC: the
+    same pelvis, legs and arm directions. The BVH release leaves out two ASF bone lengths (the
+    thorax, and the distal forearm bone ``lwrist``): its neck and arms sit one spine bone
+    (11.7 cm) lower and its forearms are 9.5 cm shorter, so those are compared from the neck
+    base, and the forearm by its direction."""
+    bvh = MOCAP / "02_05_start.bvh"
+    motion = read_bvh(bvh)
+    assert motion.positions.shape[0] == 5  # the release's frame 1 is its reference pose
+    import dataclasses
+
+    from_bvh, info = to_kinect(dataclasses.replace(motion, positions=motion.positions[1:]))
+    from_amc, _ = to_kinect(read_amc(MOCAP / "02_05_start.amc"))
+    assert info["naming"] == "cmu" and len(from_amc) == 4
+
+    def gap(a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.linalg.norm(a - b, axis=-1).max())
+
+    for joint in ("SpineBase", "SpineMid", "HipLeft", "KneeLeft", "AnkleLeft", "FootLeft",
+                  "HipRight", "KneeRight", "AnkleRight", "FootRight"):  # fmt: skip
+        assert gap(from_bvh[:, JOINT[joint]], from_amc[:, JOINT[joint]]) < 0.01, joint
+    base = JOINT["SpineShoulder"]
+    assert 0.10 < gap(from_bvh[:, base], from_amc[:, base]) < 0.13
+    for joint in ("Neck", "Head", "ShoulderLeft", "ElbowLeft", "ShoulderRight", "ElbowRight"):
+        k = JOINT[joint]
+        assert gap(from_bvh[:, k] - from_bvh[:, base], from_amc[:, k] - from_amc[:, base]) < 0.01
+    for side in ("Left", "Right"):
+        fb, fa = (
+            j[:, JOINT[f"Wrist{side}"]] - j[:, JOINT[f"Elbow{side}"]] for j in (from_bvh, from_amc)
+        )
+        cos = (fb * fa).sum(-1) / np.linalg.norm(fb, axis=-1) / np.linalg.norm(fa, axis=-1)
+        assert (cos > np.cos(np.radians(1.0))).all()

@@ -7,7 +7,8 @@ dof values. Forward kinematics (vectorised over frames): a bone's local rotation
 ``C @ M @ C^-1``, ``C`` the rotation of its ``axis`` and ``M`` that of its dof values (the first
 listed applied first), composed with the parent's; the bone's end is its start plus the
 rotated ``direction * length``. Each bone is named by its end point, which is where the next
-bone starts (``lhumerus`` is the elbow, ``lradius`` the wrist); ``root`` is the pelvis.
+bone starts (``lhumerus`` is the elbow, ``lwrist`` the wrist: CMU splits the forearm into
+``lradius`` and ``lwrist``); ``root`` is the pelvis.
 
 Lengths are in the ASF's ``:units length`` (CMU and HDM05: 0.45, i.e. a length of ``L`` is
 ``L / 0.45`` inches); :attr:`~c3po.data.bvh.Motion.units` carries it in metres. The frame rate
