@@ -272,3 +272,13 @@ def test_the_same_cmu_motion_as_bvh_and_as_amc() -> None:
         )
         cos = (fb * fa).sum(-1) / np.linalg.norm(fb, axis=-1) / np.linalg.norm(fa, axis=-1)
         assert (cos > np.cos(np.radians(1.0))).all()
+
+
+def test_eval_scores_a_mocap_recording(capsys) -> None:
+    args = ["eval", "--recording", str(HDM_AMC), "--robot", "nao", "--method", "analytic",
+            "--sim", "kinematic", "--no-contacts", "--no-progress", "--json"]  # fmt: skip
+    assert main(args) == 0
+    import json
+
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert report["commanded"]["reward"]["raw"]["mean"] > 0.5

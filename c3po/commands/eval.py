@@ -35,7 +35,7 @@ def add_protocol_arguments(p: argparse.ArgumentParser) -> None:
                    "set")  # fmt: skip
     p.add_argument("--recording", default=None, metavar="FILE",
                    help="score on one recording instead of a dataset's test split: a "
-                   ".skeleton, .npy or .csv file, as `c3po retarget` takes (no clean "
+                   ".skeleton, .npy, .csv, .bvh or .amc file, as `c3po retarget` takes (no clean "
                    "figures: a real recording has no noise-free skeleton)")  # fmt: skip
     p.add_argument("--body", type=int, default=None, metavar="K",
                    help="--recording .skeleton only: follow the K-th body (0-based, in order "
@@ -44,6 +44,9 @@ def add_protocol_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"--recording only: its frame rate (default {FPS:g}, NTU's); another "
                    f"rate is resampled to {FPS:g} Hz, the datasets' rate, each frame one 50 ms "
                    "step")  # fmt: skip
+    from c3po.commands.retarget import add_mocap_arguments
+
+    add_mocap_arguments(p)  # --units, --joint-map, --asf: a .bvh / .amc --recording
     p.add_argument("--frames", type=int, default=None, metavar="N",
                    help=f"evaluate the first N frames (default: {DEFAULT_FRAMES} test frames, "
                    "every frame of a --recording; a note says when there are fewer)")  # fmt: skip
@@ -95,7 +98,10 @@ def read_frames_source(args: argparse.Namespace) -> Recording | None:
         raise C3POError(f"--frames: must be at least 1, got {args.frames}")
     args.robot = check_robot(args.robot)
     if args.recording is None:
-        for option, value, default in (("--body", args.body, None), ("--fps", args.fps, FPS)):
+        for option, value, default in (("--body", args.body, None), ("--fps", args.fps, FPS),
+                                       ("--units", args.units, None),
+                                       ("--joint-map", args.joint_map, None),
+                                       ("--asf", args.asf, None)):  # fmt: skip
             if value != default:
                 raise C3POError(f"{option}: applies to --recording only")
         return None
@@ -103,7 +109,10 @@ def read_frames_source(args: argparse.Namespace) -> Recording | None:
         raise C3POError("--recording and --data: give one (the frames come from one of them)")
     from c3po.data.recording import read_recording
 
-    recording = read_recording(args.recording, fps=args.fps, body=args.body)
+    recording = read_recording(
+        args.recording, fps=args.fps, body=args.body, units=args.units,
+        joint_map=args.joint_map, asf=args.asf,
+    )  # fmt: skip
     if abs(recording.fps - FPS) > 1e-9:
         note(
             f"--fps {args.fps:g}: {args.recording} is resampled to {FPS:g} Hz, the datasets' "
