@@ -72,6 +72,7 @@ class _Node:
     offset: np.ndarray
     channels: list[str]
     line: int
+    has_channels: bool = False
 
 
 def read_bvh(path: str | os.PathLike) -> Motion:
@@ -171,7 +172,7 @@ def _hierarchy(path: Path, lines: list[str]) -> tuple[list[_Node], int]:
             if not stack:
                 raise InputFileError(path, "unbalanced '}'", line=number)
             node = nodes[stack.pop()]
-            if node.line > 0 and not node.channels:
+            if node.line > 0 and not node.has_channels:
                 raise InputFileError(
                     path, f"joint {node.name!r} has no CHANNELS (missing channels)", line=node.line
                 )
@@ -199,6 +200,7 @@ def _hierarchy(path: Path, lines: list[str]) -> tuple[list[_Node], int]:
                 if len(c) != 9 or c[0] not in _AXES or c[1:] not in ("position", "rotation"):
                     raise InputFileError(path, f"unknown channel {c!r}", line=number)
             nodes[stack[-1]].channels = names
+            nodes[stack[-1]].has_channels = True
         else:
             raise InputFileError(
                 path, f"unexpected {fields[0][:20]!r} in the hierarchy", line=number
