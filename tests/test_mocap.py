@@ -14,7 +14,7 @@ from c3po.cli import main
 from c3po.data.asf_amc import find_asf, read_amc
 from c3po.data.bvh import read_bvh
 from c3po.data.kinect_map import read_mocap, to_kinect
-from c3po.data.recording import read_recording
+from c3po.data.recording import read_bodies, read_recording
 from c3po.data.skeleton import FPS, JOINT
 from c3po.utils.errors import C3POError, InputFileError
 
@@ -54,6 +54,8 @@ def test_reader_maps_a_human_skeleton(path: Path, naming: str, rate: float) -> N
     assert (joints[:, JOINT["Head"], 1] > joints[:, JOINT["SpineBase"], 1]).all()
     rec = read_recording(path)
     assert rec.fps == FPS and np.allclose(rec.joints, joints) and not rec.bridged.any()
+    bodies = read_bodies(path)  # as `c3po data show` draws it
+    assert len(bodies) == len(joints) and np.allclose(bodies[0][0], joints[0])
 
 
 def test_units_and_asf_lookup() -> None:
