@@ -11,6 +11,7 @@ from PIL import Image
 from c3po.cli import main
 from c3po.data.ntu import read_skeleton
 from c3po.data.prepared import load_prepared
+from c3po.data.recording import INPUT_SUFFIXES
 from c3po.data.skeleton import CLASSES
 
 SCENES = 8  # per class: 48 files
@@ -180,7 +181,7 @@ def test_show_reads_every_recording_type_through_the_one_reader_table(synth, tmp
         f"c3po: error: {tmp_path / 'bad.csv'}:1: 3 values, expected 75 (x,y,z of 25 joints)"
     )
     for name, message in (
-        ("rec.txt", "unknown recording type '.txt' (use .skeleton, .npy, .csv)"),
+        ("rec.txt", f"unknown recording type '.txt' (use {', '.join(INPUT_SUFFIXES)})"),
         ("missing.csv", "no such file"),
     ):
         path = tmp_path / name

@@ -69,17 +69,17 @@ def test_units_and_asf_lookup() -> None:
 
 def test_left_is_left_as_in_the_synthetic_data() -> None:
     """A performer facing the camera has the left shoulder on the camera's -x side, in the
-    synthetic generator's camera space and in a mapped mocap clip alike (at its first frame,
-    which the mapping turns to face the camera; the salsa dancer turns after it)."""
+    synthetic generator's camera space and in a mapped mocap clip alike (on average over the
+    clip, which the mapping turns to face the camera)."""
     from c3po.data.synth import generate_scene
 
     scene = next(s for s in (generate_scene("cheer_up", i) for i in range(8))
                  if abs(s.meta["view_deg"]) < 20)  # fmt: skip
     for joints in (scene.clean, read_mocap(CMU_AMC)[0], read_mocap(DAZ_BVH)[0]):
-        across = joints[0, JOINT["ShoulderLeft"]] - joints[0, JOINT["ShoulderRight"]]
-        up = joints[0, JOINT["SpineShoulder"]] - joints[0, JOINT["SpineBase"]]
-        assert np.cross(across, up)[2] < 0  # facing the camera (-z)
-        assert across[0] < 0
+        across = joints[:, JOINT["ShoulderLeft"]] - joints[:, JOINT["ShoulderRight"]]
+        up = joints[:, JOINT["SpineShoulder"]] - joints[:, JOINT["SpineBase"]]
+        assert np.cross(across, up)[:, 2].mean() < 0  # facing the camera (-z)
+        assert across[:, 0].mean() < 0
 
 
 @pytest.mark.parametrize("path", [CMU_AMC, DAZ_BVH])

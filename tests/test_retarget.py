@@ -12,7 +12,13 @@ from env_helpers import untrained_phase1_state
 from c3po.cli import main
 from c3po.data.align import align
 from c3po.data.ntu import SkeletonFile, read_skeleton, write_skeleton
-from c3po.data.recording import Recording, read_joints_csv, read_recording, resample
+from c3po.data.recording import (
+    INPUT_SUFFIXES,
+    Recording,
+    read_joints_csv,
+    read_recording,
+    resample,
+)
 from c3po.data.skeleton import CONTROL_DT, FPS
 from c3po.deploy.retarget import BAXTER_GRIPPERS, read_trajectory_csv
 from c3po.objectives.metrics import frame_rewards
@@ -400,7 +406,7 @@ def test_degenerate_recordings_are_one_line_errors_naming_file_and_frame(tmp_pat
     bad.write_text("0\n")
     assert main(["retarget", str(bad), "--robot", "nao", "--out", str(tmp_path / "o.csv")]) == 2
     assert capsys.readouterr().err.strip() == (
-        f"c3po: error: {bad}: unknown recording type '.txt' (use .skeleton, .npy, .csv)"
+        f"c3po: error: {bad}: unknown recording type '.txt' (use {', '.join(INPUT_SUFFIXES)})"
     )
 
 

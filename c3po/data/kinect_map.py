@@ -10,7 +10,8 @@ the file's units and axes. This module
 2. scales to metres: the unit the file declares (ASF), the one given (``--units``), or the one
    that makes the rest-pose skeleton a human height (:func:`detect_unit`);
 3. turns the skeleton's up axis (Y-up or Z-up, from the rest pose's spine) to the camera's y,
-   and places the performer facing the camera about 3 m away: its left hand on the camera's -x
+   and places the performer facing the camera (on average over the clip) about 3 m away: its
+   left hand on the camera's -x
    side (Kinect camera space: x to the sensor's left, y up, z away from the sensor), the side
    where a synthetic performer's left hand is (c3po.data.synth).
 
@@ -234,6 +235,26 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
 
 
+def _facing_left(joints: dict[str, np.ndarray], up: np.ndarray) -> np.ndarray | None:
+    """The performer's mean left direction (unit, level): per frame the sum of the hip and
+    shoulder lines (left minus right) made level and unit, averaged over the frames; the first
+    frame's where the mean is short (a performer turning round through the clip). None where
+    no frame has one."""
+    left = (joints["HipLeft"] - joints["HipRight"]) + (
+        joints["ShoulderLeft"] - joints["ShoulderRight"]
+    )
+    left = left - (left @ up)[:, None] * up
+    norm = np.linalg.norm(left, axis=-1)
+    ok = np.isfinite(norm) & (norm > 1e-9)
+    if not ok.any():
+        return None
+    unit = left[ok] / norm[ok, None]
+    mean = unit.mean(axis=0)
+    if np.linalg.norm(mean) < 0.3:
+        return unit[0]
+    return _unit(mean)
+
+
 def up_axis(rest: np.ndarray, cols: dict[str, int]) -> np.ndarray:
     """The skeleton's up axis (a unit vector along +-X, +-Y or +-Z of the file): the axis
     nearest to its rest pose's SpineBase -> SpineShoulder direction."""
@@ -261,8 +282,9 @@ def to_kinect(
     (``naming``, ``units``, ``metres_per_unit``, ``up``): module docstring.
 
     ``units``: a :data:`UNITS` name, else the file's declared unit, else :func:`detect_unit`.
-    The performer faces the camera (its forward direction at the first frame, from the hip and
-    shoulder lines, along the camera's -z), its mean root position over the clip at x = 0 and
+    The performer faces the camera (its forward direction, from the hip and shoulder lines and
+    averaged over the clip, along the camera's -z; the first frame's for a clip that turns
+    round), its mean root position over the clip at x = 0 and
     z = :data:`DISTANCE_M`, its lowest foot point at y = -:data:`CAMERA_HEIGHT_M`.
     """
     naming, cols = choose_table(motion, joint_map)
@@ -277,15 +299,11 @@ def to_kinect(
         unit_name, scale = detect_unit(motion.rest, up)
     p = motion.positions * scale
     joints = derive({k: p[:, c] for k, c in cols.items()})
-    # facing: the performer's left from the hip and shoulder lines of frame 0, level
-    left = (joints["HipLeft"][0] - joints["HipRight"][0]) + (
-        joints["ShoulderLeft"][0] - joints["ShoulderRight"][0]
-    )
-    left = left - (left @ up) * up
-    if np.linalg.norm(left) < 1e-9:
-        raise InputFileError(motion.source, "no left-right direction at frame 1 (hips and "
+    # facing: the performer's left (hip and shoulder lines, level), averaged over the clip
+    left = _facing_left(joints, up)
+    if left is None:
+        raise InputFileError(motion.source, "no left-right direction in any frame (hips and "
                              "shoulders coincide)")  # fmt: skip
-    left = _unit(left)
     forward = np.cross(left, up)
     # rows: camera x = -left, camera y = up, camera z = -forward (facing the camera)
     rot = np.stack([-left, up, -forward])
