@@ -35,7 +35,17 @@ import numpy as np
 from c3po.data.skeleton import ARM_KEYPOINTS, CONTROL_DT, FPS, JOINT, MAX_GAP_S, NUM_JOINTS
 from c3po.utils.errors import C3POError, InputFileError
 
-INPUT_SUFFIXES: tuple[str, ...] = (".skeleton", ".npy", ".csv", ".json", ".c3d")
+INPUT_SUFFIXES: tuple[str, ...] = (
+    ".skeleton",
+    ".npy",
+    ".csv",
+    ".json",  # MediaPipe Pose world landmarks: c3po.data.landmarks
+    ".c3d",  # markers: c3po.data.c3d
+    ".bvh",  # motion capture: c3po.data.bvh, mapped by c3po.data.kinect_map
+    ".amc",  # motion capture with its .asf: c3po.data.asf_amc
+)
+#: Mocap suffixes: read by :func:`c3po.data.kinect_map.read_mocap`, resampled to 30 Hz.
+MOCAP_SUFFIXES: tuple[str, ...] = (".bvh", ".amc")
 CSV_COLUMNS = NUM_JOINTS * 3
 #: Shorter than this (metres), the spine, the shoulder line or an arm bone is degenerate: real
 #: ones measure 20 to 40 cm, and the torso frame (paper Eq. 4-5) and the arm directions the
@@ -128,9 +138,12 @@ def read_recording(
     max_gap: float = MAX_GAP_S,
     strict: bool = False,
     layout: str | None = None,
+    units: str | None = None,
+    joint_map: str | os.PathLike | None = None,
+    asf: str | os.PathLike | None = None,
 ) -> Recording:
-    """Read a ``.skeleton``, ``.npy``, ``.csv``, MediaPipe ``.json`` or ``.c3d`` recording (by
-    the suffix).
+    """Read a ``.skeleton``, ``.npy``, ``.csv``, MediaPipe ``.json``, ``.c3d``, ``.bvh`` or
+    ``.amc`` recording (by the suffix).
 
     ``body``: for ``.skeleton`` files, the 0-based index of the body to follow among the file's
     bodies in order of first appearance (None: the only body, else the main actor that
@@ -141,6 +154,10 @@ def read_recording(
     ``kinect25``); a ``.json`` is a MediaPipe Pose dump, whose ``fps`` or timestamps give the
     rate unless ``fps`` is another than the default; a ``.c3d`` a marker file
     (:mod:`c3po.data.c3d`), its ``POINT:RATE`` the rate likewise.
+
+    Mocap (``.bvh``, ``.amc``): the joints mapped to the Kinect layout and camera
+    (:mod:`c3po.data.kinect_map`; ``units``, ``joint_map``, ``asf`` are its options) and
+    resampled from the file's rate to 30 Hz, the recording's rate (``fps`` is not used).
     """
     path = Path(path)
     if not math.isfinite(fps) or fps <= 0:
@@ -152,7 +169,17 @@ def read_recording(
         raise C3POError(f"--body: only .skeleton files hold several bodies, not {path.name}")
     check_layout(path, suffix, layout)
     lines = None
-    if suffix == ".skeleton":
+    if suffix not in MOCAP_SUFFIXES and (units, joint_map, asf) != (None, None, None):
+        raise C3POError(f"--units, --joint-map and --asf apply to mocap files, not {path.name}")
+    if suffix in MOCAP_SUFFIXES:
+        from c3po.data.kinect_map import read_mocap
+
+        joints = read_mocap(path, units, joint_map, asf, FPS)[0]
+        # the rows are the source resampled at 30 Hz: frames count them (the source's are not
+        # at the recording's rate)
+        fps, frames = FPS, np.arange(len(joints), dtype=np.float64)
+        problems = frame_problems(joints)
+    elif suffix == ".skeleton":
         joints, frames, problems = _skeleton_joints(path, body)
     else:
         joints, lines, lost, file_fps = _point_joints(path, suffix, layout)
@@ -329,13 +356,14 @@ def _select_body(sk: Any, body: int, path: Path) -> tuple[np.ndarray, np.ndarray
 def check_layout(path: str | os.PathLike, suffix: str, layout: str | None) -> None:
     """A one-line error when ``--layout`` does not apply to the file: only a ``.npy`` / ``.csv``
     takes any layout; a ``.json`` is ``mediapipe33``, a ``.skeleton`` ``kinect25``, a ``.c3d``
-    none (markers)."""
+    none (markers), a ``.bvh`` / ``.amc`` its skeleton's (``--joint-map``)."""
     if layout is None:
         return
     from c3po.data.landmarks import get_layout
 
     get_layout(layout)
-    own = {".skeleton": "kinect25", ".json": "mediapipe33", ".c3d": "markers"}.get(suffix)
+    own = {".skeleton": "kinect25", ".json": "mediapipe33", ".c3d": "markers", ".bvh": "mocap",
+           ".amc": "mocap"}.get(suffix)  # fmt: skip
     if own is not None and layout != own:
         raise C3POError(
             f"--layout {layout}: applies to .npy / .csv files; {Path(path).name} is {own}"
@@ -465,6 +493,11 @@ def read_bodies(path: str | os.PathLike, layout: str | None = None) -> list[list
 
         sk = read_skeleton(path)
         return [[b.joints[:, :3].astype(np.float64) for b in frame] for frame in sk.frames]
+    if suffix in MOCAP_SUFFIXES:
+        from c3po.data.kinect_map import read_mocap
+
+        joints = read_mocap(path)[0]
+        return [[] if p else [j] for j, p in zip(joints, frame_problems(joints), strict=True)]
     joints, _, lost, _ = _point_joints(path, suffix, layout)
     problems = [a or b for a, b in zip(lost, frame_problems(joints), strict=True)]
     return [[] if p else [j] for j, p in zip(joints, problems, strict=True)]
