@@ -4,7 +4,7 @@ The commands are taken from the README's ```bash blocks, in order, as a newcomer
 in a fresh clone (comments stripped, ``&&`` and ``|`` chains split). Each ``c3po ...`` command
 must parse with :func:`c3po.cli.build_parser` the way ``c3po`` itself parses it, so a wrong flag
 or subcommand fails here. The fast ones then run in order in one temporary folder (the clone's
-``robots/`` reachable from it), each as ``python -m c3po ...``, and must exit with status 0.
+``robots/`` and ``tests/`` reachable from it), each as ``python -m c3po ...``, and must exit with status 0.
 Not run (:data:`NOT_RUN`): training and the experiments built on it (minutes), commands that
 read a training run (``runs/...``), those that need the embedded data set (generated on first
 use) or a live tracker, and slow renderings; the other tests run those commands.
@@ -126,6 +126,7 @@ def test_readme_command_parses(argv, capsys):
 def test_readme_fast_commands_run(tmp_path):
     """The README's fast commands, in order, from a folder beside the clone's ``robots/``."""
     (tmp_path / "robots").symlink_to(ROOT / "robots", target_is_directory=True)
+    (tmp_path / "tests").symlink_to(ROOT / "tests", target_is_directory=True)
     env = dict(os.environ, MUJOCO_GL="egl")
     ran = []
     for words in _commands(README.read_text()):
