@@ -107,13 +107,20 @@ def _sides(table: dict[str, Recipe], make: Callable[[str, str], dict[str, Recipe
         table.update(make(side, s))
 
 
-def _mediapipe() -> dict[str, Recipe]:
+def _ear_hip_torso() -> dict[str, Recipe]:
+    """The spine and head of a layout with hips, shoulders and ears but no spine points
+    (MediaPipe, COCO): SpineBase and SpineShoulder the midpoints, SpineMid, Neck and Head by the
+    Kinect proportions."""
     base, top = _mid("left_hip", "right_hip"), _mid("left_shoulder", "right_shoulder")
     head = _mid("left_ear", "right_ear")
-    t: dict[str, Recipe] = {
+    return {
         "SpineBase": base, "SpineMid": _along(base, top, SPINE_MID), "SpineShoulder": top,
         "Neck": _along(top, head, NECK), "Head": head,
     }  # fmt: skip
+
+
+def _mediapipe() -> dict[str, Recipe]:
+    t = _ear_hip_torso()
 
     def limbs(side: str, s: str) -> dict[str, Recipe]:
         wrist = _one(f"{s}_wrist")
@@ -133,12 +140,7 @@ def _mediapipe() -> dict[str, Recipe]:
 
 
 def _coco() -> dict[str, Recipe]:
-    base, top = _mid("left_hip", "right_hip"), _mid("left_shoulder", "right_shoulder")
-    head = _mid("left_ear", "right_ear")
-    t: dict[str, Recipe] = {
-        "SpineBase": base, "SpineMid": _along(base, top, SPINE_MID), "SpineShoulder": top,
-        "Neck": _along(top, head, NECK), "Head": head,
-    }  # fmt: skip
+    t = _ear_hip_torso()
 
     def limbs(side: str, s: str) -> dict[str, Recipe]:
         elbow, wrist = _one(f"{s}_elbow"), _one(f"{s}_wrist")

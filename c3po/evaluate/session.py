@@ -188,17 +188,8 @@ def compare_methods(
         delay=0.0,
     ) as bar:  # fmt: skip
         for k, name in enumerate(names):
-            results[name] = evaluate(
-                session.methods[name],
-                session.robot,
-                session.stream,
-                sim=sim,
-                low_pass=low_pass,
-                method_input=session.inputs[name],
-                contacts=contacts,
-                latency_frames=get_method(name).latency_frames,
-                progress=progress,
-                heartbeat=HEARTBEAT_S,
+            results[name] = evaluate_method(
+                name, session, sim, low_pass, oracle_target, contacts, progress, method_input
             )
             bar.set_description(labels[k + 1])
             bar.update(1)
