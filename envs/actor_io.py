@@ -22,6 +22,10 @@ run the same code:
   direct trainer); its joint features lead each frame's input and the actor's output is added
   to them (:class:`~c3po.policies.actor.PriorResidual`): the actor starts as the solver and
   learns what the solver lacks (leading the servo's lag, the sensor's noise);
+- sensor noise (``noise_input``): how noisy the skeleton stream is
+  (:class:`~c3po.envs.sensor_noise.SensorNoise`, a causal estimate from the arm keypoints' third
+  differences), given as ``"sensor_noise"`` by the deployed policy and the direct trainer and
+  appended to each frame's input: a noisy stream needs its commands smoothed, a clean one led;
 - unseen joints (``hold_unseen``, joint-space actions): the joints that move no arm keypoint
   (:func:`seen_joints`: NAO's head, wrist yaws and hands) get no reward signal in phase 2, so
   the joint and residual actions hold them at rest instead of commanding whatever the network
@@ -46,6 +50,7 @@ from torchrl.envs import Transform
 
 from c3po.data.skeleton import JOINT
 from c3po.envs.retarget import ACTION_KEY, Q_KEY, SKELETON_KEY
+from c3po.envs.sensor_noise import NOISE_KEY
 from c3po.envs.transforms import FILTERED_KEY, Z_SKEL_KEY, ActionDecoding, LatentActionDecoding
 from c3po.objectives.reward import arm_keypoints
 
@@ -87,6 +92,7 @@ class PolicyIO:
     hold_unseen: bool = True
     cyclic_input: bool = False
     prior: str = "none"
+    noise_input: bool = False
 
     def __post_init__(self) -> None:
         if self.actor_input not in ACTOR_INPUTS:
@@ -106,6 +112,8 @@ class PolicyIO:
             )
         if self.actor_input == "solver" and not self.has_prior:
             raise ValueError("actor_input=solver: the actor sees a solver's commands: set prior")
+        if self.noise_input and self.actor_input == "z_skel":
+            raise ValueError("noise_input: needs a keypoint or solver input, not z_skel")
 
     @classmethod
     def of(cls, model: Any) -> PolicyIO:
@@ -138,13 +146,15 @@ class PolicyIO:
         return Z_SKEL_KEY if self.paper else ACTOR_OBS_KEY
 
     def frame_dim(self, latent_dim: int, n_joints: int = 0) -> int:
-        """Size of one frame's input (before history and ``q``; a prior's ``n_joints`` first)."""
+        """Size of one frame's input (before history and ``q``; a prior's ``n_joints`` first,
+        the sensor's noise last)."""
         if self.actor_input == "z_skel":
             return latent_dim
+        noise = 1 if self.noise_input else 0
         if self.actor_input == "solver":
-            return n_joints
+            return n_joints + noise
         detail = DETAIL_DIM if self.actor_input == "keypoints_hands" else 0
-        return (n_joints if self.has_prior else 0) + KEYPOINT_DIM + detail
+        return (n_joints if self.has_prior else 0) + KEYPOINT_DIM + detail + noise
 
     def input_dim(self, latent_dim: int, n_joints: int) -> int:
         """Size of the actor's input."""
@@ -196,16 +206,19 @@ def frame_features(
     skeleton: torch.Tensor,
     filtered: torch.Tensor,
     prior: torch.Tensor | None = None,
+    noise: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """One frame's actor input ``[..., d]`` from rho_s(x) ``[..., 7]``, the aligned skeleton
     ``[..., 25, 3]`` and psi_s(rho_s(x)) ``[..., 25, 3]``; with a solver prior, its joint
-    features (:func:`q_features` of the solver's command) lead the input."""
+    features (:func:`q_features` of the solver's command) lead the input; the sensor's noise
+    ``[..., 1]`` (:mod:`c3po.envs.sensor_noise`), where given, ends it."""
     if actor_input == "z_skel":
         return z
+    tail = [] if noise is None else [noise.to(skeleton)]
     if actor_input == "solver":
         if prior is None:
             raise ValueError("actor_input=solver: the actor needs the solver's commands")
-        return prior.to(skeleton)
+        return torch.cat([prior.to(skeleton), *tail], -1)
     source = filtered if actor_input == "filtered_keypoints" else skeleton
     kp = arm_keypoints(source)
     parts = [kp.reshape(*kp.shape[:-2], KEYPOINT_DIM)]
@@ -214,7 +227,7 @@ def frame_features(
         parts.append(detail.reshape(*detail.shape[:-2], DETAIL_DIM))
     if prior is not None:
         parts.insert(0, prior.to(parts[0]))
-    return torch.cat(parts, -1)
+    return torch.cat(parts + tail, -1)
 
 
 class ActorObservation(Transform):
@@ -314,12 +327,18 @@ class ActorObservation(Transform):
                     f"prior={self.io.prior}: the actor needs the solver's {PRIOR_KEY!r}"
                 )
             prior = q_features(tensordict.get(PRIOR_KEY).float(), self.rest, self.scale)
+        noise = None
+        if self.io.noise_input:
+            if NOISE_KEY not in tensordict.keys():
+                raise ValueError(f"noise_input: the actor needs the stream's {NOISE_KEY!r}")
+            noise = tensordict.get(NOISE_KEY).float()
         return frame_features(
             self.io.actor_input,
             tensordict.get(Z_SKEL_KEY),
             tensordict.get(SKELETON_KEY),
             tensordict.get(FILTERED_KEY),
             prior,
+            noise,
         ).float()
 
     @torch.no_grad()

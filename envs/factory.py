@@ -51,6 +51,7 @@ from c3po.envs.actor_io import (
     make_action_decoding,
 )
 from c3po.envs.retarget import ACTION_KEY, Q_KEY, REWARD_KEY, SKELETON_KEY, RetargetEnv
+from c3po.envs.sensor_noise import NOISE_KEY
 from c3po.envs.transforms import (
     CYCLIC_KEY,
     FILTERED_KEY,
@@ -473,17 +474,23 @@ class RetargetPolicy(nn.Module):
         return self.smoothing is None and not self.io.closed_loop
 
     @torch.no_grad()
-    def sequence(self, skeletons: torch.Tensor, prior: torch.Tensor | None = None) -> torch.Tensor:
+    def sequence(
+        self, skeletons: torch.Tensor, prior: torch.Tensor | None = None,
+        noise: torch.Tensor | None = None,
+    ) -> torch.Tensor:  # fmt: skip
         """Joint targets ``[T, n]`` for ``T`` consecutive frames ``[T, 25, 3]`` of one stream
         in one batched pass: the same values as ``T`` calls of :meth:`forward` on single frames
         (the history carried across calls until :meth:`reset`); open loop, without smoothing
         (:attr:`batches_time`). ``prior``: the solver's commands ``[T, n]`` of an actor with a
-        solver prior (``io.prior``)."""
+        solver prior (``io.prior``), ``noise``: the stream's noise estimate ``[T, 1]``
+        (``io.noise_input``)."""
         if not self.batches_time:
             raise ValueError("sequence: a closed-loop or smoothed policy runs frame by frame")
         td = TensorDict({SKELETON_KEY: skeletons}, batch_size=skeletons.shape[:1])
         if prior is not None:
             td.set(PRIOR_KEY, torch.as_tensor(prior, dtype=torch.float32))
+        if noise is not None:
+            td.set(NOISE_KEY, torch.as_tensor(noise, dtype=torch.float32))
         td = self.encoding(td)
         if self.observation is not None:
             features = self.observation._features(td)
@@ -497,13 +504,16 @@ class RetargetPolicy(nn.Module):
     @torch.no_grad()
     def forward(
         self, skeleton: torch.Tensor, q: torch.Tensor | None = None,
-        prior: torch.Tensor | None = None,
+        prior: torch.Tensor | None = None, noise: torch.Tensor | None = None,
     ) -> torch.Tensor:  # fmt: skip
         """Joint targets ``[B, n]`` for one frame of ``B`` streams ``[B, 25, 3]``; ``q``: the
-        measured joint state (closed loop), ``prior``: the solver's commands (``io.prior``)."""
+        measured joint state (closed loop), ``prior``: the solver's commands (``io.prior``),
+        ``noise``: each stream's noise estimate ``[B, 1]`` (``io.noise_input``)."""
         values = {SKELETON_KEY: skeleton}
         if prior is not None:
             values[PRIOR_KEY] = torch.as_tensor(prior, dtype=torch.float32)
+        if noise is not None:
+            values[NOISE_KEY] = torch.as_tensor(noise, dtype=torch.float32)
         if q is not None:
             values[Q_KEY] = torch.as_tensor(q, dtype=torch.float32).reshape(
                 *skeleton.shape[:-2], -1

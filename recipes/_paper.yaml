@@ -46,6 +46,7 @@ phase2:
     cyclic_input: false        # phase 2 sees rho_s(x) (paper Sec. IV-C)
     prior: none                # no solver in the loop (not the paper's)
     prior_bound: 0.0           # with a solver prior only (not the paper's)
+    noise_input: false         # the skeleton's noise is no input (not the paper's)
   warm_start: none
   ppo:
     estimator: gae             # what the authors' code ran as "TD" (docs/value_estimators.md)

@@ -146,3 +146,66 @@ def test_a_bounded_correction_stays_within_its_bound():
     cfg = ModelConfig(actor_input="keypoints", action="joints", prior="auto", prior_bound=0.1,
                       hidden_size=8, num_layers=1)  # fmt: skip
     assert make_actor_net(12, 3, cfg).bound == 0.1
+
+
+def test_the_stream_noise_ends_each_frame_of_the_actor_input(nao, models):
+    """``noise_input``: the direct trainer's frames end with each scene's causal noise estimate
+    (c3po.envs.sensor_noise), after the solver's command and the keypoints; the recipe refuses
+    it where nothing computes it (PPO's environment, the paper's latent input)."""
+    from c3po.envs.sensor_noise import scene_noise
+    from c3po.train.recipe import load_recipe
+
+    frames, scenes, index = toy_frames(scenes=3, frames_per_scene=12, shuffle_rows=True)
+    io = PolicyIO("keypoints", "joints", history=1, prior="analytic", noise_input=True)
+    data = DirectData({"skeleton": frames, "scene": scenes, "frame": index}, models, io, "raw",
+                      nao)  # fmt: skip
+    assert io.frame_dim(7, nao.n) == nao.n + 18 + 1
+    torch.testing.assert_close(data.features[:, -1:], scene_noise(frames, scenes, index))
+    with pytest.raises(C3POError, match="phase2.model.noise_input"):
+        load_recipe("nao", ["phase2.algorithm=ppo", "phase2.model.prior=none",
+                            "phase2.model.noise_input=true"])  # fmt: skip
+    with pytest.raises(C3POError, match="phase2.model.noise_input"):
+        load_recipe("nao-paper", ["phase2.model.noise_input=true"])
+    with pytest.raises(ValueError, match="noise_input"):
+        PolicyIO("z_skel", "latent", noise_input=True)
+    assert PolicyIO("keypoints", "joints", noise_input=True).frame_dim(7, nao.n) == 18 + 1
+
+
+def test_a_noise_input_run_deploys_the_estimate_it_trained_on(tmp_path):
+    """A smoke run with ``noise_input``: the deployed policy computes the estimate itself, frame
+    by frame as in one call; the same motion with a Kinect's jitter reads noisier and gets
+    other commands; the ONNX file takes ``sensor_noise`` as its last input and computes what
+    torch computes."""
+    from c3po.deploy.export import NOISE_INPUT, check_onnx, export_onnx, load_step
+    from c3po.policies.deployed import load_policy
+    from c3po.robots import load_robot
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train
+
+    run = tmp_path / "run"
+    recipe = load_recipe("nao", ["budget=smoke", "phases=[1,2]", "phase2.model.prior=auto",
+                                 "phase2.model.noise_input=true", f"run_dir={run}"])  # fmt: skip
+    train(recipe, progress=False)
+    nao = load_robot("nao")
+    method = load_policy(run, nao)
+    assert method.io.noise_input and method.noise is not None
+    frames = toy_frames()[0][:40]
+    method.reset()
+    whole = method(frames)
+    method.reset()
+    parts = torch.cat([method(frames[t : t + 8]) for t in range(0, 40, 8)])
+    torch.testing.assert_close(parts, whole)
+    jitter = 0.03 * torch.randn(frames.shape, generator=torch.Generator().manual_seed(0))
+    method.reset()
+    quiet = method.inputs(frames)
+    method.reset()
+    shaky = method.inputs(frames + jitter)
+    assert float(shaky["noise"][10:].min()) > float(quiet["noise"][10:].max())
+    commands = []
+    for noise in (quiet["noise"], shaky["noise"]):  # the same frames, told another noise
+        method.inference.reset()
+        commands.append(method.inference.sequence(frames, prior=quiet["prior"], noise=noise))
+    assert float((commands[0] - commands[1]).abs().max()) > 1e-6
+    step = load_step(run, nao)
+    assert step.input_names[-1] == NOISE_INPUT
+    assert check_onnx(step, export_onnx(step, tmp_path / "p.onnx", nao)) < 1e-4

@@ -11,8 +11,9 @@ layer; untrained weights of the right shapes, which do not change the cost, or a
 - ``step``: the plain-tensor :class:`~c3po.deploy.export.PolicyStep`, eager, under
   ``torch.inference_mode``;
 - an actor with a solver prior (the default recipe's) gets the rest pose as the solver's
-  command: these figures are the network's; the solver's own time comes on top (``c3po eval``
-  reports the whole policy's latency, solver included);
+  command (and one that reads the sensor's noise, 1 cm): these figures are the network's; the
+  solver's and the estimate's own time come on top (``c3po eval`` reports the whole policy's
+  latency, solver included);
 - ``jit``: the same traced and frozen by ``torch.jit`` (``torch.jit.trace`` + ``freeze``);
 - ``compiled`` (``compile=True`` only: 15-30 s of compilation): ``torch.compile``;
 - ``onnx``: the exported file (:func:`~c3po.deploy.export.export_onnx`) under onnxruntime, one
@@ -105,12 +106,26 @@ class _Stream:
         self.history = self.run(x, self.history)
 
 
-def _torch_runner(module: Callable, prior: torch.Tensor | None = None) -> Callable:
-    """``module(skeleton[, history][, prior_q])`` in the graph's input order."""
+def _given_inputs(step: Any, robot: Any) -> dict[str, torch.Tensor]:
+    """The inputs ``[1, m]`` a caller computes beside the skeleton, by their graph names in the
+    graph's order: a solver prior's command (the rest pose: the network's cost; the solver's
+    is its own) and the stream's noise estimate (1 cm)."""
+    from c3po.deploy.export import NOISE_INPUT, PRIOR_INPUT
+
+    given = {}
+    if step.io.has_prior:
+        given[PRIOR_INPUT] = robot.rest.float()[None]
+    if step.io.noise_input:
+        given[NOISE_INPUT] = torch.zeros(1, 1)
+    return given
+
+
+def _torch_runner(module: Callable, given: dict[str, torch.Tensor]) -> Callable:
+    """``module(skeleton[, history][, prior_q][, sensor_noise])`` in the graph's input order."""
 
     def run(x: torch.Tensor, history: Any, commands: bool = False) -> Any:
         args = [x] + ([history] if history is not None else [])
-        args += [prior.expand(len(x), -1)] if prior is not None else []
+        args += [v.expand(len(x), -1) for v in given.values()]
         with torch.inference_mode():
             out = module(*args)
         if commands:
@@ -120,13 +135,12 @@ def _torch_runner(module: Callable, prior: torch.Tensor | None = None) -> Callab
     return run
 
 
-def _onnx_runner(session: Any, prior: torch.Tensor | None = None) -> Callable:
+def _onnx_runner(session: Any, given: dict[str, torch.Tensor]) -> Callable:
     def run(x: torch.Tensor, history: Any, commands: bool = False) -> Any:
         feed = {"skeleton": x.numpy()}
         if history is not None:
             feed["history"] = history
-        if prior is not None:
-            feed["prior_q"] = prior.expand(len(x), -1).numpy()
+        feed.update({k: v.expand(len(x), -1).numpy() for k, v in given.items()})
         out = session.run(None, feed)
         if commands:
             return out[0]
@@ -135,9 +149,13 @@ def _onnx_runner(session: Any, prior: torch.Tensor | None = None) -> Callable:
     return run
 
 
-def _policy_runner(policy: Any, prior: torch.Tensor | None = None) -> Callable:
+def _policy_runner(policy: Any, given: dict[str, torch.Tensor]) -> Callable:
+    from c3po.deploy.export import NOISE_INPUT, PRIOR_INPUT
+
+    keyword = {PRIOR_INPUT: "prior", NOISE_INPUT: "noise"}
+
     def run(x: torch.Tensor, history: Any, commands: bool = False) -> Any:
-        out = policy(x, prior=None if prior is None else prior.expand(len(x), -1))
+        out = policy(x, **{keyword[k]: v.expand(len(x), -1) for k, v in given.items()})
         return out if commands else history
 
     return run
@@ -178,13 +196,15 @@ def _ratio_figures(figures: dict[str, float]) -> dict[str, float]:
 
 
 def _check_same(name: str, run: Callable, step: Any, frames: torch.Tensor,
-                prior: torch.Tensor | None) -> None:  # fmt: skip
+                given: dict[str, torch.Tensor]) -> None:  # fmt: skip
     """Stop when a compiled or exported way does not command what the step function does."""
+    from c3po.deploy.export import NOISE_INPUT, PRIOR_INPUT
+
     k = step.io.history
     history = step.initial_history(frames.shape[1]) if k else None
     with torch.inference_mode():
-        p = None if prior is None else prior.expand(frames.shape[1], -1)
-        expected = step(frames[0], history, None, p)[0]
+        rows = {n: v.expand(frames.shape[1], -1) for n, v in given.items()}
+        expected = step(frames[0], history, None, rows.get(PRIOR_INPUT), rows.get(NOISE_INPUT))[0]
     numpy = name.startswith("onnx")
     got = run(frames[0], history.numpy() if numpy and k else history, commands=True)
     got = torch.as_tensor(got)
@@ -212,27 +232,26 @@ def measure(
     step = PolicyStep.from_policy(policy).eval()
     if step.io.closed_loop:
         raise ValueError("inference bench: a closed-loop actor needs q; bench an open-loop one")
-    # a solver prior's command: the rest pose (the network's cost; the solver's is its own)
-    prior = robot.rest.float()[None] if step.io.has_prior else None
+    given = _given_inputs(step, robot)
     runners: dict[str, Callable] = {
-        "policy": _policy_runner(policy, prior),
-        "step": _torch_runner(_Graph(step).eval(), prior),
-        "jit": _torch_runner(traced(step), prior),
+        "policy": _policy_runner(policy, given),
+        "step": _torch_runner(_Graph(step).eval(), given),
+        "jit": _torch_runner(traced(step), given),
     }
     if compile:
         graph = torch.compile(_Graph(step).eval(), dynamic=True)
-        runners["compiled"] = _torch_runner(graph, prior)
+        runners["compiled"] = _torch_runner(graph, given)
     folder = None
     if onnx and all(importlib.util.find_spec(m) for m in ("onnx", "onnxscript", "onnxruntime")):
         folder = tempfile.TemporaryDirectory()
         path = export_onnx(step, Path(folder.name) / "policy.onnx", robot)
-        runners["onnx"] = _onnx_runner(onnx_session(path, threads=1), prior)
-        runners["onnx_noopt"] = _onnx_runner(onnx_session(path, threads=1, optimize=False), prior)
-        runners["onnx_threads2"] = _onnx_runner(onnx_session(path, threads=2), prior)
+        runners["onnx"] = _onnx_runner(onnx_session(path, threads=1), given)
+        runners["onnx_noopt"] = _onnx_runner(onnx_session(path, threads=1, optimize=False), given)
+        runners["onnx_threads2"] = _onnx_runner(onnx_session(path, threads=2), given)
     single, many = _frames(latency_calls, 1), _frames(batch_calls, batch)
     for name, run in runners.items():
         if name != "policy":
-            _check_same(name, run, step, many, prior)
+            _check_same(name, run, step, many, given)
 
     def history(n: int, name: str) -> Any:
         if not step.io.history:

@@ -19,6 +19,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     synth.add_argument("--json", action="store_true", help="print one JSON object at the end")
     synth.set_defaults(func=run_synth)
 
+    work = sub.add_parser(
+        "workspace",
+        help="draw arm motion over the whole workspace of a human arm into a mocap set (.npz)",
+        description="Random smooth arm paths of synthetic performers (heights 1.45-1.95 m): "
+        "each wrist between random waypoints over the reachable sphere about its shoulder, "
+        "the elbow between the directions a human elbow takes. Written as a mocap set, which "
+        "`c3po data kinect` films and `c3po data prepare --raw` reads (docs/data.md, "
+        '"The training mix").',
+    )
+    work.add_argument("--out", required=True, help="the set to write (.npz)")
+    work.add_argument("--clips", type=int, default=120, help="clips, 90-180 frames each (120)")
+    work.add_argument("--seed", type=int, default=0)
+    work.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    work.set_defaults(func=run_workspace)
+
     from c3po.data.refine import MIN_FRAMES, NOISE_THRESHOLD_CM
 
     imp = sub.add_parser(
@@ -250,6 +265,25 @@ def run_import(args: argparse.Namespace) -> int:
         emit_json({"out": args.out, "clips": len(result), "frames": result.frames,
                    "classes": {k: {"clips": v[0], "frames": v[1]} for k, v in per_class.items()},
                    "subjects": subjects})  # fmt: skip
+    return 0
+
+
+def run_workspace(args: argparse.Namespace) -> int:
+    from c3po.commands.output import emit_json
+    from c3po.data.synth.workspace import write_workspace_set
+    from c3po.utils.errors import C3POError
+
+    if not args.out.endswith(".npz"):
+        raise C3POError(f"--out: {args.out}: expected a .npz file name (e.g. workspace.npz)")
+    if args.clips < 1:
+        raise C3POError(f"--clips must be a positive integer, got {args.clips}")
+    if args.seed < 0:
+        raise C3POError(f"--seed must be a non-negative integer, got {args.seed}")
+    summary = write_workspace_set(args.out, args.clips, args.seed)
+    print(f"wrote {args.out} ({summary['clips']} clips, {summary['frames']:,} frames at 30 Hz, "
+          f"{summary['subjects']} performers)")  # fmt: skip
+    if args.json:
+        emit_json({"out": args.out, **summary})
     return 0
 
 

@@ -3,9 +3,10 @@
 :class:`PolicyStep` is :class:`~c3po.envs.factory.RetargetPolicy` without TensorDict and
 without hidden state: aligned skeletons ``[B, 25, 3]`` (and, for an actor with a history, the
 last ``k`` frames' inputs ``[B, k, d]``; for a closed-loop actor, the measured joint state
-``q [B, n]``; for an actor with a solver prior, the solver's command ``prior_q [B, n]``, which the
-caller computes as c3po's deployed policy does) -> joint targets ``[B, n]`` (and the history for
-the next frame). It is made
+``q [B, n]``; for an actor with a solver prior, the solver's command ``prior_q [B, n]``, and for
+one that reads the sensor's noise, ``sensor_noise [B, 1]``, which the caller computes as c3po's
+deployed policy does, :class:`~c3po.envs.sensor_noise.SensorNoise`) -> joint targets ``[B, n]``
+(and the history for the next frame). It is made
 from a ``RetargetPolicy`` (:meth:`PolicyStep.from_policy`) and runs that policy's own parts:
 the skeleton encoder (``SkeletonEncoding.encode``), the actor's input features
 (:func:`~c3po.envs.actor_io.frame_features`, :func:`~c3po.envs.actor_io.stack_history`,
@@ -45,6 +46,7 @@ SKELETON_INPUT = "skeleton"
 HISTORY_INPUT = "history"
 Q_INPUT = "q"
 PRIOR_INPUT = "prior_q"
+NOISE_INPUT = "sensor_noise"
 COMMAND_OUTPUT = "q_cmd"
 HISTORY_OUTPUT = "history_out"
 DEFAULT_OPSET = 18
@@ -154,12 +156,14 @@ class PolicyStep(nn.Module):
 
     @property
     def input_names(self) -> list[str]:
-        """The inputs, in order: ``skeleton`` (+ ``history``) (+ ``q``) (+ ``prior_q``)."""
+        """The inputs, in order: ``skeleton`` (+ ``history``) (+ ``q``) (+ ``prior_q``)
+        (+ ``sensor_noise``)."""
         return (
             [SKELETON_INPUT]
             + ([HISTORY_INPUT] if self.io.history else [])
             + ([Q_INPUT] if self.io.closed_loop else [])
             + ([PRIOR_INPUT] if self.io.has_prior else [])
+            + ([NOISE_INPUT] if self.io.noise_input else [])
         )
 
     @property
@@ -171,9 +175,13 @@ class PolicyStep(nn.Module):
         """The history that starts a stream: NaN ``[batch, k, d]`` (the first frame fills it)."""
         return torch.full((batch, self.io.history, self.frame_dim), float("nan"))
 
-    def features(self, skeleton: torch.Tensor, prior: torch.Tensor | None = None) -> torch.Tensor:
+    def features(
+        self, skeleton: torch.Tensor, prior: torch.Tensor | None = None,
+        noise: torch.Tensor | None = None,
+    ) -> torch.Tensor:  # fmt: skip
         """This frame's actor input features ``[B, d]`` (before history and ``q``); the raw
-        keypoints need no encoder pass; ``prior``: the solver's command (``io.prior``)."""
+        keypoints need no encoder pass; ``prior``: the solver's command (``io.prior``),
+        ``noise``: the stream's noise estimate ``[B, 1]`` (``io.noise_input``)."""
         z = filtered = None
         if self.io.reads_encoder:
             z, filtered = self.encoding.encode(skeleton)
@@ -181,7 +189,9 @@ class PolicyStep(nn.Module):
             if prior is None:
                 raise ValueError(f"prior={self.io.prior}: the actor needs the solver's command")
             prior = q_features(prior.to(skeleton), self.rest, self.scale)
-        return frame_features(self.io.actor_input, z, skeleton, filtered, prior).float()
+        if self.io.noise_input and noise is None:
+            raise ValueError("noise_input: the actor needs the stream's noise estimate")
+        return frame_features(self.io.actor_input, z, skeleton, filtered, prior, noise).float()
 
     def forward(
         self,
@@ -189,9 +199,10 @@ class PolicyStep(nn.Module):
         history: torch.Tensor | None = None,
         q: torch.Tensor | None = None,
         prior: torch.Tensor | None = None,
+        noise: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
         io = self.io
-        features = self.features(skeleton, prior)
+        features = self.features(skeleton, prior, noise if io.noise_input else None)
         parts, history_out = [features], None
         if io.history:
             fill = features.unsqueeze(-2).expand(*features.shape[:-1], io.history, -1)
@@ -224,7 +235,7 @@ class _Graph(nn.Module):
         named = dict(zip(self.step.input_names, inputs, strict=True))
         command, history = self.step(
             named[SKELETON_INPUT], named.get(HISTORY_INPUT), named.get(Q_INPUT),
-            named.get(PRIOR_INPUT),
+            named.get(PRIOR_INPUT), named.get(NOISE_INPUT),
         )  # fmt: skip
         return (command,) if history is None else (command, history)
 
@@ -240,16 +251,23 @@ def example_inputs(step: PolicyStep, batch: int = 2, seed: int = 0) -> tuple[tor
     def joints(rows: int) -> torch.Tensor:
         return low + (high - low) * torch.rand(rows, len(low), generator=gen)
 
+    def noise(rows: int) -> torch.Tensor:  # log cm: a clean stream's to a Kinect's
+        return -2.0 + 4.5 * torch.rand(rows, 1, generator=gen)
+
     if step.io.history:
         past = 0.3 * torch.randn(batch, step.io.history, 25, 3, generator=gen)
-        prior = joints(batch * step.io.history) if step.io.has_prior else None
+        rows = batch * step.io.history
+        prior = joints(rows) if step.io.has_prior else None
         with torch.no_grad():
-            feats = step.features(past.reshape(-1, 25, 3), prior)
+            feats = step.features(past.reshape(-1, 25, 3), prior,
+                                  noise(rows) if step.io.noise_input else None)  # fmt: skip
         out.append(feats.reshape(batch, step.io.history, -1))
     if step.io.closed_loop:
         out.append(joints(batch))
     if step.io.has_prior:
         out.append(joints(batch))
+    if step.io.noise_input:
+        out.append(noise(batch))
     return tuple(out)
 
 
@@ -264,6 +282,8 @@ def metadata(step: PolicyStep, robot: Robot, opset: int) -> dict[str, str]:
         shapes[Q_INPUT] = ["batch", step.n_joints]
     if step.io.has_prior:
         shapes[PRIOR_INPUT] = ["batch", step.n_joints]
+    if step.io.noise_input:
+        shapes[NOISE_INPUT] = ["batch", 1]
     return {
         "robot": robot.name,
         "joint_names": json.dumps(list(robot.joint_names)),
@@ -272,6 +292,7 @@ def metadata(step: PolicyStep, robot: Robot, opset: int) -> dict[str, str]:
         "history": str(step.io.history),
         "closed_loop": json.dumps(step.io.closed_loop),
         "prior": step.io.prior,
+        "noise_input": json.dumps(step.io.noise_input),
         "frame_dim": str(step.frame_dim),
         "inputs": json.dumps(step.input_names),
         "outputs": json.dumps(step.output_names),
@@ -376,7 +397,7 @@ def run_stream(
             with torch.no_grad():
                 command, history = step(
                     named[SKELETON_INPUT], named.get(HISTORY_INPUT), named.get(Q_INPUT),
-                    named.get(PRIOR_INPUT),
+                    named.get(PRIOR_INPUT), named.get(NOISE_INPUT),
                 )  # fmt: skip
         else:
             got = onnx.run(None, {k: v.numpy() for k, v in named.items()})

@@ -17,6 +17,7 @@ from torch import nn
 
 from c3po.baselines.base import Method
 from c3po.envs.actor_io import PolicyIO
+from c3po.envs.sensor_noise import SensorNoise
 from c3po.policies.actor import actor_from_state
 from c3po.utils.errors import C3POError
 from c3po.utils.threads import torch_threads
@@ -51,28 +52,40 @@ class PolicyMethod(Method):
         batched = getattr(inference, "batches_time", False)
         self.sequential = self.io.closed_loop or (self.io.history > 0 and not batched)
         self.sequential |= self.prior is not None and self.prior.sequential
+        # the stream's noise estimate the actor reads (phase2.model.noise_input), causal
+        self.noise = SensorNoise() if self.io.noise_input else None
         self.sim = sim
 
     def reset(self) -> None:
         self.inference.reset()
         if self.prior is not None:
             self.prior.reset()
+        if self.noise is not None:
+            self.noise.reset()
 
     def prior_commands(self, skeletons: torch.Tensor) -> torch.Tensor | None:
         """The solver prior's commands ``[T, n]`` for consecutive frames (None without one)."""
         return None if self.prior is None else self.prior.solve(skeletons).float()
 
+    def inputs(self, skeletons: torch.Tensor) -> dict[str, torch.Tensor | None]:
+        """What the actor is given beside the skeletons of consecutive frames ``[T, 25, 3]``:
+        ``prior``, the solver's commands, and ``noise``, the stream's noise estimate (each
+        None where the actor reads none); the solver and the estimator move on by ``T`` frames."""
+        noise = None if self.noise is None else self.noise(skeletons)
+        return {"prior": self.prior_commands(skeletons), "noise": noise}
+
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
         with torch.no_grad():
-            prior = self.prior_commands(skeletons)
+            given = self.inputs(skeletons)
             if self.io.history == 0 and not self.io.closed_loop:
-                return self.inference(skeletons, prior=prior)  # per frame: a batch of frames
+                return self.inference(skeletons, **given)  # per frame: a batch of frames
             if getattr(self.inference, "batches_time", False):
-                return self.inference.sequence(skeletons, prior=prior)
+                return self.inference.sequence(skeletons, **given)
             with torch_threads(1):  # one frame at a time: threads only spin (c3po.utils.threads)
                 return torch.cat([
-                    self.inference(skeletons[t : t + 1],
-                                   prior=None if prior is None else prior[t : t + 1])
+                    self.inference(skeletons[t : t + 1], **{
+                        k: None if v is None else v[t : t + 1] for k, v in given.items()
+                    })
                     for t in range(len(skeletons))
                 ])  # fmt: skip
 
@@ -101,7 +114,7 @@ class ClosedLoopPolicyMethod(PolicyMethod):
         if q.shape[-1] != self.robot.n:
             raise ValueError(f"q must hold {self.robot.n} joint values, got {q.shape[-1]}")
         with torch.no_grad():
-            return self.inference(x[None], q, prior=self.prior_commands(x[None]))[0]
+            return self.inference(x[None], q, **self.inputs(x[None]))[0]
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
         out = torch.empty(len(skeletons), self.robot.n)

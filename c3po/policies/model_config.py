@@ -28,3 +28,6 @@ class ModelConfig:
     # with a prior: the largest correction, in action units (half a joint's range), as a smooth
     # bound ``b * tanh(c / b)``; 0 leaves the correction unbounded
     prior_bound: float = 0.0
+    # the actor reads how noisy the skeleton stream is (c3po.envs.sensor_noise), so that it can
+    # smooth a noisy sensor's commands and lead a clean one's (direct-gradient keypoint actors)
+    noise_input: bool = False

@@ -92,14 +92,19 @@ def open_prepared(data: str | Path | None) -> PreparedData:
 
 def training_frames(recipe: Any, prepared: Any = None) -> dict[str, torch.Tensor]:
     """The training split's frames as the environment streams them: aligned skeletons
-    ``[F, 25, 3]`` with their scene and frame indices (the clean skeleton is never used), from
-    the recipe's dataset or the already open ``prepared`` one."""
+    ``[F, 25, 3]`` with their scene and frame indices, and ``"clean"``, the noise-free skeleton
+    of the same frames, where the dataset holds it (the target of
+    ``phase2.env.reward_skeleton=clean``; never an input), from the recipe's dataset or the
+    already open ``prepared`` one."""
     split = (prepared if prepared is not None else open_prepared(recipe.data)).train
-    return {
+    frames = {
         "skeleton": torch.as_tensor(split.x, dtype=torch.float32),
         "scene": torch.as_tensor(split.scene, dtype=torch.int64),
         "frame": torch.as_tensor(split.frame, dtype=torch.int64),
     }
+    if split.clean is not None:
+        frames["clean"] = torch.as_tensor(split.clean, dtype=torch.float32)
+    return frames
 
 
 def load_skeletons(

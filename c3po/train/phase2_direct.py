@@ -43,6 +43,7 @@ from c3po.envs.actor_io import (
     make_action_decoding,
     q_features,
 )
+from c3po.envs.sensor_noise import scene_noise
 from c3po.envs.servo_model import draw_servo  # re-exported: phase2_direct.draw_servo
 
 if TYPE_CHECKING:
@@ -154,9 +155,18 @@ class DirectData:
             with torch.no_grad():
                 q = solver_commands(io.prior, robot, frames)
             prior = q_features(q, robot.rest.float(), joint_scale(robot))
-        self.features = frame_features(io.actor_input, z, x, filtered, prior).float()
+        noise = scene_noise(x, frames["scene"], frames["frame"]) if io.noise_input else None
+        self.features = frame_features(io.actor_input, z, x, filtered, prior, noise).float()
         self.hist = history_rows(frames["scene"], frames["frame"], io.history)
-        self.target = arm_keypoints(filtered if reward_skeleton == "filtered" else x)
+        if reward_skeleton == "clean" and "clean" not in frames:
+            from c3po.utils.errors import C3POError
+
+            raise C3POError(
+                "phase2.env.reward_skeleton=clean: the training split holds no clean skeleton "
+                "(a dataset prepared from a virtual Kinect folder, the synthetic set or mocap has one)"
+            )
+        target = {"filtered": filtered, "clean": frames.get("clean")}.get(reward_skeleton, x)
+        self.target = arm_keypoints(target)
         self.scene, self.frame = frames["scene"], frames["frame"]
 
     def __len__(self) -> int:

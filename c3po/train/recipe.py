@@ -105,7 +105,9 @@ class EnvConfig:
 
     num_envs: int = 8  # skeleton streams and simulated robots stepped together
     sim: str = "servo"  # servo (rate-limited position servo) | kinematic (targets reached)
-    reward_skeleton: str = "filtered"  # raw | filtered (the paper's filtering path)
+    # raw | filtered (the paper's filtering path) | clean (the noise-free skeleton the dataset
+    # holds beside the sensor's: phase2.algorithm=direct)
+    reward_skeleton: str = "filtered"
     reward_lag: int = 0  # 0: score against frame t (default); 1: frame t+1 (authors' code)
     normalize_obs: bool = True  # running normalisation of actor and critic inputs
     reward_scaling: bool = False  # divide by the std of a running discounted return
@@ -286,7 +288,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "phase1.latent": ("mean", "sample"),
     "phase1.noise": ("gaussian", "uniform"),
     "phase2.algorithm": ("ppo", "direct"),
-    "phase2.env.reward_skeleton": ("raw", "filtered"),
+    "phase2.env.reward_skeleton": ("raw", "filtered", "clean"),
     "phase2.model.critic": ("acyclic", "cyclic"),
     "phase2.collector.kind": ("single", "multi_sync", "async"),
     "phase2.model.actor_input": (
@@ -602,6 +604,19 @@ def _validate_phase2(cfg) -> None:
             "phase2.model.prior",
             f"{model.prior}: a solver prior needs phase2.algorithm=direct and "
             f"phase2.model.action=joints (this recipe: {cfg.phase2.algorithm}, {model.action})",
+        )
+    if model.noise_input and (cfg.phase2.algorithm != "direct" or model.actor_input == "z_skel"):
+        raise _fail(
+            "phase2.model.noise_input",
+            "the stream's noise estimate is computed by the direct-gradient trainer for a "
+            "keypoint input: needs phase2.algorithm=direct and a keypoint actor_input "
+            f"(this recipe: {cfg.phase2.algorithm}, {model.actor_input})",
+        )
+    if cfg.phase2.env.reward_skeleton == "clean" and cfg.phase2.algorithm != "direct":
+        raise _fail(
+            "phase2.env.reward_skeleton",
+            "clean: scores the direct-gradient actor against the dataset's clean skeleton; "
+            "needs phase2.algorithm=direct",
         )
     _validate_servo_randomization(cfg)
     if (

@@ -1,0 +1,78 @@
+"""The arm-workspace source (c3po.data.synth.workspace): human bodies, arms over the whole
+reachable sphere, deterministic, and a mocap set the virtual Kinect and prepare take."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from c3po.data.align import align
+from c3po.data.mocap_set import load_mocap_set
+from c3po.data.skeleton import JOINT
+from c3po.data.synth.workspace import WORKSPACE_CLASS, workspace_set
+
+
+def _bone(j: np.ndarray, a: str, b: str) -> np.ndarray:
+    return np.linalg.norm(j[:, JOINT[a]] - j[:, JOINT[b]], axis=-1)
+
+
+def _directions(clips, side: str) -> np.ndarray:
+    """Unit shoulder -> wrist directions in the torso frame (x forward, y left, z up)."""
+    out = []
+    for clip in clips:
+        j = align(clip.joints)
+        d = j[:, JOINT[f"Wrist{side}"]] - j[:, JOINT[f"Shoulder{side}"]]
+        out.append(d / np.linalg.norm(d, axis=-1, keepdims=True))
+    return np.concatenate(out)
+
+
+def test_clips_are_rigid_human_bodies_and_deterministic():
+    clips = workspace_set(12, seed=3)
+    assert len(clips) == 12 and {c.cls for c in clips} == {WORKSPACE_CLASS}
+    assert len({c.subject for c in clips}) == 12
+    for clip in clips:
+        assert 90 <= len(clip.joints) <= 180
+        for a, b in [("ShoulderLeft", "ElbowLeft"), ("ElbowRight", "WristRight")]:
+            bone = _bone(clip.joints, a, b)
+            assert np.ptp(bone) < 1e-9 and 0.2 < bone[0] < 0.4  # one body, human proportions
+        # the performer faces the camera: the left shoulder on the camera's -x side
+        assert np.median(clip.joints[:, JOINT["ShoulderLeft"], 0]) < 0
+        assert 2.0 < np.median(clip.joints[:, JOINT["SpineMid"], 2]) < 4.0
+    again = workspace_set(12, seed=3)
+    np.testing.assert_array_equal(again[5].joints, clips[5].joints)
+    assert not np.allclose(workspace_set(12, seed=4)[5].joints[:90], clips[5].joints[:90])
+
+
+def test_the_arms_cover_the_reachable_sphere():
+    """Every wrist direction of the front half and the sides, up and down, is reached: all
+    cells of a 30-degree grid over azimuth -30..120 (toward the arm's side) and elevation
+    -75..75 hold frames, for either arm."""
+    clips = workspace_set(60)
+    for side, lat in (("Left", 1), ("Right", -1)):
+        d = _directions(clips, side)
+        az = np.degrees(np.arctan2(lat * d[:, 1], d[:, 0]))
+        el = np.degrees(np.arcsin(np.clip(d[:, 2], -1, 1)))
+        hist, _, _ = np.histogram2d(az, el, bins=[np.arange(-30, 121, 30), np.arange(-75, 76, 30)])
+        assert hist.min() > 0, hist
+        assert (el > 60).mean() > 0.02 and (el < -60).mean() > 0.02  # overhead and down
+
+
+def test_the_command_writes_a_set_the_virtual_kinect_and_prepare_take(tmp_path):
+    out = tmp_path / "ws.npz"
+    run = [sys.executable, "-m", "c3po", "data"]
+    got = subprocess.run(run + ["workspace", "--out", str(out), "--clips", "6", "--json"],
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    summary = json.loads(got.stdout.strip().splitlines()[-1])
+    assert summary["clips"] == 6 and summary["frames"] == load_mocap_set(out).frames
+    subprocess.run(run + ["kinect", str(out), "--out", str(tmp_path / "raw"), "--cameras", "1"],
+                   capture_output=True, text=True, check=True)  # fmt: skip
+    assert len(list((tmp_path / "raw").glob("*.skeleton"))) == 6
+    bad = subprocess.run(run + ["workspace", "--out", str(tmp_path / "x.txt")],
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode == 2 and "--out" in bad.stderr and not (tmp_path / "x.txt").exists()
+    with pytest.raises(ValueError, match="clips"):
+        workspace_set(0)
