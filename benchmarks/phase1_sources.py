@@ -22,7 +22,7 @@ from c3po.data.prepared import load_prepared
 from c3po.policies.phase1_models import load_phase1
 from c3po.train.phase1 import denoising, skeleton_error_cm
 
-SETS = ("hdm05_subjects", "hdm05_categories", "cmu_dance")
+SETS = ("hdm05_subjects", "hdm05_categories", "cmu_dance", "workspace")
 CONDITIONS = ("kinect", "clean")
 
 

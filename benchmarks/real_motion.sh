@@ -13,6 +13,8 @@
 #   cmu_dance_{kinect,clean}.npz         CMU salsa, martial arts, Indian dance; evaluation only
 #   hdm05_val_{kinect,clean}.npz         validation: the training classes of bd, bk, dg (train)
 #                                        and mm (test); tr left out
+#   workspace_{kinect,clean}.npz         the arm-workspace source (c3po data workspace), four
+#                                        performers held out as in the training mix
 # kinect: the clips through the virtual Kinect (three cameras, c3po data kinect); clean: the
 # mocap's own joints. Every figure is the reached pose against the clean motion.
 set -euo pipefail
@@ -31,6 +33,15 @@ build)
     mkdir -p "$out"
     [ -f "$out/hdm05_kinect/labels.csv" ] || c3po data kinect hdm05 --out "$out/hdm05_kinect"
     [ -f "$out/cmu_dance_kinect/labels.csv" ] || c3po data kinect cmu_dance --out "$out/cmu_dance_kinect"
+    read -r WS_CLIPS WS_HELD <<< "$(python -c 'from c3po.data import default as d
+print(d.WORKSPACE_CLIPS, ",".join(d.WORKSPACE_TEST_SUBJECTS))')"
+    [ -f "$out/workspace.npz" ] || c3po data workspace --clips "$WS_CLIPS" --out "$out/workspace.npz"
+    [ -f "$out/workspace_kinect/labels.csv" ] || \
+        c3po data kinect "$out/workspace.npz" --cameras 1 --out "$out/workspace_kinect"
+    c3po data prepare --raw "$out/workspace_kinect" --test-subjects "$WS_HELD" \
+        --out "$out/workspace_kinect.npz"
+    c3po data prepare --raw "$out/workspace.npz" --test-subjects "$WS_HELD" \
+        --out "$out/workspace_clean.npz"
     for cond in kinect clean; do
         hdm=hdm05; cmu=cmu_dance
         [ "$cond" = kinect ] && hdm="$out/hdm05_kinect" && cmu="$out/cmu_dance_kinect"

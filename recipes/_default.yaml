@@ -24,6 +24,9 @@ phase2:
     # the actor corrects the closed-form solver's command (IK where the robot has no closed
     # form): it starts as the solver and learns to lead the servo's lag (docs/phase2.md)
     prior: auto
+    # and reads how noisy the skeleton stream is (envs/sensor_noise.py): it smooths a Kinect's
+    # commands and leads a clean recording's (docs/phase2.md, "Sensor noise")
+    noise_input: true
     hidden_size: 256
     num_layers: 2
   direct:

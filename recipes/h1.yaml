@@ -13,3 +13,5 @@ budget: quick
 phase2:
   model:
     prior: none
+    # the shipped policy was trained before the noise input (not measured on these arms)
+    noise_input: false

@@ -79,3 +79,17 @@ def test_bad_input_is_refused():
         SensorNoise()(torch.zeros(4, 24, 3))
     with pytest.raises(ValueError, match="window"):
         SensorNoise(0)
+
+
+def test_the_numpy_estimate_of_the_export_docs_is_the_estimator():
+    """docs/export.md gives a robot's computer the estimate in numpy: it computes what
+    SensorNoise computes, frame by frame."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "export.md").read_text()
+    code = text[text.index("ARM = [") : text.index("sess = ort.InferenceSession")]
+    scope = {"np": np}
+    exec(code, scope)  # noqa: S102 - the documentation's own snippet
+    x = _aligned(_clips(1)[0][:90])
+    got = np.concatenate([scope["sensor_noise"](frame.numpy()) for frame in x])
+    np.testing.assert_allclose(got, SensorNoise()(x).numpy(), atol=1e-5)

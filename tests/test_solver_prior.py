@@ -209,3 +209,26 @@ def test_a_noise_input_run_deploys_the_estimate_it_trained_on(tmp_path):
     step = load_step(run, nao)
     assert step.input_names[-1] == NOISE_INPUT
     assert check_onnx(step, export_onnx(step, tmp_path / "p.onnx", nao)) < 1e-4
+
+
+def test_the_direct_actor_can_be_scored_against_the_clean_skeleton(nao, models):
+    """``phase2.env.reward_skeleton=clean``: the targets are the clean skeleton's keypoints the
+    training split holds beside the sensor's; without one it is a one-line error; PPO's
+    environment does not take it."""
+    from c3po.objectives import arm_keypoints
+    from c3po.train.recipe import load_recipe
+
+    frames, scenes, index = toy_frames()
+    clean = frames + 0.05
+    io = PolicyIO("keypoints", "joints", history=1)
+    given = {"skeleton": frames, "scene": scenes, "frame": index}
+    data = DirectData({**given, "clean": clean}, models, io, "clean", nao)
+    torch.testing.assert_close(data.target, arm_keypoints(clean))
+    torch.testing.assert_close(DirectData(given, models, io, "raw", nao).target,
+                               arm_keypoints(frames))  # fmt: skip
+    with pytest.raises(C3POError, match="no clean skeleton"):
+        DirectData(given, models, io, "clean", nao)
+    with pytest.raises(C3POError, match="phase2.env.reward_skeleton"):
+        load_recipe("nao", ["phase2.algorithm=ppo", "phase2.model.prior=none",
+                            "phase2.model.noise_input=false",
+                            "phase2.env.reward_skeleton=clean"])  # fmt: skip

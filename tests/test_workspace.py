@@ -1,4 +1,4 @@
-"""The arm-workspace source (c3po.data.synth.workspace): human bodies, arms over the whole
+"""The arm-workspace source (c3po.data.workspace): human bodies, arms over the whole
 reachable sphere, deterministic, and a mocap set the virtual Kinect and prepare take."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 from c3po.data.align import align
 from c3po.data.mocap_set import load_mocap_set
 from c3po.data.skeleton import JOINT
-from c3po.data.synth.workspace import WORKSPACE_CLASS, workspace_set
+from c3po.data.workspace import WORKSPACE_CLASS, workspace_set
 
 
 def _bone(j: np.ndarray, a: str, b: str) -> np.ndarray:
@@ -76,3 +76,37 @@ def test_the_command_writes_a_set_the_virtual_kinect_and_prepare_take(tmp_path):
     assert bad.returncode == 2 and "--out" in bad.stderr and not (tmp_path / "x.txt").exists()
     with pytest.raises(ValueError, match="clips"):
         workspace_set(0)
+
+
+def test_the_workspace_mix_adds_both_views_of_the_source_with_performers_held_out():
+    """``data=synthetic+hdm05+workspace``: the training mix and the workspace source through
+    the virtual Kinect (one camera) and clean, each once; the four held-out performers only in
+    the test split."""
+    from c3po.data.default import (
+        MIX,
+        WORKSPACE_MIX,
+        WORKSPACE_REPEAT,
+        WORKSPACE_TEST_SUBJECTS,
+        dataset_key,
+        dataset_path,
+        is_named_dataset,
+    )
+    from c3po.data.prepare import sidecar_path
+    from c3po.data.prepared import load_prepared
+
+    assert is_named_dataset(WORKSPACE_MIX) and dataset_key(WORKSPACE_MIX) != dataset_key(MIX)
+    path = dataset_path(WORKSPACE_MIX)
+    mix, base = load_prepared(path), load_prepared(dataset_path(MIX))
+    kin = load_prepared(path.parent / "workspace_kinect.npz")
+    clean = load_prepared(path.parent / "workspace_clean.npz")
+    assert len(kin.train) == len(clean.train) > 10_000
+    assert len(mix.train) == len(base.train) + WORKSPACE_REPEAT[0] * len(kin.train) + (
+        WORKSPACE_REPEAT[1] * len(clean.train)
+    )
+    assert WORKSPACE_CLASS in mix.classes
+    train = sidecar_path(path, "train.txt").read_text().split()
+    test = sidecar_path(path, "test.txt").read_text().split()
+    held = [s for s in test if s.startswith("workspace_")]
+    assert held and not any(s.startswith("workspace_") and s in held for s in train)
+    # the clean clips of a held-out performer: clip k is performer k % 40
+    assert all(f"p{int(s.split('_')[1]) % 40:02d}" in WORKSPACE_TEST_SUBJECTS for s in held)

@@ -270,7 +270,7 @@ def run_import(args: argparse.Namespace) -> int:
 
 def run_workspace(args: argparse.Namespace) -> int:
     from c3po.commands.output import emit_json
-    from c3po.data.synth.workspace import write_workspace_set
+    from c3po.data.workspace import write_workspace_set
     from c3po.utils.errors import C3POError
 
     if not args.out.endswith(".npz"):

@@ -116,6 +116,9 @@ def default_dataset(
 #: The name of the default robot recipes' training data: the embedded synthetic set, HDM05's
 #: nine training classes of four actors through the virtual Kinect, and the same clean.
 MIX = "synthetic+hdm05"
+#: The same with the arm-workspace source (:mod:`c3po.data.workspace`) through the virtual
+#: Kinect (one camera) and clean.
+WORKSPACE_MIX = "synthetic+hdm05+workspace"
 #: HDM05's classes in the training mix; its other two (arm rotations, basketball throws) are the
 #: held-out categories no training split contains.
 HDM05_TRAINING_CLASSES: tuple[str, ...] = (
@@ -129,42 +132,61 @@ HDM05_TEST_ACTOR = "tr"
 #: Hops and jogs move the whole body 8-10 cm a frame: above the refinement's 8 cm noise score,
 #: made for a shaking Kinect skeleton, not for a person in flight.
 HDM05_NOISE_CM = 12.0
-#: How often each source's training split appears in the mix: synthetic, kinect, clean.
-MIX_REPEAT: tuple[int, ...] = (1, 1, 3)
+#: The arm-workspace source (:mod:`c3po.data.workspace`): its clips and the performers
+#: held out as its test split.
+WORKSPACE_CLIPS = 120
+WORKSPACE_TEST_SUBJECTS: tuple[str, ...] = ("p36", "p37", "p38", "p39")
+#: How often each source's training split appears in the mix: synthetic, HDM05 kinect, HDM05
+#: clean (and in :data:`WORKSPACE_MIX`, then workspace kinect, workspace clean).
+MIX_REPEAT: tuple[int, ...] = (1, 1, 6)
+WORKSPACE_REPEAT: tuple[int, ...] = (1, 1)
 _MIX_MODULES = ("c3po.data.virtual_kinect", "c3po.data.mocap_set", "c3po.data.labels",
-                "c3po.data.merge", "c3po.data.recording")  # fmt: skip
+                "c3po.data.merge", "c3po.data.recording", "c3po.data.workspace")  # fmt: skip
+MIXES: tuple[str, ...] = (MIX, WORKSPACE_MIX)
 
 
-def mix_dataset_key() -> str:
-    """The training mix's identity (its cache folder): the default set's key, the source of the
-    modules that film, label and merge it, the shipped HDM05 set and the mix's parameters."""
+def _check_mix(name: str) -> str:
+    if name not in MIXES:
+        raise ValueError(f"no built dataset {name!r} (the built ones: {', '.join(MIXES)})")
+    return name
+
+
+def mix_dataset_key(name: str = MIX) -> str:
+    """A training mix's identity (its cache folder): the default set's key, the source of the
+    modules that film, label, generate and merge it, the shipped HDM05 set and the mix's
+    parameters."""
     import importlib
 
     from c3po.data.mocap_set import resolve_set
 
     digest = hashlib.sha256(default_dataset_key().encode())
-    for name in _MIX_MODULES:
-        digest.update(Path(importlib.import_module(name).__file__).read_bytes())
+    for module in _MIX_MODULES:
+        digest.update(Path(importlib.import_module(module).__file__).read_bytes())
     digest.update(resolve_set("hdm05").read_bytes())
     digest.update(repr((HDM05_TRAINING_CLASSES, HDM05_TEST_ACTOR, HDM05_NOISE_CM,
                         MIX_REPEAT)).encode())  # fmt: skip
+    if _check_mix(name) == WORKSPACE_MIX:
+        digest.update(repr((WORKSPACE_CLIPS, WORKSPACE_TEST_SUBJECTS, WORKSPACE_REPEAT)).encode())
+        return f"mix-hdm05-workspace-v{__version__}-{digest.hexdigest()[:12]}"
     return f"mix-hdm05-v{__version__}-{digest.hexdigest()[:12]}"
 
 
-def mix_dataset(cache_dir: str | os.PathLike | None = None) -> Path:
-    """Path of the training mix (:data:`MIX`), built on first use (about a minute) and cached
-    as the default set is: the shipped HDM05 set filmed by the virtual Kinect and as it is,
-    both prepared with actor ``tr`` held out, merged with the synthetic set."""
+def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> Path:
+    """Path of a training mix (:data:`MIX`, :data:`WORKSPACE_MIX`), built on first use (a
+    minute or two) and cached as the default set is: the shipped HDM05 set filmed by the
+    virtual Kinect and as it is, both prepared with actor ``tr`` held out (and the workspace
+    source, filmed by one camera and as it is, four performers held out), merged with the
+    synthetic set."""
     from c3po.data.merge import merge_prepared
     from c3po.data.virtual_kinect import write_kinect_folder
 
     root = cache_root(cache_dir)
-    key = mix_dataset_key()
+    key = mix_dataset_key(name)
     final = root / key
     data = final / "data.npz"
     if data.is_file():
         return data
-    print(f"c3po: building the training mix {MIX} (first use; cached in {final})",
+    print(f"c3po: building the training mix {name} (first use; cached in {final})",
           file=sys.stderr, flush=True)  # fmt: skip
     synthetic = default_dataset(cache_dir)
     root.mkdir(parents=True, exist_ok=True)
@@ -172,14 +194,27 @@ def mix_dataset(cache_dir: str | os.PathLike | None = None) -> Path:
     try:
         write_kinect_folder("hdm05", tmp / "kinect")
         parts = [synthetic]
-        for name, source in (("kinect", tmp / "kinect"), ("clean", "hdm05")):
-            out = tmp / f"hdm05_{name}.npz"
+        for part, source in (("kinect", tmp / "kinect"), ("clean", "hdm05")):
+            out = tmp / f"hdm05_{part}.npz"
             prepare(source, out, classes=list(HDM05_TRAINING_CLASSES),
                     test_subjects=[HDM05_TEST_ACTOR], split="subject",
                     noise_threshold=HDM05_NOISE_CM)  # fmt: skip
             parts.append(out)
-        merge_prepared(parts, tmp / "data.npz", repeat=list(MIX_REPEAT))
-        shutil.rmtree(tmp / "kinect")
+        repeat = list(MIX_REPEAT)
+        if name == WORKSPACE_MIX:
+            from c3po.data.workspace import write_workspace_set
+
+            write_workspace_set(tmp / "workspace.npz", WORKSPACE_CLIPS)
+            write_kinect_folder(tmp / "workspace.npz", tmp / "ws_kinect", cameras=[1])
+            for part, source in (("kinect", tmp / "ws_kinect"), ("clean", tmp / "workspace.npz")):
+                out = tmp / f"workspace_{part}.npz"
+                prepare(source, out, test_subjects=list(WORKSPACE_TEST_SUBJECTS),
+                        split="subject")  # fmt: skip
+                parts.append(out)
+            repeat += list(WORKSPACE_REPEAT)
+        merge_prepared(parts, tmp / "data.npz", repeat=repeat)
+        for folder in ("kinect", "ws_kinect"):
+            shutil.rmtree(tmp / folder, ignore_errors=True)
         if final.exists() and not data.is_file():
             shutil.rmtree(final, ignore_errors=True)
         try:
@@ -199,18 +234,18 @@ def _is_default(data: str | os.PathLike | None) -> bool:
 
 
 def is_named_dataset(data: str | os.PathLike | None) -> bool:
-    """True for ``None`` (the synthetic set) and the names of the built datasets (:data:`MIX`)."""
-    return _is_default(data) or str(data) == MIX
+    """True for ``None`` (the synthetic set) and the names of the built datasets (:data:`MIXES`)."""
+    return _is_default(data) or str(data) in MIXES
 
 
 def dataset_path(data: str | os.PathLike | None) -> Path:
     """The prepared file of a recipe's ``data`` / a ``--data``: None (or ``default``) is the
-    embedded synthetic set, :data:`MIX` the training mix (both built on first use), anything
-    else a path."""
+    embedded synthetic set, :data:`MIX` the training mix, :data:`WORKSPACE_MIX` the mix with
+    the workspace source (each built on first use), anything else a path."""
     if _is_default(data):
         return default_dataset()
-    if str(data) == MIX:
-        return mix_dataset()
+    if str(data) in MIXES:
+        return mix_dataset(name=str(data))
     return Path(data)
 
 
@@ -218,4 +253,4 @@ def dataset_key(data: str | os.PathLike | None) -> str:
     """What a run records of its data: the built sets' keys, or the path as given."""
     if _is_default(data):
         return default_dataset_key()
-    return mix_dataset_key() if str(data) == MIX else str(data)
+    return mix_dataset_key(str(data)) if str(data) in MIXES else str(data)

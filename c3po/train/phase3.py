@@ -354,8 +354,11 @@ def run(ctx: RunContext) -> dict[str, Any]:
         rows = training_rows(gt, prepared)
         if rows is None:
             context = taught_frames(gt)
+            # taught postures hold no clean skeleton beside the sensor's: theirs is the target
+            target = cfg2.env.reward_skeleton
+            target = "raw" if target == "clean" and "clean" not in context else target
             taught = TaughtFrames(
-                gt, context, DirectData(context, models, start.io, cfg2.env.reward_skeleton, ctx.robot),
+                gt, context, DirectData(context, models, start.io, target, ctx.robot),
                 np.arange(len(gt)), models, ctx.robot,
             )  # fmt: skip
         else:
