@@ -112,7 +112,7 @@ def test_a_prior_run_trains_saves_and_deploys_the_same_policy(tmp_path):
 
     run = tmp_path / "run"
     recipe = load_recipe("nao", ["budget=smoke", "phases=[1,2]", "phase2.model.prior=auto",
-                                 f"run_dir={run}"])  # fmt: skip
+                                 "phase2.model.noise_input=false", f"run_dir={run}"])  # fmt: skip
     train(recipe, progress=False)
     nao = load_robot("nao")
     method = load_policy(run, nao)
