@@ -138,7 +138,12 @@ def test_nominal_ranges_leave_the_environment_as_it_was(nao):
 
 
 def test_the_option_is_validated():
-    base = ["phases=[1,2]", "phase2.algorithm=ppo", "phase2.model.prior=none"]
+    base = [
+        "phases=[1,2]",
+        "phase2.algorithm=ppo",
+        "phase2.model.prior=none",
+        "phase2.model.noise_input=false",
+    ]
     for bad, match in ((f"{OPTION}.velocity=[1.3,0.7]", f"{OPTION}.velocity"),
                        (f"{OPTION}.share=1.5", f"{OPTION}.share"),
                        (f"{OPTION}.latency=-1", f"{OPTION}.latency")):  # fmt: skip
@@ -159,6 +164,7 @@ def test_a_smoke_ppo_run_trains_on_it_and_records_it(tmp_path):
                     state=untrained_phase1_state(robot))  # fmt: skip
     recipe = load_recipe("nao", [
         "phases=[2]", "budget=smoke", "phase2.algorithm=ppo", "phase2.model.prior=none",
+        "phase2.model.noise_input=false",
         "phase2.frames=2048", "phase2.eval.frames=200", "phase2.eval.compare=false",
         "phase2.model.hidden_size=32", f"{OPTION}.velocity=[0.7,1.3]",
         f"{OPTION}.gain=[0.7,1.3]", f"{OPTION}.latency=2", f"run_dir={tmp_path}",

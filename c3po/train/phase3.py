@@ -237,7 +237,11 @@ def widen_input(
     latent, n = int(models.skeleton.latent_dim), ctx.robot.n
     d_old, d_new = old.frame_dim(latent, n), new.frame_dim(latent, n)
     frames = old.history + 1
-    cols = [j * d_new + c for j in range(frames) for c in range(d_old)]
+    # a frame's block keeps its order, the new inputs inserted before the noise estimate, which
+    # ends every block (actor_io.frame_features)
+    tail = 1 if old.noise_input else 0
+    block = list(range(d_old - tail)) + list(range(d_new - tail, d_new))
+    cols = [j * d_new + c for j in range(frames) for c in block]
     cols += [frames * d_new + i for i in range(old.input_dim(latent, n) - frames * d_old)]
     mean, std = train.input_stats(n)
     mean[cols], std[cols] = net[0].mean, net[0].std
