@@ -28,6 +28,23 @@ def _prior_policy(nao, models, history: int = 2):
     return io, net, make_policy(net, nao.n, cfg)
 
 
+def _smoke_prior_run(tmp_path, noise_input: bool):
+    """(run folder, robot, its deployed policy) of a smoke run of NAO's recipe with the solver
+    prior, the noise input on or off."""
+    from c3po.policies.deployed import load_policy
+    from c3po.robots import load_robot
+    from c3po.train.recipe import load_recipe
+    from c3po.train.run import train
+
+    run = tmp_path / "run"
+    recipe = load_recipe("nao", ["budget=smoke", "phases=[1,2]", "phase2.model.prior=auto",
+                                 f"phase2.model.noise_input={str(noise_input).lower()}",
+                                 f"run_dir={run}"])  # fmt: skip
+    train(recipe, progress=False)
+    nao = load_robot("nao")
+    return run, nao, load_policy(run, nao)
+
+
 def test_auto_picks_the_closed_form_where_the_robot_has_one(nao, toy_robot_dir):
     from c3po.robots import load_robot
 
@@ -105,17 +122,8 @@ def test_a_prior_run_trains_saves_and_deploys_the_same_policy(tmp_path):
     no longer the solver's (the correction trained), and its ONNX file takes the solver's
     command as an input and computes what torch computes."""
     from c3po.deploy.export import PRIOR_INPUT, check_onnx, export_onnx, load_step
-    from c3po.policies.deployed import load_policy
-    from c3po.robots import load_robot
-    from c3po.train.recipe import load_recipe
-    from c3po.train.run import train
 
-    run = tmp_path / "run"
-    recipe = load_recipe("nao", ["budget=smoke", "phases=[1,2]", "phase2.model.prior=auto",
-                                 "phase2.model.noise_input=false", f"run_dir={run}"])  # fmt: skip
-    train(recipe, progress=False)
-    nao = load_robot("nao")
-    method = load_policy(run, nao)
+    run, nao, method = _smoke_prior_run(tmp_path, noise_input=False)
     assert method.prior is not None and method.prior.name == "analytic"
     frames = toy_frames()[0][:30]
     q = method(frames)
@@ -177,17 +185,8 @@ def test_a_noise_input_run_deploys_the_estimate_it_trained_on(tmp_path):
     other commands; the ONNX file takes ``sensor_noise`` as its last input and computes what
     torch computes."""
     from c3po.deploy.export import NOISE_INPUT, check_onnx, export_onnx, load_step
-    from c3po.policies.deployed import load_policy
-    from c3po.robots import load_robot
-    from c3po.train.recipe import load_recipe
-    from c3po.train.run import train
 
-    run = tmp_path / "run"
-    recipe = load_recipe("nao", ["budget=smoke", "phases=[1,2]", "phase2.model.prior=auto",
-                                 "phase2.model.noise_input=true", f"run_dir={run}"])  # fmt: skip
-    train(recipe, progress=False)
-    nao = load_robot("nao")
-    method = load_policy(run, nao)
+    run, nao, method = _smoke_prior_run(tmp_path, noise_input=True)
     assert method.io.noise_input and method.noise is not None
     frames = toy_frames()[0][:40]
     method.reset()
