@@ -24,6 +24,9 @@ phase2:
     # the actor corrects the closed-form solver's command (IK where the robot has no closed
     # form): it starts as the solver and learns to lead the servo's lag (docs/phase2.md)
     prior: auto
+    # its command led (clean stream) or smoothed (noisy one) over the actor's frames by gains
+    # the noise estimate sets, which do not depend on the pose (docs/phase2.md, "Solver prior")
+    prior_filter: true
     # and reads how noisy the skeleton stream is (envs/sensor_noise.py): it smooths a Kinect's
     # commands and leads a clean recording's (docs/phase2.md, "Sensor noise")
     noise_input: true

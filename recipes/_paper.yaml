@@ -46,6 +46,8 @@ phase2:
     cyclic_input: false        # phase 2 sees rho_s(x) (paper Sec. IV-C)
     prior: none                # no solver in the loop (not the paper's)
     prior_bound: 0.0           # with a solver prior only (not the paper's)
+    prior_filter: false        # with a solver prior only (not the paper's)
+    prior_correction: true     # with a solver prior only (not the paper's)
     noise_input: false         # the skeleton's noise is no input (not the paper's)
   warm_start: none
   ppo:

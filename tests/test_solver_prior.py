@@ -205,6 +205,14 @@ def test_a_noise_input_run_deploys_the_estimate_it_trained_on(tmp_path):
         method.inference.reset()
         commands.append(method.inference.sequence(frames, prior=quiet["prior"], noise=noise))
     assert float((commands[0] - commands[1]).abs().max()) > 1e-6
+    from c3po.policies.actor import actor_from_state
+    from c3po.policies.checkpoint import load_checkpoint
+
+    _, net = actor_from_state(load_checkpoint(run / "phase2.pt", kind="phase2").state)
+    assert net.filter is not None and net.filter.noise  # the recipe's default filtered prior
+    with torch.no_grad():
+        gains = net.filter.gain(torch.zeros(1, net.filter.frame_dim * 3))
+    assert float(gains.abs().max()) > 1e-4  # trained away from the solver's command
     step = load_step(run, nao)
     assert step.input_names[-1] == NOISE_INPUT
     assert check_onnx(step, export_onnx(step, tmp_path / "p.onnx", nao)) < 1e-4
@@ -231,3 +239,72 @@ def test_the_direct_actor_can_be_scored_against_the_clean_skeleton(nao, models):
         load_recipe("nao", ["phase2.algorithm=ppo", "phase2.model.prior=none",
                             "phase2.model.noise_input=false",
                             "phase2.env.reward_skeleton=clean"])  # fmt: skip
+
+
+def _filter_actor(frame_dim: int, n: int = 3, history: int = 2, correction: bool = True):
+    cfg = ModelConfig(actor_input="keypoints", action="joints", prior="auto", history=history,
+                      noise_input=True, prior_filter=True, prior_correction=correction,
+                      hidden_size=8, num_layers=1)  # fmt: skip
+    return make_actor_net(frame_dim * (history + 1), n, cfg)
+
+
+def test_the_prior_filter_leads_or_smooths_the_solver_by_the_noise_estimate():
+    """``prior_filter``: untrained, the actor commands the solver; the output is this frame's
+    command plus per-joint gains times the differences of consecutive frames' commands, the
+    gains a function of the noise estimate that ends this frame's block and of nothing else."""
+    from c3po.policies.actor import PriorFilter
+
+    d, n = 7, 3
+    actor = _filter_actor(d, n, correction=False)
+    assert isinstance(actor.filter, PriorFilter) and actor.filter.frame_dim == d
+    x = torch.randn(5, 3 * d)
+    torch.testing.assert_close(actor(x), x[:, :n])  # gains start at zero
+    last = actor.filter.gains[-1]
+    with torch.no_grad():
+        last.bias.copy_(torch.tensor([0.5, 0.0, -0.3, 0.0, 0.2, 0.0]))  # tap 1 | tap 2, per joint
+    p0, p1, p2 = x[:, :n], x[:, d : d + n], x[:, 2 * d : 2 * d + n]
+    lead = (
+        p0 + torch.tensor([0.5, 0.0, -0.3]) * (p0 - p1) + torch.tensor([0.0, 0.2, 0.0]) * (p1 - p2)
+    )
+    torch.testing.assert_close(actor(x), lead)
+    with torch.no_grad():
+        last.weight.fill_(0.1)
+    other = x.clone()
+    other[:, n : d - 1] += 1.0  # keypoints (not the solver's, not the noise) change nothing
+    other[:, d + n :] += 1.0  # nor do the older frames' other inputs
+    other[:, d : d + n], other[:, 2 * d : 2 * d + n] = p1, p2
+    torch.testing.assert_close(actor.filter(other), actor.filter(x))
+    noisier = x.clone()
+    noisier[:, d - 1] += 2.0
+    with torch.no_grad():
+        moved = actor.filter.gain(noisier) - actor.filter.gain(x)
+    assert float(moved.abs().max()) > 1e-4
+
+
+def test_the_prior_filter_keeps_its_gains_when_phase_3_widens_the_frames():
+    """Phase 3 widens each frame's block (new inputs before the noise estimate): the rewrapped
+    actor filters the same solver commands with the same gains, read at the new places."""
+    d, wide, n = 7, 10, 3
+    actor = _filter_actor(d, n)
+    with torch.no_grad():
+        actor.filter.gains[-1].bias.normal_()
+        actor.filter.gains[-1].weight.normal_()
+    x = torch.randn(4, 3, d)
+    new = torch.cat([x[..., :-1], torch.randn(4, 3, wide - d), x[..., -1:]], -1)
+    rewrapped = actor.rewrap(actor.net, wide)
+    assert rewrapped.filter.frame_dim == wide and rewrapped.correction
+    torch.testing.assert_close(rewrapped.filter(new.flatten(1)), actor.filter(x.flatten(1)))
+
+
+def test_the_recipe_refuses_a_prior_filter_it_cannot_apply():
+    from c3po.train.recipe import load_recipe
+
+    with pytest.raises(C3POError, match="phase2.model.prior_filter.*history"):
+        load_recipe("nao", ["phase2.model.prior_filter=true", "phase2.model.history=0"])
+    with pytest.raises(C3POError, match="phase2.model.prior_filter.*history"):
+        load_recipe("baxter", ["phase2.model.prior=ik", "phase2.model.history=0"])
+    load_recipe("nao", ["phase2.model.prior=none", "phase2.model.history=0"])
+    # without a prior there is nothing to filter: the option is inert, as prior_bound is
+    cfg = ModelConfig(actor_input="keypoints", action="joints", history=2, prior_filter=True,
+                      hidden_size=8, num_layers=1)  # fmt: skip
+    assert isinstance(make_actor_net(54, 3, cfg), torch.nn.Sequential)

@@ -38,6 +38,43 @@ class Standardize(nn.Module):
         return (x - self.mean) / self.std
 
 
+class PriorFilter(nn.Module):
+    """The solver's command led or smoothed over the actor's frames: for the solver commands
+    ``p_0`` (this frame's) ... ``p_k`` (``k`` frames back), each at the start of its frame's
+    block of ``frame_dim`` inputs, the output is ``sum_j g_j * (p_{j-1} - p_j)`` (``j = 1..k``),
+    per joint, added to ``p_0``. Positive first gains lead the servo's lag (extrapolating the
+    command), negative ones smooth it; with ``noise`` the gains are a small network's function
+    of the noise estimate that ends this frame's block (:mod:`c3po.envs.sensor_noise`), so one
+    actor leads a clean recording and smooths a noisy sensor, else constants. The gains start
+    at zero (the solver's command unchanged); they depend on nothing of the pose, so what they
+    learn holds on motion the training data does not show."""
+
+    def __init__(self, n: int, taps: int, frame_dim: int, noise: bool, hidden: int = 16) -> None:
+        super().__init__()
+        self.n, self.taps, self.frame_dim, self.noise = int(n), int(taps), int(frame_dim), noise
+        out = self.n * self.taps
+        if noise:
+            self.gains = nn.Sequential(nn.Linear(1, hidden), nn.Tanh(), nn.Linear(hidden, out))
+            last = self.gains[-1]
+        else:
+            self.gains = nn.Linear(1, out)
+            last = self.gains
+        with torch.no_grad():
+            last.weight.zero_()
+            last.bias.zero_()
+
+    def gain(self, x: torch.Tensor) -> torch.Tensor:
+        """The gains ``[..., taps, n]`` for actor inputs ``x``."""
+        d = self.frame_dim
+        arg = x[..., d - 1 : d] if self.noise else torch.zeros_like(x[..., :1])
+        return self.gains(arg).unflatten(-1, (self.taps, self.n))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        d, n = self.frame_dim, self.n
+        p = torch.stack([x[..., j * d : j * d + n] for j in range(self.taps + 1)], -2)
+        return (self.gain(x) * (p[..., :-1, :] - p[..., 1:, :])).sum(-2)
+
+
 class PriorResidual(nn.Module):
     """``x[..., :n] + net(x)``: the actor of a solver prior (``phase2.model.prior``). The first
     ``n`` inputs are the solver's command in joint units (the current frame's, which leads the
@@ -45,19 +82,39 @@ class PriorResidual(nn.Module):
     network's last layer at zero the actor starts as the solver. ``bound > 0`` caps the
     correction smoothly at that many action units (``bound * tanh(c / bound)``: the identity
     near zero), so that a correction learned on some motions cannot throw the solver's command
-    far off on motions the network has not seen."""
+    far off on motions the network has not seen. ``filter`` (a :class:`PriorFilter`) adds the
+    solver's command led or smoothed over the actor's frames; ``correction=False`` leaves the
+    network out (the filtered solver alone)."""
 
-    def __init__(self, net: nn.Sequential, n: int, bound: float = 0.0) -> None:
+    def __init__(self, net: nn.Sequential, n: int, bound: float = 0.0,
+                 filter: PriorFilter | None = None, correction: bool = True) -> None:  # fmt: skip
         super().__init__()
         self.net = net
         self.n = int(n)
         self.bound = float(bound)
+        self.filter = filter
+        self.correction = bool(correction)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        out = x[..., : self.n]
+        if self.filter is not None:
+            out = out + self.filter(x)
+        if not self.correction:
+            return out
         correction = self.net(x)
         if self.bound > 0:
             correction = self.bound * torch.tanh(correction / self.bound)
-        return x[..., : self.n] + correction
+        return out + correction
+
+    def rewrap(self, net: nn.Sequential, frame_dim: int) -> PriorResidual:
+        """The same actor around ``net`` whose frames are ``frame_dim`` inputs wide (phase 3's
+        widened input), the filter's gains kept."""
+        filt = self.filter
+        if filt is not None:
+            state = filt.state_dict()
+            filt = PriorFilter(filt.n, filt.taps, frame_dim, filt.noise)
+            filt.load_state_dict(state)
+        return PriorResidual(net, self.n, self.bound, filt, self.correction)
 
 
 def make_actor_net(
@@ -69,11 +126,17 @@ def make_actor_net(
     net = mlp(in_dim, action_dim, cfg.hidden_size, cfg.num_layers)
     if standardize:
         net = nn.Sequential(Standardize(torch.zeros(in_dim), torch.ones(in_dim)), *net)
-    if PolicyIO.of(cfg).has_prior:
+    io = PolicyIO.of(cfg)
+    if io.has_prior:
         with torch.no_grad():
             net[-1].weight.zero_()
             net[-1].bias.zero_()
-        return PriorResidual(net, action_dim, cfg.prior_bound)
+        filt = None
+        if getattr(cfg, "prior_filter", False):
+            frame_dim = (in_dim - (action_dim if io.closed_loop else 0)) // (io.history + 1)
+            filt = PriorFilter(action_dim, io.history, frame_dim, io.noise_input)
+        correction = getattr(cfg, "prior_correction", True)
+        return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction)
     return net
 
 

@@ -28,6 +28,13 @@ class ModelConfig:
     # with a prior: the largest correction, in action units (half a joint's range), as a smooth
     # bound ``b * tanh(c / b)``; 0 leaves the correction unbounded
     prior_bound: float = 0.0
+    # with a prior and history >= 1: the solver's commands of the actor's frames pass through a
+    # learned filter, per joint, whose gains the noise estimate sets (leading the servo on a clean
+    # stream, smoothing a noisy one): PriorFilter (docs/phase2.md, "Solver prior")
+    prior_filter: bool = False
+    # with a prior: the network's correction of the (filtered) solver command (false: the
+    # filtered solver alone)
+    prior_correction: bool = True
     # the actor reads how noisy the skeleton stream is (c3po.envs.sensor_noise), so that it can
     # smooth a noisy sensor's commands and lead a clean one's (direct-gradient keypoint actors)
     noise_input: bool = False

@@ -208,7 +208,8 @@ def widen_start(
     net = widen_input(base_net(start.actor_net), old, start.io, train, ctx, models,
                       s["standardize"])  # fmt: skip
     if isinstance(start.actor_net, PriorResidual):
-        net = PriorResidual(net, start.actor_net.n, start.actor_net.bound)
+        latent = int(models.skeleton.latent_dim)
+        net = start.actor_net.rewrap(net, start.io.frame_dim(latent, ctx.robot.n))
     wide = make_policy(net, s["action_dim"], ModelConfig(**s["model"]))
     shapes = wide.state_dict()
     wide.load_state_dict({k: v for k, v in start.policy.state_dict().items()

@@ -605,6 +605,12 @@ def _validate_phase2(cfg) -> None:
             f"{model.prior}: a solver prior needs phase2.algorithm=direct and "
             f"phase2.model.action=joints (this recipe: {cfg.phase2.algorithm}, {model.action})",
         )
+    if model.prior != "none" and model.prior_filter and model.history < 1:
+        raise _fail(
+            "phase2.model.prior_filter",
+            "filters the solver's commands over the actor's frames: needs phase2.model.history "
+            ">= 1",
+        )
     if model.noise_input and (cfg.phase2.algorithm != "direct" or model.actor_input == "z_skel"):
         raise _fail(
             "phase2.model.noise_input",
