@@ -9,8 +9,10 @@ the clean motion, and the commanded ones); the baselines (analytic where the rob
 form, IK) are scored once per robot and set and kept in ``OUT``. The sets are those of
 ``benchmarks/real_motion.sh build SETS`` (HDM05 held-out actor, HDM05 held-out categories, CMU
 dance; kinect and clean) and the embedded synthetic test split. ``--validation`` scores the
-validation sets instead (``hdm05_val_{kinect,clean}``: actor mm held out of a training split
-without tr; the sets recipes are chosen on), so the test sets stay unseen while choosing.
+validation sets instead, the sets recipes are chosen on, so the test sets stay unseen while
+choosing: ``hdm05_val_{kinect,clean}`` (actor mm held out of a training split without tr: motion
+of the training classes) and ``workspace_{kinect,clean}`` (the arm-workspace source's held-out
+performers: arm motion over the whole workspace, which the default mix does not train on).
 Prints one Markdown table: policy / best baseline per set and condition.
 """
 
@@ -23,7 +25,7 @@ import sys
 from pathlib import Path
 
 TEST_SETS = ("hdm05_subjects", "hdm05_categories", "cmu_dance")
-VALIDATION_SETS = ("hdm05_val",)
+VALIDATION_SETS = ("hdm05_val", "workspace")
 CONDITIONS = ("kinect", "clean")
 FRAMES = 12000
 
