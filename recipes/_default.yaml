@@ -27,6 +27,11 @@ phase2:
     # its command led (clean stream) or smoothed (noisy one) over the actor's frames by gains
     # the noise estimate sets, which do not depend on the pose (docs/phase2.md, "Solver prior")
     prior_filter: true
+    # its correction acts on noisy streams only (none below 1.5 cm of noise estimate, all of it
+    # from 3 cm: a Kinect reads 4-10, motion capture 0.3-2): on a clean recording the solver's
+    # pose is near its ceiling and the correction, learned on the training motions, threw it
+    # off motions it had not seen (docs/phase2.md, "Solver prior")
+    prior_gate: 1.5
     # and reads how noisy the skeleton stream is (envs/sensor_noise.py): it smooths a Kinect's
     # commands and leads a clean recording's (docs/phase2.md, "Sensor noise")
     noise_input: true

@@ -241,10 +241,11 @@ def test_the_direct_actor_can_be_scored_against_the_clean_skeleton(nao, models):
                             "phase2.env.reward_skeleton=clean"])  # fmt: skip
 
 
-def _filter_actor(frame_dim: int, n: int = 3, history: int = 2, correction: bool = True):
+def _filter_actor(frame_dim: int, n: int = 3, history: int = 2, correction: bool = True,
+                  gate: float = 0.0):  # fmt: skip
     cfg = ModelConfig(actor_input="keypoints", action="joints", prior="auto", history=history,
                       noise_input=True, prior_filter=True, prior_correction=correction,
-                      hidden_size=8, num_layers=1)  # fmt: skip
+                      prior_gate=gate, hidden_size=8, num_layers=1)  # fmt: skip
     return make_actor_net(frame_dim * (history + 1), n, cfg)
 
 
@@ -308,3 +309,56 @@ def test_the_recipe_refuses_a_prior_filter_it_cannot_apply():
     cfg = ModelConfig(actor_input="keypoints", action="joints", history=2, prior_filter=True,
                       hidden_size=8, num_layers=1)  # fmt: skip
     assert isinstance(make_actor_net(54, 3, cfg), torch.nn.Sequential)
+
+
+def test_the_prior_gate_applies_the_correction_on_noisy_streams_only():
+    """``prior_gate``: below the gate's noise level the actor is the filtered solver (the
+    correction's share 0), from twice it on the ungated actor, in between a share linear in the
+    log of the noise; phase 3's widening keeps the gate, read at the new place."""
+    import math
+
+    d, n, gate = 7, 3, 1.5
+    gated, free = _filter_actor(d, n, gate=gate), _filter_actor(d, n)
+    with torch.no_grad():
+        for m in (gated.net[-1], gated.filter.gains[-1]):
+            m.weight.normal_()
+            m.bias.normal_()
+    free.load_state_dict(gated.state_dict())
+    x = torch.randn(6, 3 * d)
+
+    def plain(y: torch.Tensor) -> torch.Tensor:  # the filtered solver alone
+        return y[:, :n] + gated.filter(y)
+
+    def at(cm: float) -> torch.Tensor:
+        y = x.clone()
+        y[:, d - 1] = math.log(cm)
+        return y
+
+    torch.testing.assert_close(gated(at(0.4)), plain(at(0.4)))  # a mocap file: the solver led
+    assert float((gated(at(0.4)) - free(at(0.4))).abs().max().detach()) > 1e-3
+    torch.testing.assert_close(gated(at(5.0)), free(at(5.0)))  # a Kinect: all of it
+    half = at(gate * math.sqrt(2.0))
+    torch.testing.assert_close(gated(half), 0.5 * (plain(half) + free(half)))
+    # phase 3 puts new inputs before the noise estimate: the gate reads it at its new place
+    wide = 10
+    rewrapped = gated.rewrap(torch.nn.Sequential(torch.nn.Linear(3 * wide, n)), wide)
+    assert rewrapped.gate == gate and rewrapped.frame_dim == wide
+    y = at(0.4).unflatten(-1, (3, d))
+    y = torch.cat([y[..., :-1], torch.randn(6, 3, wide - d), y[..., -1:]], -1).flatten(1)
+    torch.testing.assert_close(rewrapped.share(y), torch.zeros(6, 1))
+
+
+def test_the_prior_gate_is_inert_without_the_noise_input():
+    """The gate reads the noise estimate: without ``noise_input`` the correction applies always
+    (as ``prior_filter`` is inert without a prior); a negative gate is refused."""
+    from omegaconf import OmegaConf
+
+    from c3po.train.recipe import load_recipe
+
+    cfg = load_recipe("nao", ["phase2.model.noise_input=false"]).phase2.model
+    assert cfg.prior_gate > 0  # the default recipe's
+    actor = make_actor_net(3 * 7, 3, ModelConfig(**OmegaConf.to_container(cfg)))
+    assert isinstance(actor, PriorResidual) and actor.gate == 0.0
+    with pytest.raises(C3POError, match="phase2.model.prior_gate"):
+        load_recipe("nao", ["phase2.model.prior_gate=-1"])
+    assert load_recipe("nao", ["phase2.model.prior_gate=2"]).phase2.model.prior_gate == 2.0

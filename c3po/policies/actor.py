@@ -7,6 +7,7 @@ loaded one are the same module.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import torch
@@ -38,6 +39,12 @@ class Standardize(nn.Module):
         return (x - self.mean) / self.std
 
 
+def noise_estimate(x: torch.Tensor, frame_dim: int) -> torch.Tensor:
+    """The noise estimate ``[..., 1]`` (log cm, :mod:`c3po.envs.sensor_noise`) that ends the
+    current frame's block of ``frame_dim`` inputs of a noise-input actor."""
+    return x[..., frame_dim - 1 : frame_dim]
+
+
 class PriorFilter(nn.Module):
     """The solver's command led or smoothed over the actor's frames: for the solver commands
     ``p_0`` (this frame's) ... ``p_k`` (``k`` frames back), each at the start of its frame's
@@ -65,8 +72,7 @@ class PriorFilter(nn.Module):
 
     def gain(self, x: torch.Tensor) -> torch.Tensor:
         """The gains ``[..., taps, n]`` for actor inputs ``x``."""
-        d = self.frame_dim
-        arg = x[..., d - 1 : d] if self.noise else torch.zeros_like(x[..., :1])
+        arg = noise_estimate(x, self.frame_dim) if self.noise else torch.zeros_like(x[..., :1])
         return self.gains(arg).unflatten(-1, (self.taps, self.n))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -84,16 +90,31 @@ class PriorResidual(nn.Module):
     near zero), so that a correction learned on some motions cannot throw the solver's command
     far off on motions the network has not seen. ``filter`` (a :class:`PriorFilter`) adds the
     solver's command led or smoothed over the actor's frames; ``correction=False`` leaves the
-    network out (the filtered solver alone)."""
+    network out (the filtered solver alone). ``gate > 0`` (cm, a noise-input actor whose frames
+    are ``frame_dim`` inputs wide) applies the correction in proportion to the noise estimate:
+    none below ``gate``, all of it from twice ``gate`` on, linear in the log between; on a
+    clean stream the actor is then the filtered solver, whose commanded pose is the solver's,
+    and the correction, which reads pose-specific sensor errors, acts on noisy streams only."""
 
     def __init__(self, net: nn.Sequential, n: int, bound: float = 0.0,
-                 filter: PriorFilter | None = None, correction: bool = True) -> None:  # fmt: skip
+                 filter: PriorFilter | None = None, correction: bool = True,
+                 gate: float = 0.0, frame_dim: int = 0) -> None:  # fmt: skip
         super().__init__()
+        if gate > 0 and frame_dim < 1:
+            raise ValueError("PriorResidual: a gate reads the noise estimate: give frame_dim")
         self.net = net
         self.n = int(n)
         self.bound = float(bound)
         self.filter = filter
         self.correction = bool(correction)
+        self.gate, self.frame_dim = float(gate), int(frame_dim)
+
+    def share(self, x: torch.Tensor) -> torch.Tensor:
+        """The share ``[..., 1]`` of the correction applied to actor inputs ``x`` (1 ungated)."""
+        if self.gate <= 0:
+            return torch.ones_like(x[..., :1])
+        lo = math.log(self.gate)
+        return ((noise_estimate(x, self.frame_dim) - lo) / math.log(2.0)).clamp(0.0, 1.0)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         out = x[..., : self.n]
@@ -104,17 +125,20 @@ class PriorResidual(nn.Module):
         correction = self.net(x)
         if self.bound > 0:
             correction = self.bound * torch.tanh(correction / self.bound)
+        if self.gate > 0:
+            correction = self.share(x) * correction
         return out + correction
 
     def rewrap(self, net: nn.Sequential, frame_dim: int) -> PriorResidual:
         """The same actor around ``net`` whose frames are ``frame_dim`` inputs wide (phase 3's
-        widened input), the filter's gains kept."""
+        widened input), the filter's gains and the gate kept."""
         filt = self.filter
         if filt is not None:
             state = filt.state_dict()
             filt = PriorFilter(filt.n, filt.taps, frame_dim, filt.noise)
             filt.load_state_dict(state)
-        return PriorResidual(net, self.n, self.bound, filt, self.correction)
+        return PriorResidual(net, self.n, self.bound, filt, self.correction, self.gate,
+                             frame_dim if self.gate > 0 else 0)  # fmt: skip
 
 
 def make_actor_net(
@@ -131,12 +155,14 @@ def make_actor_net(
         with torch.no_grad():
             net[-1].weight.zero_()
             net[-1].bias.zero_()
+        frame_dim = (in_dim - (action_dim if io.closed_loop else 0)) // (io.history + 1)
         filt = None
         if getattr(cfg, "prior_filter", False):
-            frame_dim = (in_dim - (action_dim if io.closed_loop else 0)) // (io.history + 1)
             filt = PriorFilter(action_dim, io.history, frame_dim, io.noise_input)
         correction = getattr(cfg, "prior_correction", True)
-        return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction)
+        gate = float(getattr(cfg, "prior_gate", 0.0)) if io.noise_input else 0.0
+        return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction, gate,
+                             frame_dim if gate > 0 else 0)  # fmt: skip
     return net
 
 

@@ -35,6 +35,11 @@ class ModelConfig:
     # with a prior: the network's correction of the (filtered) solver command (false: the
     # filtered solver alone)
     prior_correction: bool = True
+    # with a prior and noise_input: the correction applied in proportion to the noise estimate,
+    # none below this many cm, all of it from twice it on (0: always all of it); on a clean
+    # stream the actor is then the filtered solver (PriorResidual, docs/phase2.md); inert
+    # without noise_input
+    prior_gate: float = 0.0
     # the actor reads how noisy the skeleton stream is (c3po.envs.sensor_noise), so that it can
     # smooth a noisy sensor's commands and lead a clean one's (direct-gradient keypoint actors)
     noise_input: bool = False

@@ -565,6 +565,7 @@ def _validate_phase2(cfg) -> None:
     _check_range(cfg, "phase2.ppo.critic_coeff", 0.0, math.inf)
     _check_range(cfg, "phase2.ppo.entropy_coeff", 0.0, math.inf)
     _check_range(cfg, "phase2.model.prior_bound", 0.0, math.inf)
+    _check_range(cfg, "phase2.model.prior_gate", 0.0, math.inf)
     env, ppo = cfg.phase2.env, cfg.phase2.ppo
     if env.reward_lag not in (0, 1):
         raise _fail("phase2.env.reward_lag", f"must be 0 or 1, got {env.reward_lag}")
