@@ -362,3 +362,24 @@ def test_the_prior_gate_is_inert_without_the_noise_input():
     with pytest.raises(C3POError, match="phase2.model.prior_gate"):
         load_recipe("nao", ["phase2.model.prior_gate=-1"])
     assert load_recipe("nao", ["phase2.model.prior_gate=2"]).phase2.model.prior_gate == 2.0
+
+
+def test_prior_replace_switches_between_a_free_actor_and_the_filtered_solver():
+    """``prior_replace``: the network's output is the command where the gate opens (a free
+    actor on a noisy stream, starting away from the solver: its last layer is not zeroed) and
+    the filtered solver on a clean one."""
+    import math
+
+    d, n = 7, 3
+    cfg = ModelConfig(actor_input="keypoints", action="joints", prior="ik", history=2,
+                      noise_input=True, prior_filter=True, prior_gate=1.5, prior_replace=True,
+                      hidden_size=8, num_layers=1)  # fmt: skip
+    actor = make_actor_net(3 * d, n, cfg)
+    assert actor.replace and float(actor.net[-1].weight.abs().sum()) > 0
+    x = torch.randn(6, 3 * d)
+    with torch.no_grad():
+        x[:, d - 1] = math.log(0.4)
+        torch.testing.assert_close(actor(x), x[:, :n] + actor.filter(x))
+        x[:, d - 1] = math.log(5.0)
+        torch.testing.assert_close(actor(x), actor.net(x))
+        assert actor.rewrap(actor.net, d).replace

@@ -94,11 +94,15 @@ class PriorResidual(nn.Module):
     are ``frame_dim`` inputs wide) applies the correction in proportion to the noise estimate:
     none below ``gate``, all of it from twice ``gate`` on, linear in the log between; on a
     clean stream the actor is then the filtered solver, whose commanded pose is the solver's,
-    and the correction, which reads pose-specific sensor errors, acts on noisy streams only."""
+    and the correction, which reads pose-specific sensor errors, acts on noisy streams only.
+    ``replace`` makes the network's output the command itself where the gate opens (the
+    action ``(1 - share) * filtered + share * net(x)``): a free actor on a noisy stream and the
+    filtered solver on a clean one, for a robot whose solver does worst where the sensor is
+    noisy (IK falling into poor solutions) but is near its ceiling on clean input."""
 
     def __init__(self, net: nn.Sequential, n: int, bound: float = 0.0,
                  filter: PriorFilter | None = None, correction: bool = True,
-                 gate: float = 0.0, frame_dim: int = 0) -> None:  # fmt: skip
+                 gate: float = 0.0, frame_dim: int = 0, replace: bool = False) -> None:  # fmt: skip
         super().__init__()
         if gate > 0 and frame_dim < 1:
             raise ValueError("PriorResidual: a gate reads the noise estimate: give frame_dim")
@@ -108,6 +112,7 @@ class PriorResidual(nn.Module):
         self.filter = filter
         self.correction = bool(correction)
         self.gate, self.frame_dim = float(gate), int(frame_dim)
+        self.replace = bool(replace)
 
     def share(self, x: torch.Tensor) -> torch.Tensor:
         """The share ``[..., 1]`` of the correction applied to actor inputs ``x`` (1 ungated)."""
@@ -123,7 +128,9 @@ class PriorResidual(nn.Module):
         if not self.correction:
             return out
         correction = self.net(x)
-        if self.bound > 0:
+        if self.replace:
+            correction = correction - out
+        elif self.bound > 0:
             correction = self.bound * torch.tanh(correction / self.bound)
         if self.gate > 0:
             correction = self.share(x) * correction
@@ -138,7 +145,7 @@ class PriorResidual(nn.Module):
             filt = PriorFilter(filt.n, filt.taps, frame_dim, filt.noise)
             filt.load_state_dict(state)
         return PriorResidual(net, self.n, self.bound, filt, self.correction, self.gate,
-                             frame_dim if self.gate > 0 else 0)  # fmt: skip
+                             frame_dim if self.gate > 0 else 0, self.replace)  # fmt: skip
 
 
 def make_actor_net(
@@ -152,9 +159,11 @@ def make_actor_net(
         net = nn.Sequential(Standardize(torch.zeros(in_dim), torch.ones(in_dim)), *net)
     io = PolicyIO.of(cfg)
     if io.has_prior:
-        with torch.no_grad():
-            net[-1].weight.zero_()
-            net[-1].bias.zero_()
+        replace = bool(getattr(cfg, "prior_replace", False))
+        if not replace:  # the correction starts at zero: the actor starts as the solver
+            with torch.no_grad():
+                net[-1].weight.zero_()
+                net[-1].bias.zero_()
         frame_dim = (in_dim - (action_dim if io.closed_loop else 0)) // (io.history + 1)
         filt = None
         if getattr(cfg, "prior_filter", False):
@@ -162,7 +171,7 @@ def make_actor_net(
         correction = getattr(cfg, "prior_correction", True)
         gate = float(getattr(cfg, "prior_gate", 0.0)) if io.noise_input else 0.0
         return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction, gate,
-                             frame_dim if gate > 0 else 0)  # fmt: skip
+                             frame_dim if gate > 0 else 0, replace)  # fmt: skip
     return net
 
 

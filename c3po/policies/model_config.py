@@ -40,6 +40,10 @@ class ModelConfig:
     # stream the actor is then the filtered solver (PriorResidual, docs/phase2.md); inert
     # without noise_input
     prior_gate: float = 0.0
+    # with a prior: the network's output is the command itself where the gate opens (a free
+    # keypoint actor on a noisy stream, the filtered solver on a clean one) instead of a
+    # correction of the solver's command (PriorResidual)
+    prior_replace: bool = False
     # the actor reads how noisy the skeleton stream is (c3po.envs.sensor_noise), so that it can
     # smooth a noisy sensor's commands and lead a clean one's (direct-gradient keypoint actors)
     noise_input: bool = False
