@@ -7,3 +7,10 @@ robot: baxter
 phases: [1, 2, 3]
 # budget sets the PPO frames (quick: 200k, paper: 1M) when phase2.algorithm=ppo.
 budget: quick
+# Baxter's IK is not near its ceiling on clean input (the validation actor: commanded 0.709
+# against the policy's 0.759), so the correction stays on for every stream; the filter led
+# nothing here (validation sets, docs/results.md, "The gated correction").
+phase2:
+  model:
+    prior_filter: false
+    prior_gate: 0.0

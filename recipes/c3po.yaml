@@ -7,9 +7,12 @@ robot: c3po
 phases: [1, 2, 3]
 # budget sets the PPO frames (quick: 200k, paper: 1M) when phase2.algorithm=ppo.
 budget: quick
-# C-3PO's arms are where mink IK, the only solver it has, does worst on the synthetic split's
-# noisy input (0.629 against the policy's 0.734): an actor correcting IK reached 0.622 there, so
-# C-3PO's actor maps the keypoints itself (docs/results.md, "Real motion").
+# C-3PO's arms are where mink IK, the only solver it has, does worst on noisy input (the
+# synthetic split: 0.629 against a keypoint actor's 0.744; an actor correcting IK follows it)
+# and best on clean input (0.847 against 0.818 on the validation actor): the actor switches by
+# the noise estimate between a free keypoint actor (noisy stream) and IK's command led over the
+# servo's lag (clean stream): docs/phase2.md, "Gated correction"; docs/results.md.
 phase2:
   model:
-    prior: none
+    prior: ik
+    prior_replace: true

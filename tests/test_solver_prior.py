@@ -303,7 +303,7 @@ def test_the_recipe_refuses_a_prior_filter_it_cannot_apply():
     with pytest.raises(C3POError, match="phase2.model.prior_filter.*history"):
         load_recipe("nao", ["phase2.model.prior_filter=true", "phase2.model.history=0"])
     with pytest.raises(C3POError, match="phase2.model.prior_filter.*history"):
-        load_recipe("baxter", ["phase2.model.prior=ik", "phase2.model.history=0"])
+        load_recipe("c3po", ["phase2.model.history=0"])  # an IK prior, filtered
     load_recipe("nao", ["phase2.model.prior=none", "phase2.model.history=0"])
     # without a prior there is nothing to filter: the option is inert, as prior_bound is
     cfg = ModelConfig(actor_input="keypoints", action="joints", history=2, prior_filter=True,
@@ -381,5 +381,10 @@ def test_prior_replace_switches_between_a_free_actor_and_the_filtered_solver():
         x[:, d - 1] = math.log(0.4)
         torch.testing.assert_close(actor(x), x[:, :n] + actor.filter(x))
         x[:, d - 1] = math.log(5.0)
-        torch.testing.assert_close(actor(x), actor.net(x))
+        blind = x.clone()
+        for j in range(3):  # the network does not see the solver's commands
+            blind[:, j * d : j * d + n] = 0.0
+        torch.testing.assert_close(actor(x), actor.net(blind))
+        x[:, :n] += 1.0
+        torch.testing.assert_close(actor(x), actor.net(blind))
         assert actor.rewrap(actor.net, d).replace

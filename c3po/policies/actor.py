@@ -96,16 +96,17 @@ class PriorResidual(nn.Module):
     clean stream the actor is then the filtered solver, whose commanded pose is the solver's,
     and the correction, which reads pose-specific sensor errors, acts on noisy streams only.
     ``replace`` makes the network's output the command itself where the gate opens (the
-    action ``(1 - share) * filtered + share * net(x)``): a free actor on a noisy stream and the
-    filtered solver on a clean one, for a robot whose solver does worst where the sensor is
-    noisy (IK falling into poor solutions) but is near its ceiling on clean input."""
+    action ``(1 - share) * filtered + share * net(x)``, the network blind to the solver's
+    commands): a free actor on a noisy stream and the filtered solver on a clean one, for a
+    robot whose solver does worst where the sensor is noisy (IK falling into poor solutions)
+    but is near its ceiling on clean input."""
 
     def __init__(self, net: nn.Sequential, n: int, bound: float = 0.0,
                  filter: PriorFilter | None = None, correction: bool = True,
                  gate: float = 0.0, frame_dim: int = 0, replace: bool = False) -> None:  # fmt: skip
         super().__init__()
-        if gate > 0 and frame_dim < 1:
-            raise ValueError("PriorResidual: a gate reads the noise estimate: give frame_dim")
+        if (gate > 0 or replace) and frame_dim < 1:
+            raise ValueError("PriorResidual: a gate or replace needs frame_dim")
         self.net = net
         self.n = int(n)
         self.bound = float(bound)
@@ -113,6 +114,10 @@ class PriorResidual(nn.Module):
         self.correction = bool(correction)
         self.gate, self.frame_dim = float(gate), int(frame_dim)
         self.replace = bool(replace)
+
+    def frames(self, x: torch.Tensor) -> int:
+        """How many frame blocks ``x`` holds (a closed-loop actor's joint state follows them)."""
+        return x.shape[-1] // self.frame_dim
 
     def share(self, x: torch.Tensor) -> torch.Tensor:
         """The share ``[..., 1]`` of the correction applied to actor inputs ``x`` (1 ungated)."""
@@ -127,10 +132,13 @@ class PriorResidual(nn.Module):
             out = out + self.filter(x)
         if not self.correction:
             return out
-        correction = self.net(x)
-        if self.replace:
-            correction = correction - out
-        elif self.bound > 0:
+        if self.replace:  # a free actor: it maps the keypoints, not the solver's commands
+            cols = torch.arange(x.shape[-1], device=x.device)
+            solver = (cols % self.frame_dim < self.n) & (cols < self.frame_dim * self.frames(x))
+            correction = self.net(x.masked_fill(solver, 0.0)) - out
+        else:
+            correction = self.net(x)
+        if self.bound > 0 and not self.replace:
             correction = self.bound * torch.tanh(correction / self.bound)
         if self.gate > 0:
             correction = self.share(x) * correction
@@ -145,7 +153,7 @@ class PriorResidual(nn.Module):
             filt = PriorFilter(filt.n, filt.taps, frame_dim, filt.noise)
             filt.load_state_dict(state)
         return PriorResidual(net, self.n, self.bound, filt, self.correction, self.gate,
-                             frame_dim if self.gate > 0 else 0, self.replace)  # fmt: skip
+                             frame_dim if self.gate > 0 or self.replace else 0, self.replace)  # fmt: skip
 
 
 def make_actor_net(
@@ -171,7 +179,7 @@ def make_actor_net(
         correction = getattr(cfg, "prior_correction", True)
         gate = float(getattr(cfg, "prior_gate", 0.0)) if io.noise_input else 0.0
         return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction, gate,
-                             frame_dim if gate > 0 else 0, replace)  # fmt: skip
+                             frame_dim if gate > 0 or replace else 0, replace)  # fmt: skip
     return net
 
 
