@@ -7,11 +7,13 @@ robot: g1
 phases: [1, 2, 3]
 # budget sets the PPO frames (quick: 200k, paper: 1M) when phase2.algorithm=ppo.
 budget: quick
-# An actor correcting mink IK (the only solver this robot has) lost to IK itself here (H1: 0.666
-# against 0.683 on the synthetic split; G1 0.544 against 0.548 on the training mix's test split),
-# so the actor maps the keypoints itself (docs/results.md, "Real motion").
+# An actor correcting mink IK (the only solver this robot has) follows it, and IK falls into
+# poor solutions on noisy input; on clean input it is the best there is. The actor switches by
+# the noise estimate between a free keypoint actor (noisy stream) and IK's command led over the
+# servo's lag (clean stream), as C-3PO's: docs/phase2.md, "Gated correction"; docs/results.md,
+# "The gated correction".
 phase2:
   model:
-    prior: none
-    # the shipped policy was trained before the noise input (not measured on these arms)
-    noise_input: false
+    prior: ik
+    prior_replace: true
+    noise_input: true
