@@ -36,7 +36,7 @@ def main() -> int:
         if not actors or actors[0].filter is None or not actors[0].filter.noise:
             raise SystemExit(f"{args.run}: not a filtered noise-input solver-prior actor")
         for actor in actors:
-            actor.gate, actor.frame_dim = args.gate, actor.filter.frame_dim
+            actor.gate = args.gate
             actor.correction = not args.no_correction
         return method
 

@@ -115,10 +115,6 @@ class PriorResidual(nn.Module):
         self.gate, self.frame_dim = float(gate), int(frame_dim)
         self.replace = bool(replace)
 
-    def frames(self, x: torch.Tensor) -> int:
-        """How many frame blocks ``x`` holds (a closed-loop actor's joint state follows them)."""
-        return x.shape[-1] // self.frame_dim
-
     def share(self, x: torch.Tensor) -> torch.Tensor:
         """The share ``[..., 1]`` of the correction applied to actor inputs ``x`` (1 ungated)."""
         if self.gate <= 0:
@@ -133,13 +129,14 @@ class PriorResidual(nn.Module):
         if not self.correction:
             return out
         if self.replace:  # a free actor: it maps the keypoints, not the solver's commands
-            cols = torch.arange(x.shape[-1], device=x.device)
-            solver = (cols % self.frame_dim < self.n) & (cols < self.frame_dim * self.frames(x))
+            d = self.frame_dim
+            cols = torch.arange(x.shape[-1], device=x.device)  # a closed-loop q follows the blocks
+            solver = (cols % d < self.n) & (cols < d * (x.shape[-1] // d))
             correction = self.net(x.masked_fill(solver, 0.0)) - out
         else:
             correction = self.net(x)
-        if self.bound > 0 and not self.replace:
-            correction = self.bound * torch.tanh(correction / self.bound)
+            if self.bound > 0:
+                correction = self.bound * torch.tanh(correction / self.bound)
         if self.gate > 0:
             correction = self.share(x) * correction
         return out + correction
@@ -153,7 +150,7 @@ class PriorResidual(nn.Module):
             filt = PriorFilter(filt.n, filt.taps, frame_dim, filt.noise)
             filt.load_state_dict(state)
         return PriorResidual(net, self.n, self.bound, filt, self.correction, self.gate,
-                             frame_dim if self.gate > 0 or self.replace else 0, self.replace)  # fmt: skip
+                             frame_dim, self.replace)  # fmt: skip
 
 
 def make_actor_net(
@@ -179,7 +176,7 @@ def make_actor_net(
         correction = getattr(cfg, "prior_correction", True)
         gate = float(getattr(cfg, "prior_gate", 0.0)) if io.noise_input else 0.0
         return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction, gate,
-                             frame_dim if gate > 0 or replace else 0, replace)  # fmt: skip
+                             frame_dim, replace)  # fmt: skip
     return net
 
 
