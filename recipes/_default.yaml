@@ -32,6 +32,11 @@ phase2:
     # pose is near its ceiling and the correction, learned on the training motions, threw it
     # off motions it had not seen (docs/phase2.md, "Solver prior")
     prior_gate: 1.5
+    # and where the solver's command is familiar only (near one of 512 prototypes of the
+    # training frames' commands): on poses the network never saw, the filtered solver alone;
+    # through a noisy sensor a correction there did worse than the solver (docs/phase2.md,
+    # "Familiar poses")
+    prior_familiar: 512
     # and reads how noisy the skeleton stream is (envs/sensor_noise.py): it smooths a Kinect's
     # commands and leads a clean recording's (docs/phase2.md, "Sensor noise")
     noise_input: true

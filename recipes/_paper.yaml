@@ -50,6 +50,7 @@ phase2:
     prior_correction: true     # with a solver prior only (not the paper's)
     prior_gate: 0.0            # with a solver prior and noise_input only (not the paper's)
     prior_replace: false       # with a solver prior only (not the paper's)
+    prior_familiar: 0          # with a solver prior only (not the paper's)
     noise_input: false         # the skeleton's noise is no input (not the paper's)
   warm_start: none
   ppo:

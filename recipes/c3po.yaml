@@ -16,3 +16,4 @@ phase2:
   model:
     prior: ik
     prior_replace: true
+    prior_familiar: 0  # a replacement, not a correction

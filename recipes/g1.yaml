@@ -16,4 +16,5 @@ phase2:
   model:
     prior: ik
     prior_replace: true
+    prior_familiar: 0  # a replacement, not a correction
     noise_input: true

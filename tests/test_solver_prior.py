@@ -388,3 +388,75 @@ def test_prior_replace_switches_between_a_free_actor_and_the_filtered_solver():
         x[:, :n] += 1.0
         torch.testing.assert_close(actor(x), actor.net(blind))
         assert actor.rewrap(actor.net, d).replace
+
+
+def test_pose_familiarity_is_one_on_training_poses_and_zero_far_from_them():
+    """``PoseFamiliarity``: k-means prototypes of the training commands; the familiarity is 1
+    up to the training frames' 90th-percentile distance, 0 from the 99th, linear between;
+    unfitted it holds every pose familiar; its state reloads into an empty one."""
+    from c3po.policies.familiarity import PoseFamiliarity
+
+    gen = torch.Generator().manual_seed(0)
+    train = torch.randn(4000, 5, generator=gen) * 0.3 + torch.tensor([1.0, 0, 0, 0, 0])
+    fam = PoseFamiliarity.empty(5, 64)
+    torch.testing.assert_close(fam(torch.full((3, 5), 9.0)), torch.ones(3, 1))
+    fam.fit(train, seed=0)
+    lo, hi = (float(b) for b in fam.bounds)
+    assert 0 < lo < hi
+    share = fam(train)
+    assert float((share == 1).float().mean()) == pytest.approx(0.90, abs=0.02)
+    assert float((share == 0).float().mean()) == pytest.approx(0.01, abs=0.01)
+    assert float(fam(torch.full((1, 5), 5.0))) == 0.0  # far off every training pose
+    again = PoseFamiliarity.empty(5, 64)
+    again.load_state_dict(fam.state_dict())
+    torch.testing.assert_close(again(train[:50]), share[:50])
+    twice = PoseFamiliarity.empty(5, 64).fit(train, seed=0)  # deterministic
+    torch.testing.assert_close(twice.centers, fam.centers)
+
+
+def test_the_correction_acts_on_familiar_poses_only():
+    """``prior_familiar``: on a noisy stream the correction's share is the familiarity of the
+    solver's command: the gated actor on a training pose, the filtered solver far from every
+    one; the recipe refuses it with ``prior_replace``, and phase 3's widening keeps it."""
+    import math
+
+    from c3po.train.recipe import load_recipe
+
+    d, n = 7, 3
+    cfg = ModelConfig(actor_input="keypoints", action="joints", prior="auto", history=2,
+                      noise_input=True, prior_filter=True, prior_gate=1.5, prior_familiar=16,
+                      hidden_size=8, num_layers=1)  # fmt: skip
+    actor = make_actor_net(3 * d, n, cfg)
+    assert actor.familiar is not None and actor.familiar.k == 16
+    with torch.no_grad():
+        for m in (actor.net[-1], actor.filter.gains[-1]):
+            m.weight.normal_()
+            m.bias.normal_()
+    gen = torch.Generator().manual_seed(0)
+    actor.familiar.fit(torch.randn(500, n, generator=gen) * 0.1)
+    x = torch.randn(2, 3 * d, generator=gen) * 0.1
+    x[:, d - 1] = math.log(5.0)  # a Kinect: the gate open
+    with torch.no_grad():
+        x[0, :n] = actor.familiar.centers[0]  # a prototype: familiar
+        x[1, :n] = 4.0
+        out = actor(x)
+        torch.testing.assert_close(out[0], x[0, :n] + actor.filter(x)[0] + actor.net(x)[0])
+        torch.testing.assert_close(out[1], x[1, :n] + actor.filter(x)[1])
+    assert actor.rewrap(actor.net, d).familiar is actor.familiar
+    with pytest.raises(C3POError, match="phase2.model.prior_familiar"):
+        load_recipe("c3po", ["phase2.model.prior_familiar=64"])
+    assert load_recipe("nao").phase2.model.prior_familiar > 0  # the default recipe's
+
+
+def test_a_prior_run_fits_its_familiar_poses_and_deploys_them(tmp_path):
+    """Phase 2 fits the prototypes on the training frames' solver commands; the saved policy
+    reloads them (the same share on the same inputs) and the ONNX file computes it too."""
+    from c3po.deploy.export import check_onnx, export_onnx, load_step
+
+    run, nao, method = _smoke_prior_run(tmp_path, noise_input=True)
+    actors = [m for m in method.inference.modules() if isinstance(m, PriorResidual)]
+    assert actors and actors[0].familiar is not None and bool(actors[0].familiar.fitted)
+    lo, hi = (float(b) for b in actors[0].familiar.bounds)
+    assert 0 < lo < hi
+    step = load_step(run, nao)
+    assert check_onnx(step, export_onnx(step, tmp_path / "p.onnx", nao)) < 1e-4

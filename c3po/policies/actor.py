@@ -14,6 +14,7 @@ import torch
 from torch import nn
 
 from c3po.envs.actor_io import PolicyIO
+from c3po.policies.familiarity import PoseFamiliarity
 from c3po.policies.model_config import ModelConfig
 
 
@@ -99,14 +100,20 @@ class PriorResidual(nn.Module):
     action ``(1 - share) * filtered + share * net(x)``, the network blind to the solver's
     commands): a free actor on a noisy stream and the filtered solver on a clean one, for a
     robot whose solver does worst where the sensor is noisy (IK falling into poor solutions)
-    but is near its ceiling on clean input."""
+    but is near its ceiling on clean input. ``familiar`` (a
+    :class:`~c3po.policies.familiarity.PoseFamiliarity`, correction only) scales the share by how
+    familiar the solver's command is to the training frames': the correction acts where the
+    network learned it and leaves the filtered solver alone on poses it never saw."""
 
     def __init__(self, net: nn.Sequential, n: int, bound: float = 0.0,
                  filter: PriorFilter | None = None, correction: bool = True,
-                 gate: float = 0.0, frame_dim: int = 0, replace: bool = False) -> None:  # fmt: skip
+                 gate: float = 0.0, frame_dim: int = 0, replace: bool = False,
+                 familiar: PoseFamiliarity | None = None) -> None:  # fmt: skip
         super().__init__()
         if (gate > 0 or replace) and frame_dim < 1:
             raise ValueError("PriorResidual: a gate or replace needs frame_dim")
+        if replace and familiar is not None:
+            raise ValueError("PriorResidual: familiar scales a correction, not a replacement")
         self.net = net
         self.n = int(n)
         self.bound = float(bound)
@@ -114,13 +121,18 @@ class PriorResidual(nn.Module):
         self.correction = bool(correction)
         self.gate, self.frame_dim = float(gate), int(frame_dim)
         self.replace = bool(replace)
+        self.familiar = familiar
 
     def share(self, x: torch.Tensor) -> torch.Tensor:
-        """The share ``[..., 1]`` of the correction applied to actor inputs ``x`` (1 ungated)."""
-        if self.gate <= 0:
-            return torch.ones_like(x[..., :1])
-        lo = math.log(self.gate)
-        return ((noise_estimate(x, self.frame_dim) - lo) / math.log(2.0)).clamp(0.0, 1.0)
+        """The share ``[..., 1]`` of the correction applied to actor inputs ``x`` (1 ungated
+        and without ``familiar``)."""
+        share = torch.ones_like(x[..., :1])
+        if self.gate > 0:
+            lo = math.log(self.gate)
+            share = ((noise_estimate(x, self.frame_dim) - lo) / math.log(2.0)).clamp(0.0, 1.0)
+        if self.familiar is not None:
+            share = share * self.familiar(x[..., : self.n])
+        return share
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         out = x[..., : self.n]
@@ -137,7 +149,7 @@ class PriorResidual(nn.Module):
             correction = self.net(x)
             if self.bound > 0:
                 correction = self.bound * torch.tanh(correction / self.bound)
-        if self.gate > 0:
+        if self.gate > 0 or self.familiar is not None:
             correction = self.share(x) * correction
         return out + correction
 
@@ -150,7 +162,7 @@ class PriorResidual(nn.Module):
             filt = PriorFilter(filt.n, filt.taps, frame_dim, filt.noise)
             filt.load_state_dict(state)
         return PriorResidual(net, self.n, self.bound, filt, self.correction, self.gate,
-                             frame_dim, self.replace)  # fmt: skip
+                             frame_dim, self.replace, self.familiar)  # fmt: skip
 
 
 def make_actor_net(
@@ -175,8 +187,10 @@ def make_actor_net(
             filt = PriorFilter(action_dim, io.history, frame_dim, io.noise_input)
         correction = getattr(cfg, "prior_correction", True)
         gate = float(getattr(cfg, "prior_gate", 0.0)) if io.noise_input else 0.0
+        k = int(getattr(cfg, "prior_familiar", 0))
+        familiar = PoseFamiliarity.empty(action_dim, k) if k > 0 else None  # fitted by phase 2
         return PriorResidual(net, action_dim, cfg.prior_bound, filt, correction, gate,
-                             frame_dim, replace)  # fmt: skip
+                             frame_dim, replace, familiar)  # fmt: skip
     return net
 
 

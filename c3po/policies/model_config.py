@@ -44,6 +44,11 @@ class ModelConfig:
     # keypoint actor on a noisy stream, the filtered solver on a clean one) instead of a
     # correction of the solver's command (PriorResidual)
     prior_replace: bool = False
+    # with a prior (a correction, not prior_replace): the correction scaled by how familiar the
+    # solver's command is to the training frames' (this many k-means prototypes of them; 0:
+    # off), so that on poses the network never saw the actor is the (filtered) solver
+    # (PoseFamiliarity, docs/phase2.md, "Familiar poses")
+    prior_familiar: int = 0
     # the actor reads how noisy the skeleton stream is (c3po.envs.sensor_noise), so that it can
     # smooth a noisy sensor's commands and lead a clean one's (direct-gradient keypoint actors)
     noise_input: bool = False

@@ -220,6 +220,9 @@ def fit_direct(
     mean, std = data.input_stats(robot.n)
     base_net(net)[0].mean.copy_(mean)
     base_net(net)[0].std.copy_(std)
+    familiar = getattr(net, "familiar", None)
+    if familiar is not None:  # the solver's commands lead each frame's features
+        familiar.fit(data.features[:, : robot.n], seed=ctx.seed)
     net, data = net.to(device), data.to(device)
     for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
         p.requires_grad_(False)

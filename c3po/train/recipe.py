@@ -566,6 +566,12 @@ def _validate_phase2(cfg) -> None:
     _check_range(cfg, "phase2.ppo.entropy_coeff", 0.0, math.inf)
     _check_range(cfg, "phase2.model.prior_bound", 0.0, math.inf)
     _check_range(cfg, "phase2.model.prior_gate", 0.0, math.inf)
+    model = cfg.phase2.model
+    if model.prior_familiar < 0:
+        raise _fail("phase2.model.prior_familiar", f"must be >= 0, got {model.prior_familiar}")
+    if model.prior_familiar and model.prior_replace:
+        raise _fail("phase2.model.prior_familiar", "scales a correction: set it to 0 with "
+                    "phase2.model.prior_replace")  # fmt: skip
     env, ppo = cfg.phase2.env, cfg.phase2.ppo
     if env.reward_lag not in (0, 1):
         raise _fail("phase2.env.reward_lag", f"must be 0 or 1, got {env.reward_lag}")
