@@ -14,4 +14,4 @@ phase2:
   model:
     prior_filter: false
     prior_gate: 0.0
-    prior_familiar: 0  # and on every pose (not measured on Baxter)
+    prior_familiar: 0  # and on every pose: familiar poses only lost on three of four validation columns
