@@ -28,11 +28,13 @@ FIT_ITERATIONS = 25
 
 
 def _nearest(x: torch.Tensor, centers: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(distance, index) of the nearest centre of each row of ``x [N, n]``; written out rather
-    than ``torch.cdist`` so that the exported graph has only matrix products."""
+    """(distance, index) of the nearest centre of each row of ``x [N, n]``. The centre is
+    found by matrix products (no ``torch.cdist`` in the exported graph); the distance to it is
+    then taken directly, so that a row scores the same alone or in a batch (the expanded
+    square cancels in float32)."""
     d2 = (x * x).sum(-1, keepdim=True) - 2.0 * x @ centers.T + (centers * centers).sum(-1)
-    dist, idx = d2.clamp_min(0.0).min(-1)
-    return dist.sqrt(), idx
+    idx = d2.argmin(-1)
+    return (x - centers[idx]).norm(dim=-1), idx
 
 
 class PoseFamiliarity(nn.Module):
