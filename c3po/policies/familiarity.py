@@ -8,10 +8,10 @@ how far a command is from those the network trained on, in the actor's joint uni
 (``(q - rest) / scale``), so that :class:`~c3po.policies.actor.PriorResidual` applies the
 correction where the pose is familiar and leaves the (filtered) solver alone where it is not.
 
-The prototypes are the centres of k-means over the training frames' commands
-(:meth:`PoseFamiliarity.fit`, seeded, deterministic). The familiarity is 1 up to the 90th
-percentile ``lo`` of the training frames' own distances to their nearest centre, 0 from the
-99th ``hi`` on, linear between.
+The prototypes are the centres of k-means over the training frames' distinct commands (at
+most 60,000 of them, drawn with the seed; :meth:`PoseFamiliarity.fit`, deterministic). The
+familiarity is 1 up to the 90th percentile ``lo`` of those commands' own distances to their
+nearest centre, 0 from the 99th ``hi`` on, linear between.
 """
 
 from __future__ import annotations
