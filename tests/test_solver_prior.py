@@ -242,10 +242,11 @@ def test_the_direct_actor_can_be_scored_against_the_clean_skeleton(nao, models):
 
 
 def _filter_actor(frame_dim: int, n: int = 3, history: int = 2, correction: bool = True,
-                  gate: float = 0.0):  # fmt: skip
+                  gate: float = 0.0, familiar: int = 0):  # fmt: skip
     cfg = ModelConfig(actor_input="keypoints", action="joints", prior="auto", history=history,
                       noise_input=True, prior_filter=True, prior_correction=correction,
-                      prior_gate=gate, hidden_size=8, num_layers=1)  # fmt: skip
+                      prior_gate=gate, prior_familiar=familiar, hidden_size=8,
+                      num_layers=1)  # fmt: skip
     return make_actor_net(frame_dim * (history + 1), n, cfg)
 
 
@@ -423,10 +424,7 @@ def test_the_correction_acts_on_familiar_poses_only():
     from c3po.train.recipe import load_recipe
 
     d, n = 7, 3
-    cfg = ModelConfig(actor_input="keypoints", action="joints", prior="auto", history=2,
-                      noise_input=True, prior_filter=True, prior_gate=1.5, prior_familiar=16,
-                      hidden_size=8, num_layers=1)  # fmt: skip
-    actor = make_actor_net(3 * d, n, cfg)
+    actor = _filter_actor(d, n, gate=1.5, familiar=16)
     assert actor.familiar is not None and actor.familiar.k == 16
     with torch.no_grad():
         for m in (actor.net[-1], actor.filter.gains[-1]):
@@ -450,7 +448,7 @@ def test_the_correction_acts_on_familiar_poses_only():
 
 def test_a_prior_run_fits_its_familiar_poses_and_deploys_them(tmp_path):
     """Phase 2 fits the prototypes on the training frames' solver commands; the saved policy
-    reloads them (the same share on the same inputs) and the ONNX file computes it too."""
+    reloads them fitted, and the ONNX file computes what torch computes."""
     from c3po.deploy.export import check_onnx, export_onnx, load_step
 
     run, nao, method = _smoke_prior_run(tmp_path, noise_input=True)

@@ -566,12 +566,6 @@ def _validate_phase2(cfg) -> None:
     _check_range(cfg, "phase2.ppo.entropy_coeff", 0.0, math.inf)
     _check_range(cfg, "phase2.model.prior_bound", 0.0, math.inf)
     _check_range(cfg, "phase2.model.prior_gate", 0.0, math.inf)
-    model = cfg.phase2.model
-    if model.prior_familiar < 0:
-        raise _fail("phase2.model.prior_familiar", f"must be >= 0, got {model.prior_familiar}")
-    if model.prior_familiar and model.prior_replace:
-        raise _fail("phase2.model.prior_familiar", "scales a correction: set it to 0 with "
-                    "phase2.model.prior_replace")  # fmt: skip
     env, ppo = cfg.phase2.env, cfg.phase2.ppo
     if env.reward_lag not in (0, 1):
         raise _fail("phase2.env.reward_lag", f"must be 0 or 1, got {env.reward_lag}")
@@ -595,6 +589,11 @@ def _validate_phase2(cfg) -> None:
     model, direct = cfg.phase2.model, cfg.phase2.direct
     if model.history < 0:
         raise _fail("phase2.model.history", f"must be >= 0, got {model.history}")
+    if model.prior_familiar < 0:
+        raise _fail("phase2.model.prior_familiar", f"must be >= 0, got {model.prior_familiar}")
+    if model.prior_familiar and model.prior_replace:
+        raise _fail("phase2.model.prior_familiar", "scales a correction: set it to 0 with "
+                    "phase2.model.prior_replace")  # fmt: skip
     if direct.max_frames is not None and direct.max_frames < 1:
         raise _fail("phase2.direct.max_frames", "must be positive (or null)")
     if direct.window < 0 or direct.window == 1:
