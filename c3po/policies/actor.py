@@ -165,12 +165,41 @@ class PriorResidual(nn.Module):
                              frame_dim, self.replace, self.familiar)  # fmt: skip
 
 
+class ActorMean(nn.Module):
+    """The mean action of ``k`` actors of the same options trained from different seeds
+    (``phase2.model.ensemble``): what one seed's network learned of the training motions by
+    chance averages out, so the action varies less from seed to seed and off the training
+    motions (docs/phase2.md, "Ensemble"). Phase 3 fine-tunes the mean as one actor."""
+
+    def __init__(self, members: list[nn.Module]) -> None:
+        super().__init__()
+        if len(members) < 2:
+            raise ValueError("ActorMean: give at least two members")
+        self.members = nn.ModuleList(members)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.stack([m(x) for m in self.members]).mean(0)
+
+
+def members(net: nn.Module) -> list[nn.Module]:
+    """The actors of an :class:`ActorMean`, or ``[net]``."""
+    return list(net.members) if isinstance(net, ActorMean) else [net]
+
+
 def make_actor_net(
     in_dim: int, action_dim: int, cfg: ModelConfig, standardize: bool = False
 ) -> nn.Module:
     """The deterministic part of the actor: input -> action mean. With ``standardize`` the
     net starts with a :class:`Standardize` layer (statistics set by the caller); with a solver
-    prior (``cfg.prior``) it is a :class:`PriorResidual` whose correction starts at zero."""
+    prior (``cfg.prior``) it is a :class:`PriorResidual` whose correction starts at zero; with
+    ``cfg.ensemble > 1`` an :class:`ActorMean` of that many such actors."""
+    k = int(getattr(cfg, "ensemble", 1))
+    if k > 1:
+        return ActorMean([_actor_net(in_dim, action_dim, cfg, standardize) for _ in range(k)])
+    return _actor_net(in_dim, action_dim, cfg, standardize)
+
+
+def _actor_net(in_dim: int, action_dim: int, cfg: ModelConfig, standardize: bool) -> nn.Module:
     net = mlp(in_dim, action_dim, cfg.hidden_size, cfg.num_layers)
     if standardize:
         net = nn.Sequential(Standardize(torch.zeros(in_dim), torch.ones(in_dim)), *net)
@@ -195,7 +224,8 @@ def make_actor_net(
 
 
 def base_net(net: nn.Module) -> nn.Sequential:
-    """The MLP of an actor network (inside a :class:`PriorResidual`, or the network itself)."""
+    """The MLP of one actor network (inside a :class:`PriorResidual`, or the network itself;
+    an :class:`ActorMean`'s members each have theirs: :func:`members`)."""
     return net.net if isinstance(net, PriorResidual) else net
 
 

@@ -52,3 +52,6 @@ class ModelConfig:
     # the actor reads how noisy the skeleton stream is (c3po.envs.sensor_noise), so that it can
     # smooth a noisy sensor's commands and lead a clean one's (direct-gradient keypoint actors)
     noise_input: bool = False
+    # the mean action of this many actors of these options, each trained from a seed of its own
+    # (the run's seed, + 1, ...; direct-gradient actors): ActorMean, docs/phase2.md, "Ensemble"
+    ensemble: int = 1

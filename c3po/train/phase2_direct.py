@@ -197,42 +197,63 @@ def fit_direct(
 ) -> nn.Module:
     """Train the direct-gradient actor network of the recipe; returns it (a
     :class:`~c3po.policies.actor.Standardize` layer first, inside a
-    :class:`~c3po.policies.actor.PriorResidual` with a solver prior). ``log``: ``train/reward`` per epoch."""
+    :class:`~c3po.policies.actor.PriorResidual` with a solver prior; with
+    ``phase2.model.ensemble=k`` an :class:`~c3po.policies.actor.ActorMean` of ``k`` such actors,
+    trained one after the other from the seeds ``seed``, ``seed + 1``, ...). ``log``:
+    ``train/reward`` per epoch (the first member's)."""
+    import dataclasses
+
+    from c3po.policies.actor import ActorMean
+    from c3po.train.phase1 import training_frames
+
+    io = PolicyIO.of(cfg.model)
+    frames = scene_subset(training_frames(ctx.recipe), cfg.direct.max_frames, ctx.seed)
+    data = DirectData(frames, models, io, cfg.env.reward_skeleton, ctx.robot)
+    k = cfg.model.ensemble
+    one = dataclasses.replace(cfg.model, ensemble=1)
+    nets = [_fit_member(ctx, cfg, one, models, data, ctx.seed + i, log=log and i == 0,
+                        label="" if k == 1 else f" {i + 1}/{k}") for i in range(k)]  # fmt: skip
+    return nets[0] if k == 1 else ActorMean(nets)
+
+
+def _fit_member(
+    ctx: RunContext, cfg: Phase2Config, model: Any, models: Phase1Models, data: DirectData,
+    seed: int, *, log: bool, label: str,
+) -> nn.Module:  # fmt: skip
+    """One direct-gradient actor of the options ``model`` trained on ``data`` from ``seed``
+    (its initial weights, windows, servo draws and prototypes); returned on the CPU."""
     from c3po.policies.actor import base_net, make_actor_net
     from c3po.train.loggers import log_metrics
-    from c3po.train.phase1 import training_frames
     from c3po.utils.progress import progress
 
-    robot, d, io = ctx.robot, cfg.direct, PolicyIO.of(cfg.model)
+    robot, d = ctx.robot, cfg.direct
     device = torch.device(ctx.recipe.device)  # trained there, returned on the CPU
-    frames = scene_subset(training_frames(ctx.recipe), d.max_frames, ctx.seed)
-    data = DirectData(frames, models, io, cfg.env.reward_skeleton, robot)
     latent_dim = int(models.robot_latent_mean.shape[-1])
-    decoding = make_action_decoding(io, models, robot)
+    decoding = make_action_decoding(data.io, models, robot)
     if device.type != "cpu":  # a copy: the decoder is the run's phase-1 network
         decoding = copy.deepcopy(decoding).to(device)
     with torch.random.fork_rng(devices=[]):  # the same start whatever ran before (warm start)
-        torch.manual_seed(ctx.seed)
+        torch.manual_seed(seed)
         net = make_actor_net(
-            io.input_dim(models.skeleton.latent_dim, robot.n), io.action_dim(latent_dim, robot.n),
-            cfg.model, standardize=True,
+            data.io.input_dim(models.skeleton.latent_dim, robot.n),
+            data.io.action_dim(latent_dim, robot.n), model, standardize=True,
         )  # fmt: skip
     mean, std = data.input_stats(robot.n)
     base_net(net)[0].mean.copy_(mean)
     base_net(net)[0].std.copy_(std)
     familiar = getattr(net, "familiar", None)
     if familiar is not None:  # the solver's commands lead each frame's features
-        familiar.fit(data.features[:, : robot.n], seed=ctx.seed)
+        familiar.fit(data.features[:, : robot.n].cpu(), seed=seed)
     net, data = net.to(device), data.to(device)
     for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
         p.requires_grad_(False)
     optim = torch.optim.Adam(net.parameters(), lr=d.lr)
-    gen = torch.Generator().manual_seed(ctx.seed)
+    gen = torch.Generator().manual_seed(seed)
     step = _window_step if d.window else _frame_step
     randomization = d.servo_randomization if d.window and d.servo_randomization.active else None
-    servo_gen = torch.Generator().manual_seed(ctx.seed + SERVO_SEED_OFFSET)
+    servo_gen = torch.Generator().manual_seed(seed + SERVO_SEED_OFFSET)
     batches = list(_batches(data, d, cfg.env.reward_lag, gen, count_only=True))
-    bar = progress(total=d.epochs * len(batches), desc="phase 2 (direct)", unit="batch",
+    bar = progress(total=d.epochs * len(batches), desc=f"phase 2 (direct{label})", unit="batch",
                    enabled=ctx.progress)  # fmt: skip
     try:
         for epoch in range(d.epochs):

@@ -153,7 +153,7 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     """The phase-2 policy of the run with the phase-3 options (``io``: joints freed, cyclic
     input and actor input as configured; a wider input is :func:`widen_start`'s) and the held
     joints freed (their output rows zeroed, so the first commands are phase 2's)."""
-    from c3po.policies.actor import actor_from_state
+    from c3po.policies.actor import actor_from_state, base_net, members
     from c3po.policies.checkpoint import load_checkpoint
     from c3po.policies.model_config import ModelConfig
     from c3po.train.phase2 import CRITIC_KEYS, make_critic
@@ -174,10 +174,11 @@ def load_start(ctx: RunContext, cfg: Phase3Config, models: Phase1Models) -> Star
     if old.hold_unseen and old.action in ("joints", "residual"):
         offset = int(models.robot_latent_mean.shape[-1]) if old.action == "residual" else 0
         held = torch.nonzero(~seen_joints(ctx.robot))[:, 0] + offset
-        last = [m for m in net.modules() if isinstance(m, torch.nn.Linear)][-1]
         with torch.no_grad():
-            last.weight[held] = 0.0
-            last.bias[held] = 0.0
+            for member in members(net):
+                last = base_net(member)[-1]
+                last.weight[held] = 0.0
+                last.bias[held] = 0.0
     critic = None
     algorithm = str(ckpt.extra.get("summary", {}).get("algorithm", "ppo"))
     if algorithm == "ppo":
@@ -198,18 +199,21 @@ def widen_start(
     new inputs standardised with the statistics of ``train`` (the training frames'
     :class:`~c3po.train.phase2_direct.DirectData` in the phase-3 input); ``start`` itself when the
     input is phase 2's."""
-    from c3po.policies.actor import PriorResidual, base_net, make_policy
+    from c3po.policies.actor import ActorMean, PriorResidual, base_net, make_policy, members
     from c3po.policies.model_config import ModelConfig
 
     s = start.state
     old = PolicyIO.of(s["model"])
     if start.io.actor_input == old.actor_input:
         return start
-    net = widen_input(base_net(start.actor_net), old, start.io, train, ctx, models,
-                      s["standardize"])  # fmt: skip
-    if isinstance(start.actor_net, PriorResidual):
-        latent = int(models.skeleton.latent_dim)
-        net = start.actor_net.rewrap(net, start.io.frame_dim(latent, ctx.robot.n))
+    latent = int(models.skeleton.latent_dim)
+    wide_members = []
+    for member in members(start.actor_net):
+        net = widen_input(base_net(member), old, start.io, train, ctx, models, s["standardize"])
+        if isinstance(member, PriorResidual):
+            net = member.rewrap(net, start.io.frame_dim(latent, ctx.robot.n))
+        wide_members.append(net)
+    net = wide_members[0] if len(wide_members) == 1 else ActorMean(wide_members)
     wide = make_policy(net, s["action_dim"], ModelConfig(**s["model"]))
     shapes = wide.state_dict()
     wide.load_state_dict({k: v for k, v in start.policy.state_dict().items()

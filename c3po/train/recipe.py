@@ -594,6 +594,11 @@ def _validate_phase2(cfg) -> None:
     if model.prior_familiar and model.prior_replace:
         raise _fail("phase2.model.prior_familiar", "scales a correction: set it to 0 with "
                     "phase2.model.prior_replace")  # fmt: skip
+    if model.ensemble < 1:
+        raise _fail("phase2.model.ensemble", f"must be >= 1, got {model.ensemble}")
+    if model.ensemble > 1 and cfg.phase2.algorithm != "direct":
+        raise _fail("phase2.model.ensemble", "trains each member by the direct gradient: needs "
+                    f"phase2.algorithm=direct (this recipe: {cfg.phase2.algorithm})")  # fmt: skip
     if direct.max_frames is not None and direct.max_frames < 1:
         raise _fail("phase2.direct.max_frames", "must be positive (or null)")
     if direct.window < 0 or direct.window == 1:
