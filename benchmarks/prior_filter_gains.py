@@ -28,7 +28,7 @@ def main() -> int:
     args = parser.parse_args()
 
     from c3po.envs.actor_io import seen_joints
-    from c3po.policies.actor import PriorResidual, actor_from_state
+    from c3po.policies.actor import PriorResidual, actor_from_state, members
     from c3po.policies.checkpoint import load_checkpoint
     from c3po.policies.deployed import latest_policy_phase
     from c3po.robots import load_robot
@@ -36,11 +36,12 @@ def main() -> int:
     phase = args.phase or latest_policy_phase(args.run)
     ckpt = load_checkpoint(args.run / f"phase{phase}.pt", kind=f"phase{phase}")
     _, net = actor_from_state(ckpt.state)
-    if not isinstance(net, PriorResidual) or net.filter is None:
+    actors = members(net)  # an ensemble's command is the mean of its members': so are its gains
+    if not all(isinstance(m, PriorResidual) and m.filter is not None for m in actors):
         raise SystemExit(f"{args.run}: phase {phase}'s actor has no filtered prior")
     robot = load_robot(ckpt.robot)
     joints = [i for i, seen in enumerate(seen_joints(robot).tolist()) if seen]
-    filt = net.filter
+    filt = actors[0].filter
     levels = [float(v) for v in args.noise.split(",")]
     names = [robot.joint_names[i] for i in joints]
     print("| noise (cm) | frame back | " + " | ".join(names) + " |")
@@ -49,7 +50,7 @@ def main() -> int:
         x = torch.zeros(1, filt.frame_dim * (filt.taps + 1))
         x[0, filt.frame_dim - 1] = math.log(cm)
         with torch.no_grad():
-            gains = filt.gain(x)[0]
+            gains = torch.stack([m.filter.gain(x)[0] for m in actors]).mean(0)
         for tap in range(filt.taps):
             cells = " | ".join(f"{float(gains[tap, i]):+.2f}" for i in joints)
             print(f"| {cm:g} | {tap + 1} | {cells} |")

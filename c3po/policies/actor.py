@@ -169,7 +169,8 @@ class ActorMean(nn.Module):
     """The mean action of ``k`` actors of the same options trained from different seeds
     (``phase2.model.ensemble``): what one seed's network learned of the training motions by
     chance averages out, so the action varies less from seed to seed and off the training
-    motions (docs/phase2.md, "Ensemble"). Phase 3 fine-tunes the mean as one actor."""
+    motions (docs/phase2.md, "Ensemble"). Phase 3 fine-tunes each member on its own objective,
+    as separate runs would be."""
 
     def __init__(self, members: list[nn.Module]) -> None:
         super().__init__()

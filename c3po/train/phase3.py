@@ -20,7 +20,9 @@ The fine-tuning continues the run's phase-2 policy with the algorithm that train
 - ``direct`` (the robots' default recipes): the same reward backpropagated through the action
   decoding (and ``rho_r``) into the actor, batches of ``phase3.frames_per_batch`` taught frames,
   Adam at ``phase3.actor_lr``. ``phase3.retain > 0`` adds the phase-2 reward on training frames
-  with that weight (rehearsal, beyond the paper).
+  with that weight (rehearsal, beyond the paper). An ensemble's members
+  (``phase2.model.ensemble``) are fine-tuned each on its own objective, the loss the mean of
+  theirs.
 
 With ``phase3.cyclic_input`` the actor sees ``rho_s(psi_s(rho_s(x)))`` (the cyclic path of
 Fig. 4, phase 3), also in the deployed policy. Joint-space actions free the joints phase 2 held
@@ -294,18 +296,21 @@ class TaughtFrames:
         return self.z[taught] if reward == "latent" else self.space(reward, self.q[taught])
 
 
-def make_commander(start: StartPolicy, inference: Any, decoding: Any):
-    """``obs [B, d] -> joint commands [B, n]``: the deterministic actor on raw actor inputs,
-    through the deployed normalisation (if any) and action decoding; differentiable in the
-    actor's weights (the direct fine-tuning trains through it)."""
+def make_commander(start: StartPolicy, inference: Any, decoding: Any,
+                   net: torch.nn.Module | None = None):  # fmt: skip
+    """``obs [B, d] -> joint commands [B, n]``: the deterministic actor (or ``net``, one of an
+    ensemble's members) on raw actor inputs, through the deployed normalisation (if any) and
+    action decoding; differentiable in the actor's weights (the direct fine-tuning trains
+    through it)."""
     from tensordict import TensorDict
 
     key = start.io.key
+    net = start.actor_net if net is None else net
 
     def commands(obs: torch.Tensor) -> torch.Tensor:
         if inference.obs_norm is not None:
             obs = inference.obs_norm(TensorDict({key: obs}, batch_size=obs.shape[:1])).get(key)
-        return decoding.joints(start.actor_net(obs))
+        return decoding.joints(net(obs))
 
     return commands
 
@@ -420,8 +425,17 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train) -> dic
                 ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evaluate_now, bar
             )
         else:
+            from c3po.policies.actor import members
+
+            # an ensemble's members are fine-tuned each on its own objective, as separate runs
+            # would be (the objective of their mean would let them drift apart in ways that
+            # cancel); one member: the actor itself
+            actors = members(start.actor_net)
+            each = [commands] if len(actors) == 1 else [
+                make_commander(start, inference, decoding, m) for m in actors
+            ]  # fmt: skip
             rehearsal = train if cfg3.retain > 0 else None
-            _train_direct(ctx, cfg3, start, taught, tune, commands, rehearsal, steps, every,
+            _train_direct(ctx, cfg3, start, taught, tune, each, rehearsal, steps, every,
                           evaluate_now, bar, cfg2)  # fmt: skip
     finally:
         bar.close()
@@ -430,9 +444,10 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train) -> dic
     return _finish(ctx, cfg3, start, evals, len(tune), len(held))
 
 
-def _train_direct(ctx, cfg3, start, taught, tune, commands, rehearsal, steps, every,
+def _train_direct(ctx, cfg3, start, taught, tune, each, rehearsal, steps, every,
                   evaluate_now, bar, cfg2=None) -> None:  # fmt: skip
-    """The direct-gradient fine-tuning (see the module docstring); ``rehearsal``: the training
+    """The direct-gradient fine-tuning (see the module docstring) of the commanders ``each``
+    (one per ensemble member; the loss is the mean of theirs); ``rehearsal``: the training
     frames whose phase-2 reward ``phase3.retain`` weighs in (None: no rehearsal), frame by
     frame on the commanded poses or, with ``phase3.retain_servo``, on windows through the
     servo model as phase 2 trains (``cfg2``: the run's phase-2 options)."""
@@ -447,20 +462,23 @@ def _train_direct(ctx, cfg3, start, taught, tune, commands, rehearsal, steps, ev
         windows = _RehearsalWindows(ctx, cfg2, rehearsal, batch)
     for step in range(1, steps + 1):
         rows = tune[torch.randint(len(tune), (batch,), generator=gen)]
-        q = commands(taught.obs(rows))
-        reward = teaching_reward(taught.space(cfg3.reward, q), taught.target(cfg3.reward, rows),
-                                 cfg3.teacher_noise, gen)  # fmt: skip
-        loss = -reward.mean()
+        obs = taught.obs(rows)
+        loss, reward = 0.0, 0.0
+        for commands in each:
+            own = teaching_reward(taught.space(cfg3.reward, commands(obs)),
+                                  taught.target(cfg3.reward, rows), cfg3.teacher_noise,
+                                  gen)  # fmt: skip
+            loss, reward = loss - own.mean() / len(each), reward + own / len(each)
         if windows is not None:
-            loss = loss - cfg3.retain * windows.rewards(commands, gen).mean()
+            loss = loss - cfg3.retain * windows.rewards(each, gen).mean()
         elif rehearsal is not None:
             back = torch.randint(len(rehearsal), (batch,), generator=gen)
-            q2 = commands(rehearsal.static_obs(back))
-            loss = (
-                loss
-                - cfg3.retain
-                * phase2_reward(rehearsal.target[back], ctx.robot.keypoints(q2)).mean()
-            )
+            target, obs2 = rehearsal.target[back], rehearsal.static_obs(back)
+            for commands in each:
+                q2 = commands(obs2)
+                loss = loss - cfg3.retain * phase2_reward(
+                    target, ctx.robot.keypoints(q2)
+                ).mean() / len(each)
         optim.zero_grad(set_to_none=True)
         loss.backward()
         optim.step()
@@ -492,16 +510,20 @@ class _RehearsalWindows:
         self.randomization = d.servo_randomization if d.servo_randomization.active else None
         self.servo_gen = torch.Generator().manual_seed(ctx.seed + SERVO_SEED_OFFSET)
 
-    def rewards(self, commands, gen: torch.Generator) -> torch.Tensor:
-        """Rewards ``[count, window]`` of one step's windows under the actor ``commands``."""
+    def rewards(self, each, gen: torch.Generator) -> torch.Tensor:
+        """Rewards ``[count, window]`` of one step's windows, the mean over the commanders
+        ``each`` (the same windows and servo draws for every one)."""
         from c3po.train.phase2_direct import draw_servo, window_rewards
 
         pick = self.starts[torch.randint(len(self.starts), (self.count,), generator=gen)]
         servo = None
         if self.randomization is not None:
             servo = draw_servo(self.randomization, self.count, self.servo_gen)
-        return window_rewards(commands, self.robot, self.data, (self.order, pick), self.lag,
-                              self.window, servo)  # fmt: skip
+        return torch.stack([
+            window_rewards(commands, self.robot, self.data, (self.order, pick), self.lag,
+                           self.window, servo)
+            for commands in each
+        ]).mean(0)  # fmt: skip
 
 
 def _train_ppo(ctx, cfg2, cfg3, models, start, taught, tune, steps, every, evaluate_now,
