@@ -17,3 +17,6 @@ phase2:
     prior: ik
     prior_replace: true
     prior_familiar: 0  # a replacement, not a correction
+    # the free actor is all learned, and two seeds of it differ most: the mean of two (phase 2
+    # twice as long) is ahead on the validation sets (docs/results.md, "The gated correction")
+    ensemble: 2
