@@ -76,3 +76,36 @@ def test_an_ensemble_run_trains_its_members_from_their_own_seeds(tmp_path):
         torch.testing.assert_close(after.familiar.centers, before.familiar.centers)
     step = load_step(ens, nao)
     assert check_onnx(step, export_onnx(step, tmp_path / "p.onnx", nao)) < 1e-4
+
+
+def test_phase3_fine_tunes_each_member_on_its_own_objective():
+    """Each member moves as it would fine-tuned alone (Adam's steps do not depend on the loss's
+    scale, so the mean of the members' losses moves each one as its own loss would); under the
+    objective of their mean a member's step would depend on the other member."""
+    import copy
+    from types import SimpleNamespace
+
+    from c3po.train.phase3 import _train_direct
+
+    gen = torch.Generator().manual_seed(0)
+    x, target = torch.randn(32, 4, generator=gen), torch.randn(32, 3, generator=gen)
+    taught = SimpleNamespace(obs=lambda rows: x[rows], space=lambda reward, q: q,
+                             target=lambda reward, rows: target[rows])  # fmt: skip
+    cfg3 = SimpleNamespace(actor_lr=1e-2, frames_per_batch=16, retain_servo=False,
+                           reward="joint", teacher_noise=0.0, retain=0.0)  # fmt: skip
+
+    def fine_tune(nets):
+        net = nets[0] if len(nets) == 1 else ActorMean(nets)
+        _train_direct(SimpleNamespace(seed=0, logger=None, robot=None), cfg3,
+                      SimpleNamespace(actor_net=net), taught, torch.arange(32), list(nets),
+                      None, 5, 10, lambda frames: None, SimpleNamespace(update=lambda n: None))  # fmt: skip
+
+    torch.manual_seed(0)
+    a, b = torch.nn.Linear(4, 3), torch.nn.Linear(4, 3)
+    alone_a, alone_b, start_a = copy.deepcopy(a), copy.deepcopy(b), copy.deepcopy(a)
+    fine_tune([a, b])
+    fine_tune([alone_a])
+    fine_tune([alone_b])
+    torch.testing.assert_close(a.weight, alone_a.weight, rtol=0, atol=1e-5)
+    torch.testing.assert_close(b.weight, alone_b.weight, rtol=0, atol=1e-5)
+    assert (a.weight - start_a.weight).abs().max() > 1e-3  # it did move
