@@ -17,4 +17,7 @@ phase2:
     prior: ik
     prior_replace: true
     prior_familiar: 0  # a replacement, not a correction
+    # the mean of two free actors trained from two seeds (phase 2 twice as long), as C-3PO's:
+    # ahead on the validation sets (docs/results.md, "The gated correction")
+    ensemble: 2
     noise_input: true
