@@ -52,6 +52,7 @@ phase2:
     prior_replace: false       # with a solver prior only (not the paper's)
     prior_familiar: 0          # with a solver prior only (not the paper's)
     noise_input: false         # the skeleton's noise is no input (not the paper's)
+    ensemble: 1                # one actor, not the mean of several (not the paper's)
   warm_start: none
   ppo:
     estimator: gae             # what the authors' code ran as "TD" (docs/value_estimators.md)

@@ -235,7 +235,7 @@ def test_phase3_rehearsal_windows_score_as_phase2_trains(nao, models):
     ctx = SimpleNamespace(robot=nao, seed=3)
     windows = _RehearsalWindows(ctx, cfg2, data, 24)
     reward = windows.rewards(
-        lambda obs: decoding.joints(net(obs)), torch.Generator().manual_seed(5)
+        [lambda obs: decoding.joints(net(obs))], torch.Generator().manual_seed(5)
     )
     assert reward.shape == (4, 6)  # 24 frames: four windows of six
     order, starts = window_starts(scenes, index, 6 + cfg2.env.reward_lag)
