@@ -47,6 +47,7 @@ from c3po.envs.sensor_noise import scene_noise
 from c3po.envs.servo_model import draw_servo  # re-exported: phase2_direct.draw_servo
 
 if TYPE_CHECKING:
+    from c3po.policies.model_config import ModelConfig
     from c3po.policies.phase1_models import Phase1Models
     from c3po.robots import Robot
     from c3po.train.recipe import Phase2Config
@@ -217,7 +218,7 @@ def fit_direct(
 
 
 def _fit_member(
-    ctx: RunContext, cfg: Phase2Config, model: Any, models: Phase1Models, data: DirectData,
+    ctx: RunContext, cfg: Phase2Config, model: ModelConfig, models: Phase1Models, data: DirectData,
     seed: int, *, log: bool, label: str,
 ) -> nn.Module:  # fmt: skip
     """One direct-gradient actor of the options ``model`` trained on ``data`` from ``seed``

@@ -427,13 +427,9 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train) -> dic
         else:
             from c3po.policies.actor import members
 
-            # an ensemble's members are fine-tuned each on its own objective, as separate runs
-            # would be (the objective of their mean would let them drift apart in ways that
-            # cancel); one member: the actor itself
-            actors = members(start.actor_net)
-            each = [commands] if len(actors) == 1 else [
-                make_commander(start, inference, decoding, m) for m in actors
-            ]  # fmt: skip
+            # an ensemble's members each on its own objective, as separate runs would be
+            # (fine-tuning their mean as one actor did worse: docs/phase2.md, "Ensemble")
+            each = [make_commander(start, inference, decoding, m) for m in members(start.actor_net)]
             rehearsal = train if cfg3.retain > 0 else None
             _train_direct(ctx, cfg3, start, taught, tune, each, rehearsal, steps, every,
                           evaluate_now, bar, cfg2)  # fmt: skip
