@@ -210,29 +210,33 @@ def fit_direct(
     io = PolicyIO.of(cfg.model)
     frames = scene_subset(training_frames(ctx.recipe), cfg.direct.max_frames, ctx.seed)
     data = DirectData(frames, models, io, cfg.env.reward_skeleton, ctx.robot)
+    device = torch.device(ctx.recipe.device)  # trained there, returned on the CPU
+    decoding = make_action_decoding(io, models, ctx.robot)
+    if device.type != "cpu":  # a copy: the decoder is the run's phase-1 network
+        decoding = copy.deepcopy(decoding).to(device)
+    for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
+        p.requires_grad_(False)
     k = cfg.model.ensemble
     one = dataclasses.replace(cfg.model, ensemble=1)
-    nets = [_fit_member(ctx, cfg, one, models, data, ctx.seed + i, log=log and i == 0,
+    nets = [_fit_member(ctx, cfg, one, models, data, decoding, ctx.seed + i, log=log and i == 0,
                         label="" if k == 1 else f" {i + 1}/{k}") for i in range(k)]  # fmt: skip
     return nets[0] if k == 1 else ActorMean(nets)
 
 
 def _fit_member(
-    ctx: RunContext, cfg: Phase2Config, model: ModelConfig, models: Phase1Models, data: DirectData,
-    seed: int, *, log: bool, label: str,
+    ctx: RunContext, cfg: Phase2Config, model: ModelConfig, models: Phase1Models,
+    data: DirectData, decoding: Any, seed: int, *, log: bool, label: str,
 ) -> nn.Module:  # fmt: skip
-    """One direct-gradient actor of the options ``model`` trained on ``data`` from ``seed``
-    (its initial weights, windows, servo draws and prototypes); returned on the CPU."""
+    """One direct-gradient actor of the options ``model`` trained on ``data`` through the
+    action ``decoding`` from ``seed`` (its initial weights, windows, servo draws and
+    prototypes); returned on the CPU."""
     from c3po.policies.actor import base_net, make_actor_net
     from c3po.train.loggers import log_metrics
     from c3po.utils.progress import progress
 
     robot, d = ctx.robot, cfg.direct
-    device = torch.device(ctx.recipe.device)  # trained there, returned on the CPU
+    device = torch.device(ctx.recipe.device)
     latent_dim = int(models.robot_latent_mean.shape[-1])
-    decoding = make_action_decoding(data.io, models, robot)
-    if device.type != "cpu":  # a copy: the decoder is the run's phase-1 network
-        decoding = copy.deepcopy(decoding).to(device)
     with torch.random.fork_rng(devices=[]):  # the same start whatever ran before (warm start)
         torch.manual_seed(seed)
         net = make_actor_net(
@@ -246,8 +250,6 @@ def _fit_member(
     if familiar is not None:  # the solver's commands lead each frame's features
         familiar.fit(data.features[:, : robot.n].cpu(), seed=seed)
     net, data = net.to(device), data.to(device)
-    for p in list(models.robot.parameters()) + list(models.skeleton.parameters()):
-        p.requires_grad_(False)
     optim = torch.optim.Adam(net.parameters(), lr=d.lr)
     gen = torch.Generator().manual_seed(seed)
     step = _window_step if d.window else _frame_step
