@@ -13,7 +13,11 @@ validation sets instead, the sets recipes are chosen on, so the test sets stay u
 choosing: ``hdm05_val_{kinect,clean}`` (actor mm held out of a training split without tr: motion
 of the training classes) and ``workspace_{kinect,clean}`` (the arm-workspace source's held-out
 performers: arm motion over the whole workspace, which the default mix does not train on).
-Prints one Markdown table: policy / best baseline per set and condition.
+``--held-out`` adds ``heldout/categories_{kinect,clean}`` (``benchmarks/real_motion.sh heldout``):
+for runs trained on ``heldout/mix.npz``, which holds neither actor mm nor those two categories,
+so that every validation column is motion the run never saw. Prints one Markdown table: policy
+/ best baseline per set and condition, then each run's mean over the real-motion rows (the
+figure a recipe change is chosen on: docs/results.md, "The gated correction").
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from pathlib import Path
 
 TEST_SETS = ("hdm05_subjects", "hdm05_categories", "cmu_dance")
 VALIDATION_SETS = ("hdm05_val", "workspace")
+HELD_OUT_SETS = ("heldout/categories",)  # benchmarks/real_motion.sh heldout
 CONDITIONS = ("kinect", "clean")
 FRAMES = 12000
 
@@ -65,6 +70,9 @@ def main() -> int:
     parser.add_argument("--sets", default="runs/real-motion")
     parser.add_argument("--out", default="runs/generalisation")
     parser.add_argument("--validation", action="store_true")
+    parser.add_argument("--held-out", action="store_true",
+                        help="with --validation: the held-out categories too (runs trained on "
+                             "heldout/mix.npz)")  # fmt: skip
     parser.add_argument("--frames", type=int, default=FRAMES,
                         help=f"at most this many frames of a set (default {FRAMES:,})")  # fmt: skip
     parser.add_argument("--synthetic-data", default=None,
@@ -80,14 +88,19 @@ def main() -> int:
         args.synthetic_data = str(default_dataset())
     rows = [("synthetic", "", args.synthetic_data)]
     names = VALIDATION_SETS if args.validation else TEST_SETS
+    if args.held_out:
+        if not args.validation:
+            parser.error("--held-out: give --validation too")
+        names += HELD_OUT_SETS
     rows += [(s, c, str(sets / f"{s}_{c}.npz")) for s in names for c in CONDITIONS]
     runs = [r.split("=", 1) for r in args.run]
     head = "| test set | condition | frames | best baseline (reached / commanded) |"
     head += "".join(f" {name} (reached / commanded) |" for name, _ in runs)
     print(head)
     print("|---|---|---:|---:|" + "---:|" * len(runs))
+    real: dict[str, list[float]] = {run_name: [] for run_name, _ in runs}
     for name, cond, data in rows:
-        tag = f"{name}_{cond}" if cond else name
+        tag = (f"{name}_{cond}" if cond else name).replace("/", "_")
         base = cached(out / f"{robot}_{tag}_baselines.json",
                       lambda data=data: compare(robot, data, baselines, None, args.frames))  # fmt: skip
         best = max(base["methods"], key=lambda m: figures(base, m)[0])
@@ -98,10 +111,15 @@ def main() -> int:
                          lambda data=data, run_dir=run_dir: compare(robot, data, "policy", run_dir,
                                                                     args.frames))  # fmt: skip
             p_reached, p_cmd = figures(res, "policy")
+            if cond:
+                real[run_name].append(p_reached)
             mark = "**" if p_reached >= b_reached else ""
             cells.append(f"{mark}{p_reached:.3f}{mark} / {p_cmd:.3f}")
         print(f"| {name} | {cond or '-'} | {base['frames']:,} | {best} {b_reached:.3f} / "
               f"{b_cmd:.3f} | " + " | ".join(cells) + " |", flush=True)  # fmt: skip
+    for run_name, values in real.items():
+        print(f"\n{run_name}: mean of the {len(values)} real-motion rows, reached "
+              f"{sum(values) / len(values):.4f}")  # fmt: skip
     return 0
 
 

@@ -5,6 +5,7 @@
 #   benchmarks/real_motion.sh eval [OUT] [ROBOT ...]   c3po compare on each set (tens of minutes)
 #   benchmarks/real_motion.sh table [OUT]              the Markdown table of docs/data.md
 #   benchmarks/real_motion.sh categories [OUT] [RESULT] one result per category (docs/data.md)
+#   benchmarks/real_motion.sh heldout [OUT]            the held-out validation mix (below; after build)
 #
 # OUT defaults to runs/real-motion. Eight prepared files, two conditions of four sets:
 #   hdm05_subjects_{kinect,clean}.npz    HDM05's nine training classes, actor tr held out
@@ -15,6 +16,12 @@
 #                                        and mm (test); tr left out
 #   workspace_{kinect,clean}.npz         the arm-workspace source (c3po data workspace), four
 #                                        performers held out as in the training mix
+# heldout: OUT/heldout/mix.npz, the default training mix without actor mm and without two of the
+# training classes (VAL_CATEGORIES), and categories_{kinect,clean}.npz, those two classes of every
+# actor but tr: a run trained on that mix (c3po train ROBOT data=OUT/heldout/mix.npz
+# phases=[1,2]) has never seen mm nor those motions, so `benchmarks/generalisation.py
+# --validation --held-out` scores it as the test sets score a shipped run (docs/results.md,
+# "A held-out validation actor").
 # kinect: the clips through the virtual Kinect (three cameras, c3po data kinect); clean: the
 # mocap's own joints. Every figure is the reached pose against the clean motion.
 set -euo pipefail
@@ -111,5 +118,22 @@ r = json.loads((Path(sys.argv[1]) / "results" / f"{sys.argv[2]}.json").read_text
 print(compare_breakdown(r["methods"]))
 PY
     ;;
-*) echo "usage: $0 build|eval|table|categories [OUT] [ROBOT ...]" >&2; exit 2 ;;
+heldout)
+    VAL_CATEGORIES=depositFloorR,grabHighR
+    read -r SEVEN <<< "$(python -c 'from c3po.data import default as d
+print(",".join(c for c in d.HDM05_TRAINING_CLASSES if c not in ("depositFloorR", "grabHighR")))')"
+    h="$out/heldout"
+    mkdir -p "$h"
+    for cond in kinect clean; do
+        hdm=hdm05
+        [ "$cond" = kinect ] && hdm="$out/hdm05_kinect"
+        # tr's clips stay out (its test list names them), mm's are the test part
+        c3po data prepare --raw "$hdm" --classes "$SEVEN" --test-subjects mm $NOISE \
+            --exclude "$out/hdm05_subjects_$cond.test.txt" --out "$h/train_$cond.npz"
+        c3po data prepare --raw "$hdm" --classes "$VAL_CATEGORIES" --test-fraction 1 $NOISE \
+            --exclude "$out/hdm05_subjects_$cond.test.txt" --out "$h/categories_$cond.npz"
+    done
+    c3po data merge default "$h/train_kinect.npz" "$h/train_clean.npz" --repeat 1,1,6 \
+        --out "$h/mix.npz" ;;
+*) echo "usage: $0 build|eval|table|categories|heldout [OUT] [ROBOT ...]" >&2; exit 2 ;;
 esac
