@@ -17,6 +17,7 @@ phase2:
     prior: ik
     prior_replace: true
     prior_familiar: 0  # a replacement, not a correction
-    # the free actor is all learned, and two seeds of it differ most: the mean of two (phase 2
-    # twice as long) is ahead on the validation sets (docs/results.md, "The gated correction")
-    ensemble: 2
+    # the free actor is all learned, and two seeds of it differ most: the mean of three (phase 2
+    # three times as long) is ahead of two, and two of one, on a validation that holds out a
+    # person and two motions (docs/results.md, "A held-out validation actor")
+    ensemble: 3
