@@ -12,8 +12,9 @@ dance; kinect and clean) and the embedded synthetic test split. ``--validation``
 validation sets instead, the sets recipes are chosen on, so the test sets stay unseen while
 choosing: ``hdm05_val_{kinect,clean}`` (actor mm's motion of the training classes; the default
 mix trains on mm, so for its runs this column measures a training actor, and only runs on
-``heldout/mix.npz`` below see mm as a new person) and ``workspace_{kinect,clean}`` (the arm-workspace source's held-out
-performers: arm motion over the whole workspace, which the default mix does not train on).
+``heldout/mix.npz`` below see mm as a new person) and ``workspace_{kinect,clean}`` (the
+arm-workspace source's held-out performers: arm motion over the whole workspace, which the
+default mix does not train on).
 ``--held-out`` adds ``heldout/categories_{kinect,clean}`` (``benchmarks/real_motion.sh heldout``):
 for runs trained on ``heldout/mix.npz``, which holds neither actor mm nor those two categories,
 so that every validation column is motion the run never saw. Prints one Markdown table: policy

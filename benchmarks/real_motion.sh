@@ -5,7 +5,7 @@
 #   benchmarks/real_motion.sh eval [OUT] [ROBOT ...]   c3po compare on each set (tens of minutes)
 #   benchmarks/real_motion.sh table [OUT]              the Markdown table of docs/data.md
 #   benchmarks/real_motion.sh categories [OUT] [RESULT] one result per category (docs/data.md)
-#   benchmarks/real_motion.sh heldout [OUT]            the held-out validation mix (below; after build)
+#   benchmarks/real_motion.sh heldout [OUT]            the held-out validation mix (below)
 #
 # OUT defaults to runs/real-motion. Eight prepared files, two conditions of four sets:
 #   hdm05_subjects_{kinect,clean}.npz    HDM05's nine training classes, actor tr held out
@@ -16,7 +16,7 @@
 #                                        and mm (test); tr left out
 #   workspace_{kinect,clean}.npz         the arm-workspace source (c3po data workspace), four
 #                                        performers held out as in the training mix
-# heldout: OUT/heldout/mix.npz, the default training mix without actor mm and without two of the
+# heldout (after build): OUT/heldout/mix.npz, the default training mix without actor mm and without two of the
 # training classes (VAL_CATEGORIES), and categories_{kinect,clean}.npz, those two classes of every
 # actor but tr: a run trained on that mix (c3po train ROBOT data=OUT/heldout/mix.npz
 # phases=[1,2]) has never seen mm nor those motions, so `benchmarks/generalisation.py
@@ -120,8 +120,14 @@ PY
     ;;
 heldout)
     VAL_CATEGORIES=depositFloorR,grabHighR
-    read -r SEVEN <<< "$(python -c 'from c3po.data import default as d
-print(",".join(c for c in d.HDM05_TRAINING_CLASSES if c not in ("depositFloorR", "grabHighR")))')"
+    # the training classes but those two
+    read -r SEVEN <<< "$(python - "$VAL_CATEGORIES" <<'PY'
+import sys
+from c3po.data import default as d
+held = sys.argv[1].split(",")
+print(",".join(c for c in d.HDM05_TRAINING_CLASSES if c not in held))
+PY
+)"
     h="$out/heldout"
     mkdir -p "$h"
     for cond in kinect clean; do
