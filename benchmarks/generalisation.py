@@ -6,7 +6,8 @@
 
 For each run and each test set, ``c3po compare`` scores the run's policy (reached poses against
 the clean motion, and the commanded ones); the baselines (analytic where the robot has the closed
-form, IK) are scored once per robot and set and kept in ``OUT``. The sets are those of
+form, IK, and there IK restarted from the closed form, ``ik_reseeded``) are scored once per robot
+and set and kept in ``OUT``. The sets are those of
 ``benchmarks/real_motion.sh build SETS`` (HDM05 held-out actor, HDM05 held-out categories, CMU
 dance; kinect and clean) and the embedded synthetic test split. ``--validation`` scores the
 validation sets instead, the sets recipes are chosen on, so the test sets stay unseen while
@@ -84,6 +85,8 @@ def main() -> int:
     from c3po.baselines.analytic import GEOMETRIES  # the robots with a closed-form solver
 
     baselines = "analytic,ik" if robot in GEOMETRIES else "ik"
+    # scored and kept apart from the two above, so that earlier OUT folders stay valid
+    extra = ("ik_reseeded",) if robot in GEOMETRIES else ()
     if args.synthetic_data is None:  # the embedded set, named: a run on a mix has its own split
         from c3po.data.default import default_dataset
 
@@ -105,6 +108,11 @@ def main() -> int:
         tag = (f"{name}_{cond}" if cond else name).replace("/", "_")
         base = cached(out / f"{robot}_{tag}_baselines.json",
                       lambda data=data: compare(robot, data, baselines, None, args.frames))  # fmt: skip
+        for method in extra:
+            more = cached(out / f"{robot}_{tag}_{method}.json",
+                          lambda data=data, m=method: compare(robot, data, m, None,
+                                                              args.frames))  # fmt: skip
+            base["methods"].update(more["methods"])
         best = max(base["methods"], key=lambda m: figures(base, m)[0])
         b_reached, b_cmd = figures(base, best)
         cells = []

@@ -62,7 +62,8 @@ ACTOR_INPUTS: tuple[str, ...] = (
     "z_skel", "keypoints", "filtered_keypoints", "keypoints_hands", "solver",
 )  # fmt: skip
 ACTIONS: tuple[str, ...] = ("latent", "joints", "residual")
-PRIORS: tuple[str, ...] = ("none", "auto", "analytic", "ik")
+#: The solver priors ``phase2.model.prior`` names (c3po.policies.solver_prior; none: no prior).
+PRIORS: tuple[str, ...] = ("none", "auto", "analytic", "ik", "ik_reseeded", "switched")
 ACTOR_OBS_KEY = "actor_obs"
 #: The solver prior's joint command ``[..., n]`` (``prior``), set by the caller of the actor.
 PRIOR_KEY = "prior_q"

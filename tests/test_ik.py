@@ -79,3 +79,31 @@ def test_a_user_robot_folder_with_a_turned_raised_torso(toy_robot_dir):
     lim = robot.limits
     assert (q >= lim[:, 0] - 1e-6).all() and (q <= lim[:, 1] + 1e-6).all()
     assert float(phase2_reward(kp, robot.keypoints(q))[5:].mean()) > 0.97
+
+
+def test_reseeded_ik_restarts_a_lost_arm_from_the_closed_form():
+    from c3po.baselines.ik import ReseededIK
+
+    robot = load_robot("nao")
+    q_true, kp, sk = smooth_reachable(robot, waypoints=8, per_segment=1, seed=3)  # a jump a frame
+    plain = MinkIK(robot, iterations=1)
+    reseeded = ReseededIK(robot, iterations=1)
+    plain_reward = phase2_reward(kp, robot.keypoints(plain(sk)))
+    reseeded_reward = phase2_reward(kp, robot.keypoints(reseeded(sk)))
+    assert reseeded.info()["restarts"] > 0
+    assert float(plain_reward[1:].mean()) < 0.9  # one QP step a frame lags the jumps
+    assert float(reseeded_reward[1:].mean()) > 0.95  # the closed form solves them exactly
+    reseeded.reset()
+    assert reseeded.info()["restarts"] == 0
+
+
+def test_reseeded_ik_is_plain_ik_while_ik_tracks():
+    from c3po.baselines.ik import ReseededIK
+
+    robot = load_robot("nao")
+    _, _, sk = smooth_reachable(robot, seed=1)
+    plain = MinkIK(robot, iterations=5)
+    reseeded = ReseededIK(robot, iterations=5)
+    expected, got = plain(sk), reseeded(sk)
+    assert reseeded.info()["restarts"] == 0
+    torch.testing.assert_close(got, expected)

@@ -10,12 +10,13 @@ import pytest
 import torch
 from env_helpers import toy_frames
 
-from c3po.baselines import make_method, prior_method
+from c3po.baselines import make_method
 from c3po.envs.actor_io import PolicyIO, joint_scale, seen_joints
 from c3po.envs.factory import make_inference
 from c3po.policies.actor import PriorResidual, make_actor_net, make_policy
 from c3po.policies.deployed import PolicyMethod
 from c3po.policies.model_config import ModelConfig
+from c3po.policies.solver_prior import NoiseSwitchedSolver, prior_method
 from c3po.train.phase2_direct import DirectData, solver_commands
 from c3po.utils.errors import C3POError
 
@@ -51,6 +52,33 @@ def test_auto_picks_the_closed_form_where_the_robot_has_one(nao, toy_robot_dir):
     assert prior_method("auto", nao).name == "analytic"
     assert prior_method("auto", load_robot(toy_robot_dir)).name == "ik"
     assert prior_method("ik", nao).name == "ik"
+    assert prior_method("switched", nao).name == "switched"
+    with pytest.raises(C3POError, match="no closed form"):
+        prior_method("switched", load_robot(toy_robot_dir))
+
+
+def test_the_switched_solver_is_the_closed_form_on_clean_streams_and_ik_on_noisy_ones(nao):
+    """By the stream's noise estimate: a still stream (its estimate at the floor) gets the
+    closed form's commands, one shaking by centimetres a frame the reseeded IK's, and the
+    solvers' state carries over calls as each one's own does."""
+    from c3po.envs.sensor_noise import SensorNoise
+
+    frames, _, _ = toy_frames(scenes=1, frames_per_scene=40)
+    gen = torch.Generator().manual_seed(0)
+    shaky = frames + 0.06 * torch.randn(frames.shape, generator=gen)
+    switched = prior_method("switched", nao)
+    analytic, ik = make_method("analytic", nao), make_method("ik_reseeded", nao)
+    for stream, solver in ((frames, analytic), (shaky, ik)):
+        switched.reset()
+        solver.reset()
+        expected = solver(stream)
+        got = torch.cat([switched(stream[:25]), switched(stream[25:])])  # two calls
+        noise_cm = SensorNoise()(stream).exp()[30:]  # the estimate's window full
+        assert bool((noise_cm < 1.5).all() if solver is analytic else (noise_cm > 3).all())
+        steady = slice(30, None)
+        torch.testing.assert_close(got[steady], expected[steady], atol=1e-5, rtol=0)
+    with pytest.raises(ValueError, match="switch_cm"):
+        NoiseSwitchedSolver(nao, analytic, ik, switch_cm=0.0)
 
 
 def test_an_untrained_prior_policy_commands_the_solver(nao, models):

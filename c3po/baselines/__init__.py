@@ -1,4 +1,5 @@
-"""Non-learned retargeting methods behind one interface: analytic NAO/Pepper, mink IK, the oracle.
+"""Non-learned retargeting methods behind one interface: analytic NAO/Pepper, mink IK (and IK
+that restarts from the closed form), the oracle.
 
 ``make_method(name, robot, **options)`` builds any of them with its own options. The learned
 policy implements the same :class:`~c3po.baselines.base.Method` interface so one evaluation
@@ -26,6 +27,12 @@ def _ik(robot: Any, **kwargs: Any) -> Method:
     return MinkIK(robot, **kwargs)
 
 
+def _ik_reseeded(robot: Any, **kwargs: Any) -> Method:
+    from c3po.baselines.ik import ReseededIK
+
+    return ReseededIK(robot, **kwargs)
+
+
 def _oracle(robot: Any, **kwargs: Any) -> Method:
     from c3po.baselines.oracle import Oracle
 
@@ -35,6 +42,7 @@ def _oracle(robot: Any, **kwargs: Any) -> Method:
 _CONSTRUCTORS: dict[str, Callable[..., Method]] = {
     "analytic": _analytic,
     "ik": _ik,
+    "ik_reseeded": _ik_reseeded,
     "oracle": _oracle,
 }
 #: The baselines' names, in the order tables show them.
@@ -42,8 +50,8 @@ METHODS: tuple[str, ...] = tuple(_CONSTRUCTORS)
 
 
 def make_method(name: str, robot: Any, **kwargs: Any) -> Method:
-    """A baseline :class:`Method` by name (``analytic``, ``ik`` or ``oracle``) for ``robot``;
-    ``kwargs`` go to its constructor (e.g. ``MinkIK(iterations=...)``)."""
+    """A baseline :class:`Method` by name (``analytic``, ``ik``, ``ik_reseeded`` or ``oracle``)
+    for ``robot``; ``kwargs`` go to its constructor (e.g. ``MinkIK(iterations=...)``)."""
     from c3po.utils.errors import C3POError
 
     if name not in _CONSTRUCTORS:
@@ -51,14 +59,4 @@ def make_method(name: str, robot: Any, **kwargs: Any) -> Method:
     return _CONSTRUCTORS[name](robot, **kwargs)
 
 
-def prior_method(name: str, robot: Any) -> Method:
-    """The solver a policy with a solver prior corrects (``phase2.model.prior``): ``analytic``,
-    ``ik``, or ``auto`` (the closed form where the robot has one, NAO and Pepper, else IK)."""
-    from c3po.baselines.analytic import GEOMETRIES
-
-    if name == "auto":
-        name = "analytic" if str(getattr(robot, "name", "")).lower() in GEOMETRIES else "ik"
-    return make_method(name, robot)
-
-
-__all__ = ["METHODS", "Method", "make_method", "prior_method"]
+__all__ = ["METHODS", "Method", "make_method"]

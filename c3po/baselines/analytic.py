@@ -43,6 +43,10 @@ NAO_JOINTS: tuple[str, ...] = (
 )  # fmt: skip
 
 
+#: The four arm joints the closed form solves, without the side's L / R prefix.
+ARM_JOINTS: tuple[str, ...] = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
+
+
 @dataclass(frozen=True)
 class ArmGeometry:
     """Left-arm geometry of a NAO-like arm (the right arm is its mirror).
@@ -260,9 +264,7 @@ class AnalyticSolver(Method):
         )
         q = neutral.expand(kp.shape[0], n).clone()
         for side, prefix, base in ((1, "L", 0), (-1, "R", 3)):
-            names = [f"{prefix}ShoulderPitch", f"{prefix}ShoulderRoll"]
-            names += [f"{prefix}ElbowYaw", f"{prefix}ElbowRoll"]
-            idx = [self._index[j] for j in names]
+            idx = [self._index[prefix + j] for j in ARM_JOINTS]
             lim = self.limits[idx].double()
             upper = kp[:, base + 1] - kp[:, base]
             lower = kp[:, base + 2] - kp[:, base + 1]

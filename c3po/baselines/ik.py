@@ -8,6 +8,11 @@ position tasks (no orientation), a weak posture task pulls towards the robot's r
 holds the joints no arm point depends on (head, wrist, hand), and mink's configuration limit
 keeps every joint inside its range. Each frame starts from the previous frame's solution
 (warm start) and runs a few QP iterations (daqp), which is what makes it fast.
+
+:class:`ReseededIK` (``ik_reseeded``, NAO and Pepper) is the same IK with a way back: a
+warm-started IK follows its previous solution, so once an arm has gone to a poor solution (over
+the head, down to the floor) it can stay there; where the closed-form solver's pose puts an
+arm's elbow and wrist nearer their targets by more than a margin, that arm restarts from it.
 """
 
 from __future__ import annotations
@@ -166,6 +171,15 @@ class MinkIK(Method):
         q = torch.as_tensor(out, dtype=torch.float32).reshape(len(kp), len(self.qpos_index))
         return self.robot.clamp(q)
 
+    def arm_errors(self, skeleton_kp: np.ndarray) -> np.ndarray:
+        """Elbow plus wrist distance ``[2]`` (left, right arm; metres) of the current
+        configuration to the arm-scaled targets of ``skeleton_kp [6, 3]``."""
+        origin, rot = self._torso_pose()
+        reached = self._arm_points_torso(origin, rot)
+        target = arm_scaled_targets(skeleton_kp, reached[[0, 3]], self.lengths)
+        err = np.linalg.norm(reached - target, axis=-1)
+        return np.array([err[1] + err[2], err[4] + err[5]])
+
     def info(self) -> dict[str, Any]:
         """Position error of elbows and wrists to their arm-scaled targets (metres)."""
         if not self._errors:
@@ -176,3 +190,61 @@ class MinkIK(Method):
             "tracking_err_m_mean": float(err.mean()),
             "tracking_err_m_p95": float(np.quantile(err, 0.95)),
         }
+
+
+class ReseededIK(MinkIK):
+    """:class:`MinkIK` whose arms restart from the closed-form solver's pose where that pose is
+    better (see the module docstring); NAO and Pepper, the robots with a closed form.
+
+    Args:
+        robot: a loaded :class:`c3po.robots.Robot` with a closed form.
+        margin: how much nearer (elbow plus wrist distance to the targets, in mean arm-segment
+            lengths) the closed form's arm must be for IK to take it.
+        **kwargs: :class:`MinkIK`'s options.
+    """
+
+    name = "ik_reseeded"
+
+    def __init__(self, robot: Any, margin: float = 0.6, **kwargs: Any) -> None:
+        from c3po.baselines.analytic import ARM_JOINTS, AnalyticSolver
+
+        super().__init__(robot, **kwargs)
+        self.seed = AnalyticSolver.for_robot(robot)
+        self.margin_m = float(margin) * float(self.lengths.mean())
+        names = list(robot.joint_names)
+        self.arms = [
+            self.qpos_index[[names.index(prefix + joint) for joint in ARM_JOINTS]]
+            for prefix in ("L", "R")
+        ]
+        self.restarts = 0
+
+    def reset(self) -> None:
+        super().reset()
+        if hasattr(self, "seed"):
+            self.seed.reset()
+            self.restarts = 0
+
+    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
+        seeds = self.seed.solve(skeletons).double().numpy()
+        kp = arm_keypoints(skeletons).double().numpy()
+        out = np.empty((len(kp), len(self.qpos_index)))
+        for t, frame in enumerate(kp):
+            self.solve_frame(frame)
+            ik_error = self.arm_errors(frame)
+            qpos = self.configuration.q.copy()
+            trial = qpos.copy()
+            trial[self.qpos_index] = seeds[t]
+            self.configuration.update(trial)
+            seed_error = self.arm_errors(frame)
+            for arm, better in zip(self.arms, seed_error < ik_error - self.margin_m, strict=True):
+                if better:
+                    qpos[arm] = trial[arm]
+                    self.restarts += 1
+            self.configuration.update(qpos)
+            out[t] = qpos[self.qpos_index]
+        q = torch.as_tensor(out, dtype=torch.float32).reshape(len(kp), len(self.qpos_index))
+        return self.robot.clamp(q)
+
+    def info(self) -> dict[str, Any]:
+        """:meth:`MinkIK.info` and the number of arm restarts from the closed form."""
+        return {**super().info(), "restarts": self.restarts}

@@ -214,6 +214,12 @@ def _baseline(name: str) -> Factory:
     return factory
 
 
+def _switched(robot: Any, run: RunInfo | None) -> Method:
+    from c3po.policies.solver_prior import prior_method
+
+    return prior_method("switched", robot)
+
+
 def _one_euro(name: str) -> Factory:
     def factory(robot: Any, run: RunInfo | None) -> Method:
         from c3po.baselines import make_method as make_baseline
@@ -290,6 +296,17 @@ register_method(
     "oracle", _baseline("oracle"),
     "per-frame reward maximum over the joint limits (not causal: sees its target)",
     sees_target=True, latency_frames=3,
+)  # fmt: skip
+register_method(
+    "ik_reseeded", _baseline("ik_reseeded"),
+    "ik whose arms restart from the closed form where it is better, NAO and Pepper only",
+    applies=_has_closed_form, default=False,
+)  # fmt: skip
+register_method(
+    "switched", _switched,
+    "analytic on clean streams, ik_reseeded on noisy ones (by the stream's noise estimate), "
+    "NAO and Pepper only",
+    applies=_has_closed_form, default=False,
 )  # fmt: skip
 register_method(
     "analytic_1e", _one_euro("analytic"),

@@ -41,7 +41,7 @@ class PolicyMethod(Method):
     closed_loop = False
 
     def __init__(self, robot: Robot, inference: nn.Module, sim: str = "servo") -> None:
-        from c3po.baselines import prior_method
+        from c3po.policies.solver_prior import prior_method
 
         super().__init__(robot)
         self.inference = inference

@@ -102,14 +102,15 @@ def scene_subset(
 
 def solver_commands(prior: str, robot: Robot, frames: dict[str, torch.Tensor]) -> torch.Tensor:
     """The solver prior's command ``[F, n]`` for each training frame: the solver
-    (:func:`~c3po.baselines.prior_method`) run over each scene in frame order from a reset, as
-    the deployed policy runs it over a stream. IK's commands are cached (``$C3PO_CACHE``),
-    keyed by the frames, the robot's joints and kinematics and the solver's source."""
+    (:func:`~c3po.policies.solver_prior.prior_method`) run over each scene in frame order from a
+    reset, as the deployed policy runs it over a stream. A sequential solver's commands (IK's)
+    are cached (``$C3PO_CACHE``), keyed by the frames, the robot's joints and kinematics and the
+    solver's source."""
     import hashlib
     import inspect
 
-    from c3po.baselines import prior_method
     from c3po.data.default import cache_root
+    from c3po.policies.solver_prior import prior_method
     from c3po.utils.atomic import atomic_path
 
     method = prior_method(prior, robot)
@@ -118,7 +119,9 @@ def solver_commands(prior: str, robot: Robot, frames: dict[str, torch.Tensor]) -
     for part in (x, scene, frame, robot.limits, robot.keypoints(robot.rest.float()[None])):
         digest.update(part.detach().cpu().contiguous().numpy().tobytes())
     digest.update(" ".join(robot.joint_names).encode())
-    digest.update(inspect.getsource(type(method)).encode())
+    for part in (method, *(getattr(method, name, None) for name in ("clean", "noisy", "seed"))):
+        if part is not None:  # a switched solver's or a reseeded IK's parts: their sources too
+            digest.update(inspect.getsource(type(part)).encode())
     path = cache_root() / "priors" / f"{robot.name}-{method.name}-{digest.hexdigest()[:16]}.pt"
     if method.sequential and path.is_file():
         return torch.load(path)

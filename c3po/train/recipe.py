@@ -300,7 +300,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     ),  # fmt: skip
     "phase3.actor_input": ("keypoints_hands",),  # or null: the phase-2 input
     "phase2.model.action": ("latent", "joints", "residual"),
-    "phase2.model.prior": ("none", "auto", "analytic", "ik"),
+    "phase2.model.prior": ("none", "auto", "analytic", "ik", "ik_reseeded", "switched"),
     "phase2.warm_start": ("none", "direct"),
     "phase2.ppo.advantage_scope": ("minibatch", "rollout"),
     "phase2.ppo.autocast": ("none", "bfloat16"),

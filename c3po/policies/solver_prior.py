@@ -1,0 +1,83 @@
+"""The solver a policy with a solver prior corrects (``phase2.model.prior``, docs/phase2.md).
+
+``prior_method(name, robot)`` builds it: a baseline by name (``analytic``, ``ik``,
+``ik_reseeded``), ``auto`` (the closed form where the robot has one, NAO and Pepper, else IK),
+or ``switched``: :class:`NoiseSwitchedSolver`, the closed form on a clean stream and IK that
+restarts from the closed form (:class:`~c3po.baselines.ik.ReseededIK`) on a noisy one. The
+deployed policy runs it over the stream and the direct trainer over each training scene, both
+from a reset, so both see the same commands.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch
+
+from c3po.baselines import make_method
+from c3po.baselines.base import Method
+from c3po.envs.sensor_noise import SensorNoise
+
+#: The noise estimate (cm) from which :class:`NoiseSwitchedSolver` mixes in the noisy-stream
+#: solver; all of it from twice this on (motion capture reads 0.3-2 cm, a Kinect 4-10).
+SWITCH_CM = 1.5
+
+
+class NoiseSwitchedSolver(Method):
+    """One solver on clean streams, another on noisy ones, by the stream's noise estimate.
+
+    The estimate is the causal one the actor reads (:class:`~c3po.envs.sensor_noise.SensorNoise`):
+    below ``switch_cm`` the command is ``clean``'s, from twice ``switch_cm`` on ``noisy``'s, and
+    between the two a mix linear in the log of the estimate (the ramp of the gated correction,
+    docs/phase2.md). Both solvers run on every frame, so each keeps its own state (IK's warm
+    start) along the stream whichever one is commanding.
+
+    The default pair (:func:`prior_method` ``switched``): a closed form is near its ceiling on
+    clean input, and a warm-started IK handles a Kinect's shake better (the servo follows its
+    small steps where the closed form's near-singular angles jump), once it restarts from the
+    closed form where it has lost its way.
+    """
+
+    name = "switched"
+
+    def __init__(self, robot: Any, clean: Method, noisy: Method, switch_cm: float = SWITCH_CM):
+        super().__init__(robot)
+        if switch_cm <= 0:
+            raise ValueError(f"switch_cm: expected a positive noise level, got {switch_cm}")
+        self.clean, self.noisy = clean, noisy
+        self.switch_cm = float(switch_cm)
+        self.sequential = True  # the noise estimate carries the stream's last second
+        self.noise = SensorNoise()
+
+    def reset(self) -> None:
+        self.clean.reset()
+        self.noisy.reset()
+        self.noise.reset()
+
+    def share(self, skeletons: torch.Tensor) -> torch.Tensor:
+        """The noisy-stream solver's share ``[T, 1]`` of the next frames' commands (the
+        estimator moves on by ``T`` frames)."""
+        log_cm = self.noise(skeletons)
+        return ((log_cm - math.log(self.switch_cm)) / math.log(2.0)).clamp(0.0, 1.0)
+
+    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
+        clean = self.clean.solve(skeletons).float()
+        noisy = self.noisy.solve(skeletons).float()
+        return clean + self.share(skeletons) * (noisy - clean)
+
+    def info(self) -> dict[str, Any]:
+        return {f"{m.name}_{k}": v for m in (self.clean, self.noisy) for k, v in m.info().items()}
+
+
+def prior_method(name: str, robot: Any) -> Method:
+    """The solver prior ``name`` (one of :data:`~c3po.envs.actor_io.PRIORS` but ``none``) for
+    ``robot``."""
+    from c3po.baselines.analytic import GEOMETRIES
+
+    if name == "auto":
+        name = "analytic" if str(getattr(robot, "name", "")).lower() in GEOMETRIES else "ik"
+    if name == "switched":
+        clean = make_method("analytic", robot)  # a clear error where there is no closed form
+        return NoiseSwitchedSolver(robot, clean, make_method("ik_reseeded", robot))
+    return make_method(name, robot)
