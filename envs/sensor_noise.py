@@ -18,6 +18,8 @@ computer (the ONNX file's ``sensor_noise`` input) compute the same values.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 
@@ -75,6 +77,13 @@ class SensorNoise:
         self._keypoints = kp[-_ORDER:]
         self._differences = history[-(self.window - 1) :] if self.window > 1 else history[:0]
         return torch.from_numpy(np.log(estimate)).float()[:, None]
+
+
+def noise_ramp(log_cm: torch.Tensor, level_cm: float) -> torch.Tensor:
+    """0 where the estimate ``log_cm`` (log cm) is below ``level_cm``, 1 from twice ``level_cm``
+    on, linear in the log between: how much of a noisy-stream behaviour a stream gets (the gated
+    correction, the switched solver prior)."""
+    return ((log_cm - math.log(level_cm)) / math.log(2.0)).clamp(0.0, 1.0)
 
 
 def scene_noise(

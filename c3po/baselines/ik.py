@@ -220,7 +220,7 @@ class ReseededIK(MinkIK):
 
     def reset(self) -> None:
         super().reset()
-        if hasattr(self, "seed"):
+        if hasattr(self, "seed"):  # MinkIK's constructor resets before the seed exists
             self.seed.reset()
             self.restarts = 0
 

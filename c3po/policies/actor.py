@@ -7,13 +7,13 @@ loaded one are the same module.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import torch
 from torch import nn
 
 from c3po.envs.actor_io import PolicyIO
+from c3po.envs.sensor_noise import noise_ramp
 from c3po.policies.familiarity import PoseFamiliarity
 from c3po.policies.model_config import ModelConfig
 
@@ -128,8 +128,7 @@ class PriorResidual(nn.Module):
         and without ``familiar``)."""
         share = torch.ones_like(x[..., :1])
         if self.gate > 0:
-            lo = math.log(self.gate)
-            share = ((noise_estimate(x, self.frame_dim) - lo) / math.log(2.0)).clamp(0.0, 1.0)
+            share = noise_ramp(noise_estimate(x, self.frame_dim), self.gate)
         if self.familiar is not None:
             share = share * self.familiar(x[..., : self.n])
         return share

@@ -10,14 +10,13 @@ from a reset, so both see the same commands.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import torch
 
 from c3po.baselines import make_method
 from c3po.baselines.base import Method
-from c3po.envs.sensor_noise import SensorNoise
+from c3po.envs.sensor_noise import SensorNoise, noise_ramp
 
 #: The noise estimate (cm) from which :class:`NoiseSwitchedSolver` mixes in the noisy-stream
 #: solver; all of it from twice this on (motion capture reads 0.3-2 cm, a Kinect 4-10).
@@ -58,8 +57,7 @@ class NoiseSwitchedSolver(Method):
     def share(self, skeletons: torch.Tensor) -> torch.Tensor:
         """The noisy-stream solver's share ``[T, 1]`` of the next frames' commands (the
         estimator moves on by ``T`` frames)."""
-        log_cm = self.noise(skeletons)
-        return ((log_cm - math.log(self.switch_cm)) / math.log(2.0)).clamp(0.0, 1.0)
+        return noise_ramp(self.noise(skeletons), self.switch_cm)
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
         clean = self.clean.solve(skeletons).float()
