@@ -230,8 +230,11 @@ class ReseededIK(MinkIK):
         out = np.empty((len(kp), len(self.qpos_index)))
         for t, frame in enumerate(kp):
             self.solve_frame(frame)
-            ik_error = self.arm_errors(frame)
+            ik_error = self._errors[-1].reshape(2, 2).sum(-1)  # this frame's, per arm
             qpos = self.configuration.q.copy()
+            out[t] = qpos[self.qpos_index]
+            if (ik_error <= self.margin_m).all():  # no pose can be nearer by the margin
+                continue
             trial = qpos.copy()
             trial[self.qpos_index] = seeds[t]
             self.configuration.update(trial)
