@@ -2,7 +2,7 @@
 "Real motion: the policy against the solvers").
 
     python benchmarks/generalisation.py --robot nao --run NAME=RUN_DIR [--run ...]
-        [--sets DIR] [--out DIR] [--validation]
+        [--sets DIR] [--out DIR] [--validation [--held-out [ACTOR]]]
 
 For each run and each test set, ``c3po compare`` scores the run's policy (reached poses against
 the clean motion, and the commanded ones); the baselines (analytic where the robot has the closed
@@ -18,7 +18,9 @@ arm-workspace source's held-out performers: arm motion over the whole workspace,
 default mix does not train on).
 ``--held-out`` adds ``heldout/categories_{kinect,clean}`` (``benchmarks/real_motion.sh heldout``):
 for runs trained on ``heldout/mix.npz``, which holds neither actor mm nor those two categories,
-so that every validation column is motion the run never saw. Prints one Markdown table: policy
+so that every validation column is motion the run never saw. ``--held-out ACTOR`` (bd, bk or dg;
+``benchmarks/real_motion.sh heldout SETS ACTOR``) scores runs trained on
+``heldout_ACTOR/mix.npz`` on that actor instead of mm. Prints one Markdown table: policy
 / best baseline per set and condition, then each run's mean over the real-motion rows (the
 figure a recipe change is chosen on: docs/results.md, "The gated correction").
 """
@@ -73,9 +75,10 @@ def main() -> int:
     parser.add_argument("--sets", default="runs/real-motion")
     parser.add_argument("--out", default="runs/generalisation")
     parser.add_argument("--validation", action="store_true")
-    parser.add_argument("--held-out", action="store_true",
+    parser.add_argument("--held-out", nargs="?", const="mm", default=None, metavar="ACTOR",
                         help="with --validation: the held-out categories too (runs trained on "
-                             "heldout/mix.npz)")  # fmt: skip
+                             "heldout/mix.npz); another ACTOR than mm: the sets of "
+                             "heldout_ACTOR/, that actor's instead of mm's")  # fmt: skip
     parser.add_argument("--frames", type=int, default=FRAMES,
                         help=f"at most this many frames of a set (default {FRAMES:,})")  # fmt: skip
     parser.add_argument("--synthetic-data", default=None,
@@ -97,6 +100,10 @@ def main() -> int:
         if not args.validation:
             parser.error("--held-out: give --validation too")
         names += HELD_OUT_SETS
+        if args.held_out != "mm":  # benchmarks/real_motion.sh heldout OUT ACTOR
+            folder = f"heldout_{args.held_out}"
+            names = tuple(f"{folder}/actor" if n == "hdm05_val" else n for n in names)
+            names = tuple(n.replace("heldout/", f"{folder}/") for n in names)
     rows += [(s, c, str(sets / f"{s}_{c}.npz")) for s in names for c in CONDITIONS]
     runs = [r.split("=", 1) for r in args.run]
     head = "| test set | condition | frames | best baseline (reached / commanded) |"

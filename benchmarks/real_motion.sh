@@ -5,7 +5,7 @@
 #   benchmarks/real_motion.sh eval [OUT] [ROBOT ...]   c3po compare on each set (tens of minutes)
 #   benchmarks/real_motion.sh table [OUT]              the Markdown table of docs/data.md
 #   benchmarks/real_motion.sh categories [OUT] [RESULT] one result per category (docs/data.md)
-#   benchmarks/real_motion.sh heldout [OUT]            the held-out validation mix (below)
+#   benchmarks/real_motion.sh heldout [OUT] [ACTOR]    the held-out validation mix (below)
 #
 # OUT defaults to runs/real-motion. Eight prepared files, two conditions of four sets:
 #   hdm05_subjects_{kinect,clean}.npz    HDM05's nine training classes, actor tr held out
@@ -21,7 +21,9 @@
 # actor but tr: a run trained on that mix (c3po train ROBOT data=OUT/heldout/mix.npz
 # phases=[1,2]) has never seen mm nor those motions, so `benchmarks/generalisation.py
 # --validation --held-out` scores it as the test sets score a shipped run (docs/results.md,
-# "A held-out validation actor").
+# "A held-out validation actor"). ACTOR (bd, bk, dg or mm, the default) holds out another of
+# the four training actors: OUT/heldout_ACTOR/, with actor_{kinect,clean}.npz (that actor's
+# motion of the training classes; for mm, hdm05_val's) scored by `--held-out ACTOR`.
 # kinect: the clips through the virtual Kinect (three cameras, c3po data kinect); clean: the
 # mocap's own joints. Every figure is the reached pose against the clean motion.
 set -euo pipefail
@@ -119,6 +121,7 @@ print(compare_breakdown(r["methods"]))
 PY
     ;;
 heldout)
+    actor="${3:-mm}"
     VAL_CATEGORIES=depositFloorR,grabHighR
     # the training classes but those two
     read -r SEVEN <<< "$(python - "$VAL_CATEGORIES" <<'PY'
@@ -129,15 +132,19 @@ print(",".join(c for c in d.HDM05_TRAINING_CLASSES if c not in held))
 PY
 )"
     h="$out/heldout"
+    [ "$actor" = mm ] || h="$out/heldout_$actor"
     mkdir -p "$h"
     for cond in kinect clean; do
         hdm=hdm05
         [ "$cond" = kinect ] && hdm="$out/hdm05_kinect"
-        # tr's clips stay out (its test list names them), mm's are the test part
-        c3po data prepare --raw "$hdm" --classes "$SEVEN" --test-subjects mm $NOISE \
+        # tr's clips stay out (its test list names them), the held-out actor's are the test part
+        c3po data prepare --raw "$hdm" --classes "$SEVEN" --test-subjects "$actor" $NOISE \
             --exclude "$out/hdm05_subjects_$cond.test.txt" --out "$h/train_$cond.npz"
         c3po data prepare --raw "$hdm" --classes "$VAL_CATEGORIES" --test-fraction 1 $NOISE \
             --exclude "$out/hdm05_subjects_$cond.test.txt" --out "$h/categories_$cond.npz"
+        [ "$actor" = mm ] || c3po data prepare --raw "$hdm" --classes "$TRAIN" \
+            --test-subjects "$actor" $NOISE --exclude "$out/hdm05_subjects_$cond.test.txt" \
+            --out "$h/actor_$cond.npz"
     done
     c3po data merge default "$h/train_kinect.npz" "$h/train_clean.npz" --repeat 1,1,6 \
         --out "$h/mix.npz" ;;
