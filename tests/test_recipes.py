@@ -237,3 +237,14 @@ def test_bad_group_and_base_name_the_file(tmp_path):
     path.write_text("base: nosuch\n")
     with pytest.raises(C3POError, match=r"mine.yaml: recipe key 'base': unknown recipe 'nosuch'"):
         load_recipe(path)
+
+
+def test_the_recipe_offers_the_actor_options_the_policy_takes():
+    """The recipe's choices are written out (the CLI loads them without torchrl); they must be
+    the lists envs/actor_io.py checks a policy's options against."""
+    from c3po.envs.actor_io import ACTIONS, ACTOR_INPUTS, PRIORS
+    from c3po.train.recipe import CHOICES
+
+    assert CHOICES["phase2.model.prior"] == PRIORS
+    assert CHOICES["phase2.model.action"] == ACTIONS
+    assert CHOICES["phase2.model.actor_input"] == ACTOR_INPUTS

@@ -159,10 +159,7 @@ class MinkIK(Method):
                 limits=self.limits,
             )
             self.configuration.integrate_inplace(velocity, 1.0)
-        reached = self._arm_points_torso(origin, rot)
-        shoulders = reached[[0, 3]]
-        target = arm_scaled_targets(skeleton_kp, shoulders, self.lengths)
-        self._errors.append(np.linalg.norm(reached[[1, 2, 4, 5]] - target[[1, 2, 4, 5]], axis=-1))
+        self._errors.append(self.point_errors(skeleton_kp, origin, rot))
         return self.configuration.q[self.qpos_index].copy()
 
     def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
@@ -171,14 +168,15 @@ class MinkIK(Method):
         q = torch.as_tensor(out, dtype=torch.float32).reshape(len(kp), len(self.qpos_index))
         return self.robot.clamp(q)
 
-    def arm_errors(self, skeleton_kp: np.ndarray) -> np.ndarray:
-        """Elbow plus wrist distance ``[2]`` (left, right arm; metres) of the current
-        configuration to the arm-scaled targets of ``skeleton_kp [6, 3]``."""
-        origin, rot = self._torso_pose()
+    def point_errors(
+        self, skeleton_kp: np.ndarray, origin: np.ndarray, rot: np.ndarray
+    ) -> np.ndarray:
+        """Distances ``[4]`` (metres: left elbow, left wrist, right elbow, right wrist) of the
+        current configuration's arm points to the arm-scaled targets of ``skeleton_kp [6, 3]``,
+        in the torso frame ``origin, rot``."""
         reached = self._arm_points_torso(origin, rot)
         target = arm_scaled_targets(skeleton_kp, reached[[0, 3]], self.lengths)
-        err = np.linalg.norm(reached - target, axis=-1)
-        return np.array([err[1] + err[2], err[4] + err[5]])
+        return np.linalg.norm(reached[[1, 2, 4, 5]] - target[[1, 2, 4, 5]], axis=-1)
 
     def info(self) -> dict[str, Any]:
         """Position error of elbows and wrists to their arm-scaled targets (metres)."""
@@ -230,7 +228,7 @@ class ReseededIK(MinkIK):
         out = np.empty((len(kp), len(self.qpos_index)))
         for t, frame in enumerate(kp):
             self.solve_frame(frame)
-            ik_error = self._errors[-1].reshape(2, 2).sum(-1)  # this frame's, per arm
+            ik_error = self._errors[-1].reshape(2, 2).sum(-1)  # this frame's, elbow + wrist
             qpos = self.configuration.q.copy()
             out[t] = qpos[self.qpos_index]
             if (ik_error <= self.margin_m).all():  # no pose can be nearer by the margin
@@ -238,7 +236,7 @@ class ReseededIK(MinkIK):
             trial = qpos.copy()
             trial[self.qpos_index] = seeds[t]
             self.configuration.update(trial)
-            seed_error = self.arm_errors(frame)
+            seed_error = self.point_errors(frame, *self._torso_pose()).reshape(2, 2).sum(-1)
             for arm, better in zip(self.arms, seed_error < ik_error - self.margin_m, strict=True):
                 if better:
                     qpos[arm] = trial[arm]

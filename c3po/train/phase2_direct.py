@@ -36,6 +36,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from c3po.baselines.base import Method
 from c3po.envs.actor_io import (
     PolicyIO,
     frame_features,
@@ -100,6 +101,23 @@ def scene_subset(
     return {k: v[rows] for k, v in frames.items()}
 
 
+def _method_types(method: Method) -> list[type]:
+    """The classes of ``method`` and of the methods it is built from (its attributes, at any
+    depth), each once, in the order they are met."""
+    kinds: list[type] = []
+    seen: set[int] = set()
+    todo = [method]
+    while todo:
+        part = todo.pop(0)
+        if id(part) in seen:
+            continue
+        seen.add(id(part))
+        if type(part) not in kinds:
+            kinds.append(type(part))
+        todo += [v for v in vars(part).values() if isinstance(v, Method)]
+    return kinds
+
+
 def solver_commands(prior: str, robot: Robot, frames: dict[str, torch.Tensor]) -> torch.Tensor:
     """The solver prior's command ``[F, n]`` for each training frame: the solver
     (:func:`~c3po.policies.solver_prior.prior_method`) run over each scene in frame order from a
@@ -119,9 +137,8 @@ def solver_commands(prior: str, robot: Robot, frames: dict[str, torch.Tensor]) -
     for part in (x, scene, frame, robot.limits, robot.keypoints(robot.rest.float()[None])):
         digest.update(part.detach().cpu().contiguous().numpy().tobytes())
     digest.update(" ".join(robot.joint_names).encode())
-    for part in (method, *(getattr(method, name, None) for name in ("clean", "noisy", "seed"))):
-        if part is not None:  # a switched solver's or a reseeded IK's parts: their sources too
-            digest.update(inspect.getsource(type(part)).encode())
+    for kind in _method_types(method):  # a switched solver's or a reseeded IK's parts too
+        digest.update(inspect.getsource(kind).encode())
     path = cache_root() / "priors" / f"{robot.name}-{method.name}-{digest.hexdigest()[:16]}.pt"
     if method.sequential and path.is_file():
         return torch.load(path)
