@@ -275,6 +275,35 @@ def test_mixamo_names_and_a_z_up_skeleton_map_the_same_joints(tmp_path: Path) ->
     assert np.allclose(joints, to_kinect(motion)[0], atol=1e-9)
 
 
+def test_character_creator_names_map_the_same_joints(tmp_path: Path) -> None:
+    """The CMU clip renamed to Reallusion Character Creator's rig (``CC_Base_L_Upperarm``, as
+    iClone and ActorCore export it) is recognised without a joint map and maps to the same
+    joints."""
+    names = {"Hips": "CC_Base_Hip", "Chest": "CC_Base_Spine01", "lowerneck": "CC_Base_NeckTwist01",
+             "Neck": "CC_Base_NeckTwist02", "Head": "CC_Base_Head"}  # fmt: skip
+    for side, s in (("Left", "L"), ("Right", "R")):
+        names.update({f"{side}Shoulder": f"CC_Base_{s}_Upperarm",
+                      f"{side}Elbow": f"CC_Base_{s}_Forearm", f"{side}Wrist": f"CC_Base_{s}_Hand",
+                      f"{side}Hip": f"CC_Base_{s}_Thigh", f"{side}Knee": f"CC_Base_{s}_Calf",
+                      f"{side}Ankle": f"CC_Base_{s}_Foot"})  # fmt: skip
+    lines = []
+    for line in CMU_BVH.read_text().splitlines():
+        fields = line.split()
+        if len(fields) == 2 and fields[0] in ("ROOT", "JOINT") and fields[1] in names:
+            line = line.replace(fields[1], names[fields[1]])
+        lines.append(line)
+    cc = tmp_path / "cc.bvh"
+    cc.write_text("\n".join(lines) + "\n")
+    reference = read_mocap(CMU_BVH)[0]
+    mapped, _, info = read_mocap(cc)
+    assert info["naming"] == "character-creator"
+    shift = mapped[:, JOINT["SpineBase"]] - reference[:, JOINT["SpineBase"]]
+    assert np.allclose(shift, shift[0])
+    for joint in ("SpineMid", "SpineShoulder", "Neck", "Head", "ShoulderLeft", "ElbowLeft",
+                  "WristLeft", "ElbowRight", "WristRight", "KneeLeft", "AnkleRight"):  # fmt: skip
+        assert np.allclose(mapped[:, JOINT[joint]] - shift, reference[:, JOINT[joint]])
+
+
 def test_the_same_cmu_motion_as_bvh_and_as_amc() -> None:
     """CMU 02_05 read from the MotionBuilder BVH release and from the original ASF/AMC: the
     same pelvis, legs and arm directions. The BVH release leaves out two ASF bone lengths (the

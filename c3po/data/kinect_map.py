@@ -4,9 +4,9 @@ A mocap reader (:mod:`c3po.data.bvh`, :mod:`c3po.data.asf_amc`) gives named join
 the file's units and axes. This module
 
 1. picks the joint-name table of the skeleton (:data:`TABLES`: CMU BVH in its MotionBuilder and
-   3ds Max releases, CMU-DAZ, Mixamo, LAFAN1, CMU/HDM05 ASF bones), or takes the user's
-   ``--joint-map FILE.yaml`` (Kinect joint -> mocap joint name), and reads one position per
-   Kinect joint; the joints a table leaves out are derived (:func:`derive`);
+   3ds Max releases, CMU-DAZ, Mixamo, LAFAN1, Reallusion Character Creator, CMU/HDM05 ASF
+   bones), or takes the user's ``--joint-map FILE.yaml`` (Kinect joint -> mocap joint name),
+   and reads one position per Kinect joint; the joints a table leaves out are derived (:func:`derive`);
 2. scales to metres: the unit the file declares (ASF), the one given (``--units``), or the one
    that makes the rest-pose skeleton a human height (:func:`detect_unit`);
 3. turns the skeleton's up axis (Y-up or Z-up, from the rest pose's spine) to the camera's y,
@@ -118,6 +118,19 @@ TABLES: dict[str, dict[str, tuple[str, ...]]] = {
         "WristLeft": ("{Side}Hand",), "HandTipLeft": ("{Side}Hand_end",),
         "HipLeft": ("{Side}UpLeg",), "KneeLeft": ("{Side}Leg",), "AnkleLeft": ("{Side}Foot",),
         "FootLeft": ("{Side}Toe",),
+    }),
+    # Reallusion Character Creator / iClone / ActorCore (CC3+ rig): CC_Base_Hip, CC_Base_Waist,
+    # CC_Base_Spine01, CC_Base_Spine02, CC_Base_NeckTwist01, CC_Base_L_Clavicle...
+    "character-creator": _sides({
+        "SpineBase": ("CC_Base_Hip",), "SpineMid": ("CC_Base_Spine01",),
+        "SpineShoulder": ("CC_Base_NeckTwist01",), "Neck": ("CC_Base_NeckTwist02",),
+        "Head": ("CC_Base_Head",),
+        "ShoulderLeft": ("CC_Base_{S}_Upperarm",), "ElbowLeft": ("CC_Base_{S}_Forearm",),
+        "WristLeft": ("CC_Base_{S}_Hand",), "HandLeft": ("CC_Base_{S}_Mid1",),
+        "HandTipLeft": ("CC_Base_{S}_Mid3_end", "CC_Base_{S}_Mid3"),
+        "ThumbLeft": ("CC_Base_{S}_Thumb3_end", "CC_Base_{S}_Thumb3"),
+        "HipLeft": ("CC_Base_{S}_Thigh",), "KneeLeft": ("CC_Base_{S}_Calf",),
+        "AnkleLeft": ("CC_Base_{S}_Foot",), "FootLeft": ("CC_Base_{S}_ToeBase",),
     }),
     # CMU / HDM05 ASF bones, each named by its end point: root, lowerback, upperback, thorax...
     "cmu-asf": _sides({
