@@ -152,13 +152,17 @@ def test_a_damaged_set_is_one_line_naming_the_file(tmp_path):
 
 
 def test_shipped_sets_hold_real_human_bodies():
-    assert shipped_sets() == ["cmu_dance", "hdm05"]
+    assert shipped_sets() == ["cmu_dance", "cmu_subjects", "hdm05"]
     hdm = load_mocap_set(resolve_set("hdm05"))
     assert len(hdm) == 288 and len({c.subject for c in hdm}) == 5
     assert len({c.cls for c in hdm}) == 11 and "CC BY-SA" in hdm.meta["licence"]
     cmu = load_mocap_set(resolve_set("cmu_dance"))
     assert {c.cls for c in cmu} == {"salsa", "martial", "indian"} and len(cmu) == 43
-    for data in (hdm, cmu):
+    people = load_mocap_set(resolve_set("cmu_subjects"))
+    assert len(people) == 61 and {c.subject for c in people} == {"01", "02", "03", "05", "06", "07"}
+    assert {"dance", "basketball", "swordplay", "walk"} <= {c.cls for c in people}
+    assert "mocap.cs.cmu.edu" in people.meta["attribution"]
+    for data in (hdm, cmu, people):
         j = np.concatenate([c.joints for c in data])
         for a, b, lo, hi in (("ShoulderLeft", "ShoulderRight", 0.20, 0.50),
                              ("ShoulderLeft", "ElbowLeft", 0.20, 0.40),

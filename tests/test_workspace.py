@@ -110,3 +110,34 @@ def test_the_workspace_mix_adds_both_views_of_the_source_with_performers_held_ou
     assert held and not any(s.startswith("workspace_") and s in held for s in train)
     # the clean clips of a held-out performer: clip k is performer k % 40
     assert all(f"p{int(s.split('_')[1]) % 40:02d}" in WORKSPACE_TEST_SUBJECTS for s in held)
+
+
+def test_the_cmu_mix_adds_six_more_people_with_one_held_out():
+    """``data=synthetic+hdm05+cmu``: the training mix and the shipped CMU subjects through the
+    virtual Kinect (three cameras) and clean (twice); subject 03 only in the test split."""
+    from c3po.data.default import (
+        CMU_MIX,
+        CMU_REPEAT,
+        CMU_TEST_SUBJECTS,
+        MIX,
+        dataset_key,
+        dataset_path,
+        is_named_dataset,
+    )
+    from c3po.data.prepare import sidecar_path
+    from c3po.data.prepared import load_prepared
+
+    assert is_named_dataset(CMU_MIX) and dataset_key(CMU_MIX) != dataset_key(MIX)
+    path = dataset_path(CMU_MIX)
+    mix, base = load_prepared(path), load_prepared(dataset_path(MIX))
+    kin = load_prepared(path.parent / "cmu_kinect.npz")
+    clean = load_prepared(path.parent / "cmu_clean.npz")
+    assert len(clean.train) > 12_000 and len(kin.train) > 2.5 * len(clean.train)
+    assert len(mix.train) == len(base.train) + CMU_REPEAT[0] * len(kin.train) + (
+        CMU_REPEAT[1] * len(clean.train)
+    )
+    assert {"dance", "basketball"} <= set(mix.classes)
+    held = sidecar_path(path.parent / "cmu_clean.npz", "test.txt").read_text().split()
+    train = sidecar_path(path.parent / "cmu_clean.npz", "train.txt").read_text().split()
+    assert held and all(s.startswith("003_") for s in held)
+    assert not any(s.startswith("003_") for s in train) and CMU_TEST_SUBJECTS == ("03",)

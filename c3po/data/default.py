@@ -140,9 +140,17 @@ WORKSPACE_TEST_SUBJECTS: tuple[str, ...] = ("p36", "p37", "p38", "p39")
 #: clean (and in :data:`WORKSPACE_MIX`, then workspace kinect, workspace clean).
 MIX_REPEAT: tuple[int, ...] = (1, 1, 6)
 WORKSPACE_REPEAT: tuple[int, ...] = (1, 1)
+#: The same with the shipped CMU subjects set (``cmu_subjects``: six more people's everyday
+#: motion, dance and basketball, c3po/data/mocap/README.md) through the virtual Kinect and clean.
+CMU_MIX = "synthetic+hdm05+cmu"
+CMU_SET = "cmu_subjects"
+#: CMU subject 03 (two clips of walking) is the CMU part's test split.
+CMU_TEST_SUBJECTS: tuple[str, ...] = ("03",)
+#: How often the CMU part's training split appears: kinect, clean.
+CMU_REPEAT: tuple[int, ...] = (1, 2)
 _MIX_MODULES = ("c3po.data.virtual_kinect", "c3po.data.mocap_set", "c3po.data.labels",
                 "c3po.data.merge", "c3po.data.recording", "c3po.data.workspace")  # fmt: skip
-MIXES: tuple[str, ...] = (MIX, WORKSPACE_MIX)
+MIXES: tuple[str, ...] = (MIX, WORKSPACE_MIX, CMU_MIX)
 
 
 def _check_mix(name: str) -> str:
@@ -168,15 +176,19 @@ def mix_dataset_key(name: str = MIX) -> str:
     if _check_mix(name) == WORKSPACE_MIX:
         digest.update(repr((WORKSPACE_CLIPS, WORKSPACE_TEST_SUBJECTS, WORKSPACE_REPEAT)).encode())
         return f"mix-hdm05-workspace-v{__version__}-{digest.hexdigest()[:12]}"
+    if name == CMU_MIX:
+        digest.update(resolve_set(CMU_SET).read_bytes())
+        digest.update(repr((CMU_TEST_SUBJECTS, CMU_REPEAT)).encode())
+        return f"mix-hdm05-cmu-v{__version__}-{digest.hexdigest()[:12]}"
     return f"mix-hdm05-v{__version__}-{digest.hexdigest()[:12]}"
 
 
 def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> Path:
-    """Path of a training mix (:data:`MIX`, :data:`WORKSPACE_MIX`), built on first use (a
-    minute or two) and cached as the default set is: the shipped HDM05 set filmed by the
-    virtual Kinect and as it is, both prepared with actor ``tr`` held out (and the workspace
-    source, filmed by one camera and as it is, four performers held out), merged with the
-    synthetic set."""
+    """Path of a training mix (:data:`MIX`, :data:`WORKSPACE_MIX`, :data:`CMU_MIX`), built on
+    first use (a minute or two) and cached as the default set is: the shipped HDM05 set filmed
+    by the virtual Kinect and as it is, both prepared with actor ``tr`` held out (and the
+    workspace source, filmed by one camera and as it is, four performers held out; or the CMU
+    subjects set, filmed and as it is, subject 03 held out), merged with the synthetic set."""
     from c3po.data.merge import merge_prepared
     from c3po.data.virtual_kinect import write_kinect_folder
 
@@ -212,8 +224,16 @@ def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> 
                         split="subject")  # fmt: skip
                 parts.append(out)
             repeat += list(WORKSPACE_REPEAT)
+        if name == CMU_MIX:
+            write_kinect_folder(CMU_SET, tmp / "cmu_kinect")
+            for part, source in (("kinect", tmp / "cmu_kinect"), ("clean", CMU_SET)):
+                out = tmp / f"cmu_{part}.npz"
+                prepare(source, out, classes="all", test_subjects=list(CMU_TEST_SUBJECTS),
+                        split="subject", noise_threshold=HDM05_NOISE_CM)  # fmt: skip
+                parts.append(out)
+            repeat += list(CMU_REPEAT)
         merge_prepared(parts, tmp / "data.npz", repeat=repeat)
-        for folder in ("kinect", "ws_kinect"):
+        for folder in ("kinect", "ws_kinect", "cmu_kinect"):
             shutil.rmtree(tmp / folder, ignore_errors=True)
         if final.exists() and not data.is_file():
             shutil.rmtree(final, ignore_errors=True)
@@ -240,8 +260,9 @@ def is_named_dataset(data: str | os.PathLike | None) -> bool:
 
 def dataset_path(data: str | os.PathLike | None) -> Path:
     """The prepared file of a recipe's ``data`` / a ``--data``: None (or ``default``) is the
-    embedded synthetic set, :data:`MIX` the training mix, :data:`WORKSPACE_MIX` the mix with
-    the workspace source (each built on first use), anything else a path."""
+    embedded synthetic set, :data:`MIX` the training mix, :data:`WORKSPACE_MIX` and
+    :data:`CMU_MIX` the mix with the workspace source or the CMU subjects (each built on first
+    use), anything else a path."""
     if _is_default(data):
         return default_dataset()
     if str(data) in MIXES:

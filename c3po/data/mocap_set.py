@@ -76,7 +76,7 @@ class MocapSet:
 
 
 def shipped_sets() -> list[str]:
-    """The names of the shipped sets (``hdm05``, ``cmu_dance``)."""
+    """The names of the shipped sets (``cmu_dance``, ``cmu_subjects``, ``hdm05``)."""
     return sorted(p.stem for p in SHIPPED_DIR.glob("*.npz"))
 
 
