@@ -23,7 +23,8 @@
 # --validation --held-out` scores it as the test sets score a shipped run (docs/results.md,
 # "A held-out validation actor"). ACTOR (bd, bk, dg or mm, the default) holds out another of
 # the four training actors: OUT/heldout_ACTOR/, with actor_{kinect,clean}.npz (that actor's
-# motion of the training classes; for mm, hdm05_val's) scored by `--held-out ACTOR`.
+# motion of the training classes; for mm, hdm05_val's) scored by `--held-out ACTOR`. Each folder
+# also gets mix_cmu.npz: its mix with the CMU subjects, as data=synthetic+hdm05+cmu adds them.
 # kinect: the clips through the virtual Kinect (three cameras, c3po data kinect); clean: the
 # mocap's own joints. Every figure is the reached pose against the clean motion.
 set -euo pipefail
@@ -147,6 +148,19 @@ PY
             --out "$h/actor_$cond.npz"
     done
     c3po data merge default "$h/train_kinect.npz" "$h/train_clean.npz" --repeat 1,1,6 \
-        --out "$h/mix.npz" ;;
+        --out "$h/mix.npz"
+    # the same with the CMU subjects as data=synthetic+hdm05+cmu adds them: mix_cmu.npz
+    read -r CMU_HELD CMU_REPEAT <<< "$(python -c 'from c3po.data import default as d
+print(",".join(d.CMU_TEST_SUBJECTS), ",".join(map(str, d.CMU_REPEAT)))')"
+    [ -f "$out/cmu_subjects_kinect/labels.csv" ] || \
+        c3po data kinect cmu_subjects --out "$out/cmu_subjects_kinect"
+    for cond in kinect clean; do
+        src=cmu_subjects
+        [ "$cond" = kinect ] && src="$out/cmu_subjects_kinect"
+        c3po data prepare --raw "$src" --classes all --test-subjects "$CMU_HELD" $NOISE \
+            --out "$h/cmu_$cond.npz"
+    done
+    c3po data merge "$h/mix.npz" "$h/cmu_kinect.npz" "$h/cmu_clean.npz" --repeat "1,$CMU_REPEAT" \
+        --out "$h/mix_cmu.npz" ;;
 *) echo "usage: $0 build|eval|table|categories|heldout [OUT] [ROBOT ...]" >&2; exit 2 ;;
 esac
