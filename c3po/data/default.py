@@ -183,6 +183,27 @@ def mix_dataset_key(name: str = MIX) -> str:
     return f"mix-hdm05-v{__version__}-{digest.hexdigest()[:12]}"
 
 
+def _both_views(
+    tmp: Path,
+    part: str,
+    source: str | os.PathLike,
+    cameras: list[int] | None = None,
+    **prepare_kwargs: object,
+) -> list[Path]:
+    """A mocap set as two prepared files in ``tmp``: ``<part>_kinect.npz`` (filmed by the
+    virtual Kinect, ``cameras`` or all three, into ``<part>_filmed/``) and ``<part>_clean.npz``
+    (its own joints), both split by subject with the same ``prepare`` options."""
+    from c3po.data.virtual_kinect import write_kinect_folder
+
+    filmed = tmp / f"{part}_filmed"
+    write_kinect_folder(source, filmed, **({"cameras": cameras} if cameras else {}))
+    out = []
+    for view, raw in (("kinect", filmed), ("clean", source)):
+        out.append(tmp / f"{part}_{view}.npz")
+        prepare(raw, out[-1], split="subject", **prepare_kwargs)
+    return out
+
+
 def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> Path:
     """Path of a training mix (:data:`MIX`, :data:`WORKSPACE_MIX`, :data:`CMU_MIX`), built on
     first use (a minute or two) and cached as the default set is: the shipped HDM05 set filmed
@@ -190,7 +211,6 @@ def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> 
     workspace source, filmed by one camera and as it is, four performers held out; or the CMU
     subjects set, filmed and as it is, subject 03 held out), merged with the synthetic set."""
     from c3po.data.merge import merge_prepared
-    from c3po.data.virtual_kinect import write_kinect_folder
 
     root = cache_root(cache_dir)
     key = mix_dataset_key(name)
@@ -204,37 +224,26 @@ def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> 
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
     try:
-        write_kinect_folder("hdm05", tmp / "kinect")
         parts = [synthetic]
-        for part, source in (("kinect", tmp / "kinect"), ("clean", "hdm05")):
-            out = tmp / f"hdm05_{part}.npz"
-            prepare(source, out, classes=list(HDM05_TRAINING_CLASSES),
-                    test_subjects=[HDM05_TEST_ACTOR], split="subject",
-                    noise_threshold=HDM05_NOISE_CM)  # fmt: skip
-            parts.append(out)
+        parts += _both_views(tmp, "hdm05", "hdm05", classes=list(HDM05_TRAINING_CLASSES),
+                             test_subjects=[HDM05_TEST_ACTOR],
+                             noise_threshold=HDM05_NOISE_CM)  # fmt: skip
         repeat = list(MIX_REPEAT)
         if name == WORKSPACE_MIX:
             from c3po.data.workspace import write_workspace_set
 
             write_workspace_set(tmp / "workspace.npz", WORKSPACE_CLIPS)
-            write_kinect_folder(tmp / "workspace.npz", tmp / "ws_kinect", cameras=[1])
-            for part, source in (("kinect", tmp / "ws_kinect"), ("clean", tmp / "workspace.npz")):
-                out = tmp / f"workspace_{part}.npz"
-                prepare(source, out, test_subjects=list(WORKSPACE_TEST_SUBJECTS),
-                        split="subject")  # fmt: skip
-                parts.append(out)
+            parts += _both_views(tmp, "workspace", tmp / "workspace.npz", cameras=[1],
+                                 test_subjects=list(WORKSPACE_TEST_SUBJECTS))  # fmt: skip
             repeat += list(WORKSPACE_REPEAT)
         if name == CMU_MIX:
-            write_kinect_folder(CMU_SET, tmp / "cmu_kinect")
-            for part, source in (("kinect", tmp / "cmu_kinect"), ("clean", CMU_SET)):
-                out = tmp / f"cmu_{part}.npz"
-                prepare(source, out, classes="all", test_subjects=list(CMU_TEST_SUBJECTS),
-                        split="subject", noise_threshold=HDM05_NOISE_CM)  # fmt: skip
-                parts.append(out)
+            parts += _both_views(tmp, "cmu", CMU_SET, classes="all",
+                                 test_subjects=list(CMU_TEST_SUBJECTS),
+                                 noise_threshold=HDM05_NOISE_CM)  # fmt: skip
             repeat += list(CMU_REPEAT)
         merge_prepared(parts, tmp / "data.npz", repeat=repeat)
-        for folder in ("kinect", "ws_kinect", "cmu_kinect"):
-            shutil.rmtree(tmp / folder, ignore_errors=True)
+        for folder in tmp.glob("*_filmed"):
+            shutil.rmtree(folder, ignore_errors=True)
         if final.exists() and not data.is_file():
             shutil.rmtree(final, ignore_errors=True)
         try:
