@@ -5,8 +5,5 @@ base: _default
 robot: pepper
 # The whole pipeline: latent spaces, mapping, fine-tuning by direct teaching.
 phases: [1, 2, 3]
-# The training mix with six more CMU people (docs/data.md, "The training mix"): on two held-out
-# validation people it gains 0.0022 and 0.0005 (docs/results.md, "A held-out validation actor").
-data: synthetic+hdm05+cmu
 # budget sets the PPO frames (quick: 200k, paper: 1M) when phase2.algorithm=ppo.
 budget: quick
