@@ -26,7 +26,10 @@ fold() {  # fold ACTOR OVERRIDE...: train and score one fold, its table in RUNS/
     local actor="$1"; shift
     local folder="$sets/heldout_$actor"
     [ "$actor" = mm ] && folder="$sets/heldout"
-    [ -f "$folder/$mix.npz" ] || { echo "$folder/$mix.npz: run benchmarks/real_motion.sh heldout $sets $actor" >&2; return 1; }
+    if [ ! -f "$folder/$mix.npz" ]; then
+        echo "$folder/$mix.npz: missing (benchmarks/real_motion.sh heldout $sets $actor)" >&2
+        return 1
+    fi
     local run="$runs/${name}_$actor"
     [ -f "$run/phase2.pt" ] || c3po train "$robot" "data=$folder/$mix.npz" "phases=[1,2]" \
         "run_dir=$run" resume=true "$@" > "$run.log" 2>&1

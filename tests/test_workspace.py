@@ -78,31 +78,34 @@ def test_the_command_writes_a_set_the_virtual_kinect_and_prepare_take(tmp_path):
         workspace_set(0)
 
 
+def _mix_with_source(name: str, part: str, repeat: tuple[int, ...]):
+    """``(path, mix, kinect, clean)`` of the named mix ``name``, the training mix with one more
+    source (``<part>_kinect.npz`` and ``<part>_clean.npz`` beside it), after checking that it is
+    a named set of its own and that its training split is the mix's plus each view ``repeat``
+    times."""
+    from c3po.data.default import MIX, dataset_key, dataset_path, is_named_dataset
+    from c3po.data.prepared import load_prepared
+
+    assert is_named_dataset(name) and dataset_key(name) != dataset_key(MIX)
+    path = dataset_path(name)
+    mix, base = load_prepared(path), load_prepared(dataset_path(MIX))
+    kin = load_prepared(path.parent / f"{part}_kinect.npz")
+    clean = load_prepared(path.parent / f"{part}_clean.npz")
+    assert len(mix.train) == len(base.train) + repeat[0] * len(kin.train) + (
+        repeat[1] * len(clean.train)
+    )
+    return path, mix, kin, clean
+
+
 def test_the_workspace_mix_adds_both_views_of_the_source_with_performers_held_out():
     """``data=synthetic+hdm05+workspace``: the training mix and the workspace source through
     the virtual Kinect (one camera) and clean, each once; the four held-out performers only in
     the test split."""
-    from c3po.data.default import (
-        MIX,
-        WORKSPACE_MIX,
-        WORKSPACE_REPEAT,
-        WORKSPACE_TEST_SUBJECTS,
-        dataset_key,
-        dataset_path,
-        is_named_dataset,
-    )
+    from c3po.data.default import WORKSPACE_MIX, WORKSPACE_REPEAT, WORKSPACE_TEST_SUBJECTS
     from c3po.data.prepare import sidecar_path
-    from c3po.data.prepared import load_prepared
 
-    assert is_named_dataset(WORKSPACE_MIX) and dataset_key(WORKSPACE_MIX) != dataset_key(MIX)
-    path = dataset_path(WORKSPACE_MIX)
-    mix, base = load_prepared(path), load_prepared(dataset_path(MIX))
-    kin = load_prepared(path.parent / "workspace_kinect.npz")
-    clean = load_prepared(path.parent / "workspace_clean.npz")
+    path, mix, kin, clean = _mix_with_source(WORKSPACE_MIX, "workspace", WORKSPACE_REPEAT)
     assert len(kin.train) == len(clean.train) > 10_000
-    assert len(mix.train) == len(base.train) + WORKSPACE_REPEAT[0] * len(kin.train) + (
-        WORKSPACE_REPEAT[1] * len(clean.train)
-    )
     assert WORKSPACE_CLASS in mix.classes
     train = sidecar_path(path, "train.txt").read_text().split()
     test = sidecar_path(path, "test.txt").read_text().split()
@@ -115,27 +118,11 @@ def test_the_workspace_mix_adds_both_views_of_the_source_with_performers_held_ou
 def test_the_cmu_mix_adds_six_more_people_with_one_held_out():
     """``data=synthetic+hdm05+cmu``: the training mix and the shipped CMU subjects through the
     virtual Kinect (three cameras) and clean (twice); subject 03 only in the test split."""
-    from c3po.data.default import (
-        CMU_MIX,
-        CMU_REPEAT,
-        CMU_TEST_SUBJECTS,
-        MIX,
-        dataset_key,
-        dataset_path,
-        is_named_dataset,
-    )
+    from c3po.data.default import CMU_MIX, CMU_REPEAT, CMU_TEST_SUBJECTS
     from c3po.data.prepare import sidecar_path
-    from c3po.data.prepared import load_prepared
 
-    assert is_named_dataset(CMU_MIX) and dataset_key(CMU_MIX) != dataset_key(MIX)
-    path = dataset_path(CMU_MIX)
-    mix, base = load_prepared(path), load_prepared(dataset_path(MIX))
-    kin = load_prepared(path.parent / "cmu_kinect.npz")
-    clean = load_prepared(path.parent / "cmu_clean.npz")
+    path, mix, kin, clean = _mix_with_source(CMU_MIX, "cmu", CMU_REPEAT)
     assert len(clean.train) > 12_000 and len(kin.train) > 2.5 * len(clean.train)
-    assert len(mix.train) == len(base.train) + CMU_REPEAT[0] * len(kin.train) + (
-        CMU_REPEAT[1] * len(clean.train)
-    )
     assert {"dance", "basketball"} <= set(mix.classes)
     held = sidecar_path(path.parent / "cmu_clean.npz", "test.txt").read_text().split()
     train = sidecar_path(path.parent / "cmu_clean.npz", "train.txt").read_text().split()

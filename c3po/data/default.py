@@ -187,16 +187,16 @@ def _both_views(
     tmp: Path,
     part: str,
     source: str | os.PathLike,
-    cameras: list[int] | None = None,
+    cameras: tuple[int, ...] | None = None,
     **prepare_kwargs: object,
 ) -> list[Path]:
     """A mocap set as two prepared files in ``tmp``: ``<part>_kinect.npz`` (filmed by the
     virtual Kinect, ``cameras`` or all three, into ``<part>_filmed/``) and ``<part>_clean.npz``
     (its own joints), both split by subject with the same ``prepare`` options."""
-    from c3po.data.virtual_kinect import write_kinect_folder
+    from c3po.data.virtual_kinect import CAMERAS, write_kinect_folder
 
     filmed = tmp / f"{part}_filmed"
-    write_kinect_folder(source, filmed, **({"cameras": cameras} if cameras else {}))
+    write_kinect_folder(source, filmed, cameras=cameras or CAMERAS)
     out = []
     for view, raw in (("kinect", filmed), ("clean", source)):
         out.append(tmp / f"{part}_{view}.npz")
@@ -233,7 +233,7 @@ def mix_dataset(cache_dir: str | os.PathLike | None = None, name: str = MIX) -> 
             from c3po.data.workspace import write_workspace_set
 
             write_workspace_set(tmp / "workspace.npz", WORKSPACE_CLIPS)
-            parts += _both_views(tmp, "workspace", tmp / "workspace.npz", cameras=[1],
+            parts += _both_views(tmp, "workspace", tmp / "workspace.npz", cameras=(1,),
                                  test_subjects=list(WORKSPACE_TEST_SUBJECTS))  # fmt: skip
             repeat += list(WORKSPACE_REPEAT)
         if name == CMU_MIX:

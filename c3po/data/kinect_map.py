@@ -6,7 +6,8 @@ the file's units and axes. This module
 1. picks the joint-name table of the skeleton (:data:`TABLES`: CMU BVH in its MotionBuilder and
    3ds Max releases, CMU-DAZ, Mixamo, LAFAN1, Reallusion Character Creator, CMU/HDM05 ASF
    bones), or takes the user's ``--joint-map FILE.yaml`` (Kinect joint -> mocap joint name),
-   and reads one position per Kinect joint; the joints a table leaves out are derived (:func:`derive`);
+   and reads one position per Kinect joint; the joints a table leaves out are derived
+   (:func:`derive`);
 2. scales to metres: the unit the file declares (ASF), the one given (``--units``), or the one
    that makes the rest-pose skeleton a human height (:func:`detect_unit`);
 3. turns the skeleton's up axis (Y-up or Z-up, from the rest pose's spine) to the camera's y,
