@@ -21,7 +21,10 @@ run the same code:
   given to the actor as ``"prior_q"`` by whoever runs the solver (the deployed policy, the
   direct trainer); its joint features lead each frame's input and the actor's output is added
   to them (:class:`~c3po.policies.actor.PriorResidual`): the actor starts as the solver and
-  learns what the solver lacks (leading the servo's lag, the sensor's noise);
+  learns what the solver lacks (leading the servo's lag, the sensor's noise). A pair ``A+B``
+  (``analytic+ik``, ``analytic+ik_reseeded``) corrects ``A``'s command and reads ``B``'s
+  beside it (``"prior_q"`` is then ``[..., 2n]``, A's block first), so the actor can learn
+  per frame where the second solver is the better guide;
 - sensor noise (``noise_input``): how noisy the skeleton stream is
   (:class:`~c3po.envs.sensor_noise.SensorNoise`, a causal estimate from the arm keypoints' third
   differences), given as ``"sensor_noise"`` by the deployed policy and the direct trainer and
@@ -63,9 +66,13 @@ ACTOR_INPUTS: tuple[str, ...] = (
 )  # fmt: skip
 ACTIONS: tuple[str, ...] = ("latent", "joints", "residual")
 #: The solver priors ``phase2.model.prior`` names (c3po.policies.solver_prior; none: no prior).
-PRIORS: tuple[str, ...] = ("none", "auto", "analytic", "ik", "ik_reseeded", "switched")
+PRIORS: tuple[str, ...] = (
+    "none", "auto", "analytic", "ik", "ik_reseeded", "switched", "analytic+ik",
+    "analytic+ik_reseeded",
+)  # fmt: skip
 ACTOR_OBS_KEY = "actor_obs"
-#: The solver prior's joint command ``[..., n]`` (``prior``), set by the caller of the actor.
+#: The solver prior's joint command ``[..., n]`` (``prior``; ``[..., 2n]`` for a pair), set by
+#: the caller of the actor.
 PRIOR_KEY = "prior_q"
 #: The residual action's joint correction, in units of :func:`joint_scale` per action unit.
 RESIDUAL_GAIN = 0.25
@@ -131,6 +138,12 @@ class PolicyIO:
         return self.prior != "none"
 
     @property
+    def prior_solvers(self) -> tuple[str, ...]:
+        """The solvers whose commands the actor reads (the one it corrects first; none without
+        a prior)."""
+        return tuple(self.prior.split("+")) if self.has_prior else ()
+
+    @property
     def paper(self) -> bool:
         """True for the paper's actor (it reads ``"z_skel"`` itself, no extra transform)."""
         return self.actor_input == "z_skel" and self.history == 0 and not self.closed_loop
@@ -147,15 +160,16 @@ class PolicyIO:
         return Z_SKEL_KEY if self.paper else ACTOR_OBS_KEY
 
     def frame_dim(self, latent_dim: int, n_joints: int = 0) -> int:
-        """Size of one frame's input (before history and ``q``; a prior's ``n_joints`` first,
-        the sensor's noise last)."""
+        """Size of one frame's input (before history and ``q``; a prior's ``n_joints`` per
+        solver first, the sensor's noise last)."""
         if self.actor_input == "z_skel":
             return latent_dim
         noise = 1 if self.noise_input else 0
+        prior = n_joints * len(self.prior_solvers)
         if self.actor_input == "solver":
-            return n_joints + noise
+            return prior + noise
         detail = DETAIL_DIM if self.actor_input == "keypoints_hands" else 0
-        return (n_joints if self.has_prior else 0) + KEYPOINT_DIM + detail + noise
+        return prior + KEYPOINT_DIM + detail + noise
 
     def input_dim(self, latent_dim: int, n_joints: int) -> int:
         """Size of the actor's input."""
@@ -190,8 +204,11 @@ def seen_joints(robot: Robot, samples: int = 8, seed: int = 0) -> torch.Tensor:
 
 
 def q_features(q: torch.Tensor, rest: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
-    """The measured joint state as the actor sees it: ``(q - rest) / scale``."""
-    return (q - rest.to(q)) / scale.to(q)
+    """The measured joint state as the actor sees it: ``(q - rest) / scale``; ``q [..., k n]``
+    holds ``k`` joint vectors side by side (a solver pair's commands), each taken so."""
+    n = rest.shape[-1]
+    blocks = q.unflatten(-1, (q.shape[-1] // n, n))
+    return ((blocks - rest.to(q)) / scale.to(q)).flatten(-2)
 
 
 def stack_history(features: torch.Tensor, past: torch.Tensor) -> torch.Tensor:

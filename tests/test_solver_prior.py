@@ -21,8 +21,8 @@ from c3po.train.phase2_direct import DirectData, solver_commands
 from c3po.utils.errors import C3POError
 
 
-def _prior_policy(nao, models, history: int = 2):
-    cfg = ModelConfig(actor_input="keypoints", action="joints", history=history, prior="auto",
+def _prior_policy(nao, models, history: int = 2, prior: str = "auto"):
+    cfg = ModelConfig(actor_input="keypoints", action="joints", history=history, prior=prior,
                       hidden_size=32, num_layers=1)  # fmt: skip
     io = PolicyIO.of(cfg)
     net = make_actor_net(io.input_dim(7, nao.n), nao.n, cfg, standardize=True)
@@ -132,6 +132,56 @@ def test_solver_commands_run_per_scene_and_ik_is_cached(nao, tmp_path, monkeypat
     torch.save(torch.zeros_like(got), cached[0])  # what is read back is the file's content
     again = solver_commands("ik", nao, {"skeleton": frames, "scene": scenes, "frame": index})
     assert float(again.abs().max()) == 0.0
+
+
+def test_a_solver_pair_gives_both_commands_and_the_actor_corrects_the_first(nao, models, tmp_path,
+                                                                            monkeypatch):  # fmt: skip
+    """``analytic+ik``: the pair's command is the closed form's then IK's, each run over the
+    stream as it runs alone (the training frames' too, each solver cached as its own); the
+    actor reads both blocks in joint units and, untrained, commands the closed form; its
+    exported ONNX graph takes both commands and computes what torch computes."""
+    from c3po.deploy.export import PRIOR_INPUT, PolicyStep, check_onnx, export_onnx, metadata
+
+    monkeypatch.setenv("C3PO_CACHE", str(tmp_path))
+    frames, scenes, index = toy_frames(scenes=2, frames_per_scene=10, shuffle_rows=True)
+    pair = prior_method("analytic+ik", nao)
+    assert pair.name == "analytic+ik" and pair.sequential  # IK's warm start carries
+    stream = frames[torch.argsort(scenes * 100 + index)][:10]
+    ik, analytic = make_method("ik", nao), make_method("analytic", nao)
+    pair.reset()
+    got = torch.cat([pair(stream[:4]), pair(stream[4:])])  # two calls, one stream
+    assert got.shape == (10, 2 * nao.n)
+    torch.testing.assert_close(got[:, : nao.n], analytic(stream), atol=1e-6, rtol=0)
+    torch.testing.assert_close(got[:, nao.n :], ik(stream), atol=1e-6, rtol=0)
+
+    rows = {"skeleton": frames, "scene": scenes, "frame": index}
+    both = solver_commands("analytic+ik", nao, rows)
+    torch.testing.assert_close(both, torch.cat([solver_commands("analytic", nao, rows),
+                                                solver_commands("ik", nao, rows)], -1))  # fmt: skip
+    assert [f.name.split("-")[1] for f in (tmp_path / "priors").glob("*.pt")] == ["ik"]
+
+    io = PolicyIO("keypoints", "joints", history=1, prior="analytic+ik")
+    assert io.prior_solvers == ("analytic", "ik") and io.frame_dim(7, nao.n) == 2 * nao.n + 18
+    data = DirectData(rows, models, io, "raw", nao)
+    scale, rest = joint_scale(nao), nao.rest.float()
+    torch.testing.assert_close(data.features[:, : 2 * nao.n],
+                               torch.cat([(both[:, : nao.n] - rest) / scale,
+                                          (both[:, nao.n :] - rest) / scale], -1))  # fmt: skip
+
+    io, net, policy = _prior_policy(nao, models, prior="analytic+ik")
+    inference = make_inference(models, nao, policy, None, io=io)
+    method = PolicyMethod(nao, inference)
+    method.reset()
+    seen = seen_joints(nao)
+    torch.testing.assert_close(method(stream)[:, seen], analytic(stream)[:, seen], atol=1e-5,
+                               rtol=0)  # fmt: skip
+    step = PolicyStep.from_policy(inference).eval()
+    assert step.input_names[-1] == PRIOR_INPUT
+    assert json.loads(metadata(step, nao, 17)["shapes"])[PRIOR_INPUT] == ["batch", 2 * nao.n]
+    with torch.no_grad():  # a correction that reads IK's block, so the graph must carry it
+        base = net.net[-1] if hasattr(net, "net") else net[-1]
+        base.weight.normal_(0.0, 0.1)
+    assert check_onnx(step, export_onnx(step, tmp_path / "pair.onnx", nao)) < 1e-4
 
 
 def test_the_recipe_refuses_a_prior_it_cannot_act_on():

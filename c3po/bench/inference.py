@@ -114,7 +114,7 @@ def _given_inputs(step: Any, robot: Any) -> dict[str, torch.Tensor]:
 
     given = {}
     if step.io.has_prior:
-        given[PRIOR_INPUT] = robot.rest.float()[None]
+        given[PRIOR_INPUT] = robot.rest.float().repeat(len(step.io.prior_solvers))[None]
     if step.io.noise_input:
         given[NOISE_INPUT] = torch.zeros(1, 1)
     return given

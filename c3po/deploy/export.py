@@ -3,7 +3,8 @@
 :class:`PolicyStep` is :class:`~c3po.envs.factory.RetargetPolicy` without TensorDict and
 without hidden state: aligned skeletons ``[B, 25, 3]`` (and, for an actor with a history, the
 last ``k`` frames' inputs ``[B, k, d]``; for a closed-loop actor, the measured joint state
-``q [B, n]``; for an actor with a solver prior, the solver's command ``prior_q [B, n]``, and for
+``q [B, n]``; for an actor with a solver prior, the solver's command ``prior_q [B, n]``
+(``[B, 2n]`` for a pair), and for
 one that reads the sensor's noise, ``sensor_noise [B, 1]``, which the caller computes as c3po's
 deployed policy does, :class:`~c3po.envs.sensor_noise.SensorNoise`) -> joint targets ``[B, n]``
 (and the history for the next frame). It is made
@@ -254,10 +255,13 @@ def example_inputs(step: PolicyStep, batch: int = 2, seed: int = 0) -> tuple[tor
     def noise(rows: int) -> torch.Tensor:  # log cm: a clean stream's to a Kinect's
         return -2.0 + 4.5 * torch.rand(rows, 1, generator=gen)
 
+    def commands(rows: int) -> torch.Tensor:  # one in-limit command per solver of the prior
+        return torch.cat([joints(rows) for _ in step.io.prior_solvers], -1)
+
     if step.io.history:
         past = 0.3 * torch.randn(batch, step.io.history, 25, 3, generator=gen)
         rows = batch * step.io.history
-        prior = joints(rows) if step.io.has_prior else None
+        prior = commands(rows) if step.io.has_prior else None
         with torch.no_grad():
             feats = step.features(past.reshape(-1, 25, 3), prior,
                                   noise(rows) if step.io.noise_input else None)  # fmt: skip
@@ -265,7 +269,7 @@ def example_inputs(step: PolicyStep, batch: int = 2, seed: int = 0) -> tuple[tor
     if step.io.closed_loop:
         out.append(joints(batch))
     if step.io.has_prior:
-        out.append(joints(batch))
+        out.append(commands(batch))
     if step.io.noise_input:
         out.append(noise(batch))
     return tuple(out)
@@ -281,7 +285,7 @@ def metadata(step: PolicyStep, robot: Robot, opset: int) -> dict[str, str]:
     if step.io.closed_loop:
         shapes[Q_INPUT] = ["batch", step.n_joints]
     if step.io.has_prior:
-        shapes[PRIOR_INPUT] = ["batch", step.n_joints]
+        shapes[PRIOR_INPUT] = ["batch", step.n_joints * len(step.io.prior_solvers)]
     if step.io.noise_input:
         shapes[NOISE_INPUT] = ["batch", 1]
     return {

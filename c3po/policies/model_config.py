@@ -23,7 +23,9 @@ class ModelConfig:
     hold_unseen: bool = True  # joints/residual actions: joints no arm keypoint moves stay at rest
     cyclic_input: bool = False  # z_skel = rho_s(psi_s(rho_s(x))) (the paper's phase-3 input)
     # joints action: a per-frame solver's command the actor sees and corrects (none | auto:
-    # analytic where the robot has it, else ik | analytic | ik); docs/phase2.md, "Solver prior"
+    # analytic where the robot has it, else ik | analytic | ik | ik_reseeded | switched; a pair
+    # analytic+ik or analytic+ik_reseeded corrects the first and reads the second's command
+    # too); docs/phase2.md, "Solver prior"
     prior: str = "none"
     # with a prior: the largest correction, in action units (half a joint's range), as a smooth
     # bound ``b * tanh(c / b)``; 0 leaves the correction unbounded

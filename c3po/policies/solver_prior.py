@@ -3,9 +3,10 @@
 ``prior_method(name, robot)`` builds it: a baseline by name (``analytic``, ``ik``,
 ``ik_reseeded``), ``auto`` (the closed form where the robot has one, NAO and Pepper, else IK),
 or ``switched``: :class:`NoiseSwitchedSolver`, the closed form on a clean stream and IK that
-restarts from the closed form (:class:`~c3po.baselines.ik.ReseededIK`) on a noisy one. The
-deployed policy runs it over the stream and the direct trainer over each training scene, both
-from a reset, so both see the same commands.
+restarts from the closed form (:class:`~c3po.baselines.ik.ReseededIK`) on a noisy one; a pair
+``A+B`` is :class:`SolverPair`, both solvers' commands side by side (the actor corrects A's and
+reads B's). The deployed policy runs it over the stream and the direct trainer over each
+training scene, both from a reset, so both see the same commands.
 """
 
 from __future__ import annotations
@@ -68,11 +69,42 @@ class NoiseSwitchedSolver(Method):
         return {f"{m.name}_{k}": v for m in (self.clean, self.noisy) for k, v in m.info().items()}
 
 
+class SolverPair(Method):
+    """Two solvers over the same stream: the command ``[T, 2n]`` is ``first``'s then
+    ``second``'s. The actor of a pair prior corrects the first (its block leads the input, as a
+    single solver's does) and reads the second beside it: where the solvers disagree, which one
+    is nearer the pose a person makes depends on the person and the pose (NAO's IK beats its
+    closed form on some people through a Kinect and loses to it on others), a choice the
+    network can learn per frame and a fixed switch cannot."""
+
+    name = "pair"
+
+    def __init__(self, robot: Any, first: Method, second: Method) -> None:
+        super().__init__(robot)
+        self.first, self.second = first, second
+        self.name = f"{first.name}+{second.name}"
+        self.sequential = bool(first.sequential or second.sequential)
+
+    def reset(self) -> None:
+        self.first.reset()
+        self.second.reset()
+
+    def solve(self, skeletons: torch.Tensor) -> torch.Tensor:
+        first = self.first.solve(skeletons).float()
+        return torch.cat([first, self.second.solve(skeletons).float()], -1)
+
+    def info(self) -> dict[str, Any]:
+        return {f"{m.name}_{k}": v for m in (self.first, self.second) for k, v in m.info().items()}
+
+
 def prior_method(name: str, robot: Any) -> Method:
     """The solver prior ``name`` (one of :data:`~c3po.envs.actor_io.PRIORS` but ``none``) for
-    ``robot``."""
+    ``robot``; ``A+B``: :class:`SolverPair` of the two."""
     from c3po.baselines.analytic import GEOMETRIES
 
+    if "+" in name:
+        first, second = name.split("+", 1)
+        return SolverPair(robot, prior_method(first, robot), prior_method(second, robot))
     if name == "auto":
         name = "analytic" if str(getattr(robot, "name", "")).lower() in GEOMETRIES else "ik"
     if name == "switched":

@@ -123,7 +123,7 @@ def solver_commands(prior: str, robot: Robot, frames: dict[str, torch.Tensor]) -
     (:func:`~c3po.policies.solver_prior.prior_method`) run over each scene in frame order from a
     reset, as the deployed policy runs it over a stream. A sequential solver's commands (IK's)
     are cached (``$C3PO_CACHE``), keyed by the frames, the robot's joints and kinematics and the
-    solver's source."""
+    solver's source. A pair ``A+B``: ``[F, 2n]``, A's commands then B's."""
     import hashlib
     import inspect
 
@@ -131,6 +131,8 @@ def solver_commands(prior: str, robot: Robot, frames: dict[str, torch.Tensor]) -
     from c3po.policies.solver_prior import prior_method
     from c3po.utils.atomic import atomic_path
 
+    if "+" in prior:  # a pair: each solver's commands made (and cached) as its own
+        return torch.cat([solver_commands(p, robot, frames) for p in prior.split("+")], -1)
     method = prior_method(prior, robot)
     x, scene, frame = frames["skeleton"], frames["scene"], frames["frame"]
     digest = hashlib.sha1()

@@ -297,10 +297,19 @@ CHOICES: dict[str, tuple[str, ...]] = {
         "filtered_keypoints",
         "keypoints_hands",
         "solver",
-    ),  # fmt: skip
+    ),
     "phase3.actor_input": ("keypoints_hands",),  # or null: the phase-2 input
     "phase2.model.action": ("latent", "joints", "residual"),
-    "phase2.model.prior": ("none", "auto", "analytic", "ik", "ik_reseeded", "switched"),
+    "phase2.model.prior": (
+        "none",
+        "auto",
+        "analytic",
+        "ik",
+        "ik_reseeded",
+        "switched",
+        "analytic+ik",
+        "analytic+ik_reseeded",
+    ),
     "phase2.warm_start": ("none", "direct"),
     "phase2.ppo.advantage_scope": ("minibatch", "rollout"),
     "phase2.ppo.autocast": ("none", "bfloat16"),
