@@ -203,6 +203,20 @@ def seen_joints(robot: Robot, samples: int = 8, seed: int = 0) -> torch.Tensor:
     return grad.abs().sum(0) > 1e-9
 
 
+def widened_columns(old: PolicyIO, new: PolicyIO, latent_dim: int, n_joints: int) -> list[int]:
+    """The columns of ``new``'s actor input that hold ``old``'s, in ``old``'s order: the same
+    input, or ``keypoints`` inside ``keypoints_hands`` (phase 3's widening: each frame's block
+    keeps its order, the new inputs inserted before the noise estimate that ends it,
+    :func:`frame_features`; a closed loop's ``q`` after the blocks)."""
+    d_old, d_new = old.frame_dim(latent_dim, n_joints), new.frame_dim(latent_dim, n_joints)
+    frames = old.history + 1
+    tail = 1 if old.noise_input else 0
+    block = list(range(d_old - tail)) + list(range(d_new - tail, d_new))
+    cols = [j * d_new + c for j in range(frames) for c in block]
+    rest = old.input_dim(latent_dim, n_joints) - frames * d_old
+    return cols + [frames * d_new + i for i in range(rest)]
+
+
 def q_features(q: torch.Tensor, rest: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
     """The measured joint state as the actor sees it: ``(q - rest) / scale``; ``q [..., k n]``
     holds ``k`` joint vectors side by side (a solver pair's commands), each taken so."""

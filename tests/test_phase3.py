@@ -129,7 +129,7 @@ def test_latent_fine_tuning_continues_the_same_run(direct_run, tmp_path):
     for name in ("phase1.pt", "phase2.pt", "ground_truth.npz", "summary.json"):
         shutil.copy(run_dir / name, copy / name)
     paper = ["phase3.reward=latent", "phase3.retain=0", "phase3.actor_input=null",
-             "phase3.actor_lr=2e-4", "phase3.holdout=0"]  # fmt: skip
+             "phase3.actor_lr=2e-4", "phase3.holdout=0", "phase3.keep_arms=false"]  # fmt: skip
     recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={copy}", *paper])
     out = train(recipe, progress=False, echo=False)
     fig = out["phases"]["3"]
@@ -141,6 +141,41 @@ def test_latent_fine_tuning_continues_the_same_run(direct_run, tmp_path):
     policy = out["comparison"]["policy"]
     assert policy["reached_raw"] == pytest.approx(fig["after"]["eval_reward_raw"], abs=1e-4)
     assert policy["reached_raw"] != summary["comparison"]["policy"]["reached_raw"]
+
+
+def test_kept_arms_command_what_phase_2_commanded_and_phase_3_teaches_the_rest(
+    direct_run, tmp_path, nao
+):
+    """``phase3.keep_arms``: the fine-tuned policy's commands on the joints that move an arm
+    keypoint are the phase-2 policy's, frame for frame (so its arm reward is phase 2's on any
+    motion), while the wrists move towards the taught ones; the saved policy reloads as it was
+    trained and its ONNX graph computes what torch computes."""
+    from c3po.deploy.export import check_onnx, export_onnx, load_step
+    from c3po.envs.actor_io import seen_joints
+    from c3po.policies.actor import KeptJoints
+    from c3po.policies.deployed import load_policy
+
+    run_dir, _ = direct_run
+    copy = tmp_path / "kept"
+    copy.mkdir()
+    for name in ("phase1.pt", "phase2.pt", "ground_truth.npz", "summary.json"):
+        shutil.copy(run_dir / name, copy / name)
+    recipe = load_recipe("nao", ["phases=[3]", *SMOKE, f"run_dir={copy}", "phase3.keep_arms=true"])
+    fig = train(recipe, progress=False, echo=False)["phases"]["3"]
+    assert fig["after"]["wrist_deg"] < fig["before"]["wrist_deg"] - 1.0, fig
+    assert fig["after"]["eval_reward_raw"] == pytest.approx(fig["before"]["eval_reward_raw"],
+                                                            abs=1e-5)  # fmt: skip
+    tuned, phase2 = load_policy(copy, nao), load_policy(copy, nao, phase=2)
+    assert any(isinstance(m, KeptJoints) for m in tuned.inference.modules())
+    frames = toy_frames()[0][:40]
+    q3, q2 = tuned(frames), phase2(frames)
+    seen = seen_joints(nao)
+    torch.testing.assert_close(q3[:, seen], q2[:, seen], atol=1e-5, rtol=0)
+    assert float((q3 - q2)[:, ~seen].abs().max()) > 1e-3  # the wrists, head and hands taught
+    step = load_step(copy, nao)
+    assert check_onnx(step, export_onnx(step, tmp_path / "kept.onnx", nao)) < 1e-4
+    with pytest.raises(C3POError, match="phase3.keep_arms"):
+        load_recipe("nao-paper", ["phases=[1,2,3]", "phase3.keep_arms=true"])
 
 
 def test_ppo_fine_tuning_of_the_paper_policy(direct_run, tmp_path, nao):

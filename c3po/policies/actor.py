@@ -181,6 +181,39 @@ class ActorMean(nn.Module):
         return torch.stack([m(x) for m in self.members]).mean(0)
 
 
+class KeptJoints(nn.Module):
+    """Phase 3's actor with ``phase3.keep_arms``: on the joints of ``keep`` (``[n]`` bool: those
+    that move an arm keypoint) the action of ``kept``, the phase-2 actor, frozen, read from its
+    own columns ``cols`` of the wider input (:func:`~c3po.envs.actor_io.widened_columns`); on
+    the others (wrists, head, hands) the action of ``tuned``, the fine-tuned actor. The taught
+    postures then teach what phase 2 could not see and leave what it learned on real motion as
+    it was: the fine-tuning moved the arms off phase 2's on people it never saw, whichever
+    reward it had (docs/phase3.md, "Keeping the arms")."""
+
+    def __init__(self, tuned: nn.Module, kept: nn.Module, keep: torch.Tensor,
+                 cols: torch.Tensor | list[int]) -> None:  # fmt: skip
+        super().__init__()
+        self.tuned, self.kept = tuned, kept
+        self.register_buffer("keep", torch.as_tensor(keep).bool().clone())
+        self.register_buffer("cols", torch.as_tensor(cols, dtype=torch.int64).clone())
+        for p in self.kept.parameters():
+            p.requires_grad_(False)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        kept = self.kept(x.index_select(-1, self.cols.to(x.device)))
+        return torch.where(self.keep.to(x.device), kept, self.tuned(x))
+
+
+def keep_joints(tuned: nn.Module, kept: nn.Module, keep: torch.Tensor,
+                cols: torch.Tensor | list[int]) -> nn.Module:  # fmt: skip
+    """``tuned`` with ``kept``'s action on the joints of ``keep`` (:class:`KeptJoints`), member
+    by member for an ensemble (:class:`ActorMean`), so that phase 3 fine-tunes each member on
+    its own objective as it does without the kept joints."""
+    pairs = [KeptJoints(t, k, keep, cols)
+             for t, k in zip(members(tuned), members(kept), strict=True)]  # fmt: skip
+    return pairs[0] if len(pairs) == 1 else ActorMean(pairs)
+
+
 def members(net: nn.Module) -> list[nn.Module]:
     """The actors of an :class:`ActorMean`, or ``[net]``."""
     return list(net.members) if isinstance(net, ActorMean) else [net]
@@ -252,12 +285,18 @@ def make_policy(actor_net: nn.Module, action_dim: int, cfg: ModelConfig):
 def actor_from_state(state: dict[str, Any]) -> tuple[Any, nn.Module]:
     """(the Gaussian policy, its deterministic network) of a policy state (``phase2.pt``'s,
     ``phase3.pt``'s or :func:`~c3po.policies.deployed.policy_state`'s), with its trained
-    weights."""
+    weights; a phase-3 state with ``"kept"`` (``phase3.keep_arms``: the phase-2 actor's input
+    size and options) holds a :class:`KeptJoints` actor."""
     s = state
     cfg = ModelConfig(**s["model"])
-    net = make_actor_net(
-        s["actor_in"], s["action_dim"], cfg, standardize=s.get("standardize", False)
-    )
+    standardize = s.get("standardize", False)
+    net = make_actor_net(s["actor_in"], s["action_dim"], cfg, standardize=standardize)
+    kept = s.get("kept")
+    if kept is not None:  # the buffers' values come with the weights below
+        old = make_actor_net(kept["actor_in"], s["action_dim"], ModelConfig(**kept["model"]),
+                             standardize=standardize)  # fmt: skip
+        net = keep_joints(net, old, torch.zeros(s["action_dim"], dtype=torch.bool),
+                          torch.zeros(kept["actor_in"], dtype=torch.int64))  # fmt: skip
     policy = make_policy(net, s["action_dim"], cfg)
     policy.load_state_dict(s["policy"])
     return policy, net

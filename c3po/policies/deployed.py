@@ -143,9 +143,10 @@ def make_policy_method(robot: Robot, inference: nn.Module, sim: str = "servo") -
 PHASE1_INFERENCE_KEYS = ("skeleton_vae", "robot_vae", "latent", "robot_latent_mean",
                          "robot_latent_std")  # fmt: skip
 #: The entries of a phase-2 checkpoint's state the deployed policy needs (the actor's weights,
-#: sizes and options, the observation statistics; not the critic, the optimiser, the rng).
+#: sizes and options, the observation statistics, a phase-3 actor's kept phase-2 actor; not
+#: the critic, the optimiser, the rng).
 PHASE2_INFERENCE_KEYS = ("policy", "actor_in", "action_dim", "model", "obs_norm", "standardize",
-                         "sim")  # fmt: skip
+                         "sim", "kept")  # fmt: skip
 
 
 def policy_state(phase1: dict[str, Any], phase2: dict[str, Any]) -> dict[str, Any]:

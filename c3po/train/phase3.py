@@ -49,7 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
-from c3po.envs.actor_io import PolicyIO, seen_joints
+from c3po.envs.actor_io import PolicyIO, seen_joints, widened_columns
 from c3po.utils.errors import C3POError
 from c3po.utils.threads import torch_threads
 
@@ -224,6 +224,28 @@ def widen_start(
     return dataclasses.replace(start, policy=wide, actor_net=net, state=state)
 
 
+def keep_arms(start: StartPolicy, phase2: StartPolicy, ctx: RunContext,
+              models: Phase1Models) -> StartPolicy:  # fmt: skip
+    """``start`` (the actor phase 3 fine-tunes) as a :func:`~c3po.policies.actor.keep_joints`
+    actor (``phase3.keep_arms``): a frozen copy of the phase-2 actor ``phase2`` commands the
+    joints that move an arm keypoint, ``start``'s actor the others; the state records the
+    phase-2 actor's input size and options (``"kept"``), which rebuild it on loading."""
+    from c3po.policies.actor import keep_joints, make_policy
+    from c3po.policies.model_config import ModelConfig
+
+    s = phase2.state
+    old = PolicyIO.of(s["model"])
+    cols = widened_columns(old, start.io, int(models.skeleton.latent_dim), ctx.robot.n)
+    kept = copy.deepcopy(phase2.actor_net)  # widening shares layers with the phase-2 actor
+    net = keep_joints(start.actor_net, kept, seen_joints(ctx.robot), cols)
+    policy = make_policy(net, s["action_dim"], ModelConfig(**start.state["model"]))
+    shapes = policy.state_dict()
+    policy.load_state_dict({k: v for k, v in start.policy.state_dict().items()
+                            if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
+    state = {**start.state, "kept": {"actor_in": int(s["actor_in"]), "model": dict(s["model"])}}
+    return dataclasses.replace(start, policy=policy, actor_net=net, state=state)
+
+
 def widen_input(
     net: torch.nn.Sequential, old: PolicyIO, new: PolicyIO, train: Any, ctx: RunContext,
     models: Phase1Models, standardized: bool,
@@ -242,14 +264,7 @@ def widen_input(
             f"{'' if standardized else ', trained by PPO'})"
         )
     latent, n = int(models.skeleton.latent_dim), ctx.robot.n
-    d_old, d_new = old.frame_dim(latent, n), new.frame_dim(latent, n)
-    frames = old.history + 1
-    # a frame's block keeps its order, the new inputs inserted before the noise estimate, which
-    # ends every block (actor_io.frame_features)
-    tail = 1 if old.noise_input else 0
-    block = list(range(d_old - tail)) + list(range(d_new - tail, d_new))
-    cols = [j * d_new + c for j in range(frames) for c in block]
-    cols += [frames * d_new + i for i in range(old.input_dim(latent, n) - frames * d_old)]
+    cols = widened_columns(old, new, latent, n)
     mean, std = train.input_stats(n)
     mean[cols], std[cols] = net[0].mean, net[0].std
     first = net[1]
@@ -356,11 +371,14 @@ def run(ctx: RunContext) -> dict[str, Any]:
     prepared = open_prepared(ctx.recipe.data)
     with torch_threads(cfg2.num_threads):
         start = load_start(ctx, cfg3, models)
+        phase2 = start
         frames = training_frames(ctx.recipe, prepared)
         # one view of the training frames: the widening's statistics, the taught frames'
         # context (the teacher's), the rehearsal
         train = DirectData(frames, models, start.io, cfg2.env.reward_skeleton, ctx.robot)
         start = widen_start(start, train, ctx, models)
+        if cfg3.keep_arms:
+            start = keep_arms(start, phase2, ctx, models)
         gt = ground_truth(ctx, cfg3, prepared)
         tune, held = (torch.as_tensor(r) for r in split_scenes(gt, cfg3.holdout, ctx.seed))
         if len(tune) == 0:
@@ -430,7 +448,8 @@ def _fine_tune(ctx, cfg2, cfg3, models, start, taught, tune, held, train) -> dic
             # an ensemble's members each on its own objective, as separate runs would be
             # (fine-tuning their mean as one actor did worse: docs/phase2.md, "Ensemble")
             each = [make_commander(start, inference, decoding, m) for m in members(start.actor_net)]
-            rehearsal = train if cfg3.retain > 0 else None
+            # kept arms: the phase-2 reward, which sees the arms only, has nothing to rehearse
+            rehearsal = train if cfg3.retain > 0 and not cfg3.keep_arms else None
             _train_direct(ctx, cfg3, start, taught, tune, each, rehearsal, steps, every,
                           evaluate_now, bar, cfg2)  # fmt: skip
     finally:

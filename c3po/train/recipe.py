@@ -236,6 +236,9 @@ class Phase3Config:
     # the rehearsal on windows played through the servo model as phase 2 trains them
     # (phase2.direct.window, its servo_randomization), not on the commanded poses frame by frame
     retain_servo: bool = field(default=False, metadata=NEW_OPTION)
+    # joint actions: the joints that move an arm keypoint keep the phase-2 actor's commands
+    # (KeptJoints), and the taught postures fine-tune the others (wrists, head, hands) only
+    keep_arms: bool = field(default=False, metadata=NEW_OPTION)
     evals: int = field(default=10, metadata=NOT_RESULT)  # evaluations over the fine-tuning
 
 
@@ -655,6 +658,12 @@ def _validate_phase2(cfg) -> None:
             "phase3.retain_servo",
             "rehearses through the servo model as the direct-gradient actor trains: needs "
             "phase2.algorithm=direct and phase2.direct.window >= 2 (or phase3.retain=0)",
+        )
+    if 3 in cfg.phases and cfg.phase3.keep_arms and cfg.phase2.model.action != "joints":
+        raise _fail(
+            "phase3.keep_arms",
+            f"keeps the phase-2 actor's joint commands on the arms: needs phase2.model.action="
+            f"joints (this recipe's: {cfg.phase2.model.action})",
         )
     lowpass = cfg.phase2.eval.lowpass
     if lowpass is not None and not 0.0 <= lowpass < 1.0:

@@ -444,8 +444,10 @@ def reproduce_fig7(
             run_dir = base / reward
             if train:
                 _seed_phase3_run(phase2, run_dir, base)
+                # the paper's comparison: each reward fine-tunes the whole actor, arms included
                 run_recipe(load_recipe(name, ["phases=[3]", f"run_dir={run_dir}",
-                                              f"phase3.reward={reward}", *common]))  # fmt: skip
+                                              f"phase3.reward={reward}", "phase3.keep_arms=false",
+                                              *common]))  # fmt: skip
                 gt = run_dir / "ground_truth.npz"
                 if gt.is_file() and not (base / "ground_truth.npz").is_file():
                     shutil.copy(gt, base / "ground_truth.npz")
