@@ -95,3 +95,4 @@ phase3:
   actor_input: null            # the phase-2 actor's input
   retain: 0.0                  # no rehearsal of the phase-2 reward
   retain_servo: false          # (no rehearsal)
+  keep_arms: false             # the taught postures fine-tune every joint (Sec. IV-D)

@@ -10,7 +10,13 @@ import shutil
 import pytest
 import torch
 
-from c3po.policies.actor import ActorMean, PriorResidual, actor_from_state, make_actor_net
+from c3po.policies.actor import (
+    ActorMean,
+    KeptJoints,
+    PriorResidual,
+    actor_from_state,
+    make_actor_net,
+)
 from c3po.policies.model_config import ModelConfig
 from c3po.utils.errors import C3POError
 
@@ -71,6 +77,8 @@ def test_an_ensemble_run_trains_its_members_from_their_own_seeds(tmp_path):
     _, tuned = actor_from_state(state(ens, 3))
     assert isinstance(tuned, ActorMean) and len(tuned.members) == 2
     for before, after in zip(two.members, tuned.members, strict=True):
+        assert isinstance(after, KeptJoints)  # NAO's phase 3 keeps each member's arms
+        after = after.tuned
         assert after.net[1].in_features > before.net[1].in_features  # the hands' inputs
         assert after.familiar is not None and bool(after.familiar.fitted)
         torch.testing.assert_close(after.familiar.centers, before.familiar.centers)
