@@ -8,7 +8,7 @@ phases: [1, 2, 3]
 # budget sets the PPO frames (quick: 200k, paper: 1M) when phase2.algorithm=ppo.
 budget: quick
 # Phase 3 teaches the wrists, head and hands and leaves the arms as phase 2 commands them: over
-# four held-out people the full fine-tuning cost 0.0022 of the real-motion reward
+# four held-out people the full fine-tuning cost 0.0021 of the real-motion reward
 # (docs/phase3.md, "Keeping the arms").
 phase3:
   keep_arms: true
