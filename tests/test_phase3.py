@@ -89,9 +89,12 @@ def test_split_holds_out_whole_scenes():
 @pytest.fixture(scope="module")
 def direct_run(tmp_path_factory):
     """The default NAO recipe (direct-gradient phase 2) through phases 1-3 at the smoke budget:
-    phase 3 with its defaults (joint-space error, hands and head input, rehearsal)."""
+    phase 3 with the robots' defaults (joint-space error, hands and head input, rehearsal),
+    every joint fine-tuned as on the robots whose recipe does not keep the arms
+    (``phase3.keep_arms``, NAO's own choice, has a test of its own)."""
     run_dir = tmp_path_factory.mktemp("phase3") / "direct"
-    recipe = load_recipe("nao", ["phases=[1,2,3]", *SMOKE, f"run_dir={run_dir}"])
+    recipe = load_recipe("nao", ["phases=[1,2,3]", *SMOKE, f"run_dir={run_dir}",
+                                 "phase3.keep_arms=false"])  # fmt: skip
     return run_dir, train(recipe, progress=False, echo=False)
 
 

@@ -24,6 +24,11 @@ from c3po.envs.sensor_noise import SensorNoise, noise_ramp
 SWITCH_CM = 1.5
 
 
+def parts_info(*methods: Method) -> dict[str, Any]:
+    """The figures of the solvers a method is built from, each prefixed by its name."""
+    return {f"{m.name}_{k}": v for m in methods for k, v in m.info().items()}
+
+
 class NoiseSwitchedSolver(Method):
     """One solver on clean streams, another on noisy ones, by the stream's noise estimate.
 
@@ -66,7 +71,7 @@ class NoiseSwitchedSolver(Method):
         return clean + self.share(skeletons) * (noisy - clean)
 
     def info(self) -> dict[str, Any]:
-        return {f"{m.name}_{k}": v for m in (self.clean, self.noisy) for k, v in m.info().items()}
+        return parts_info(self.clean, self.noisy)
 
 
 class SolverPair(Method):
@@ -94,7 +99,7 @@ class SolverPair(Method):
         return torch.cat([first, self.second.solve(skeletons).float()], -1)
 
     def info(self) -> dict[str, Any]:
-        return {f"{m.name}_{k}": v for m in (self.first, self.second) for k, v in m.info().items()}
+        return parts_info(self.first, self.second)
 
 
 def prior_method(name: str, robot: Any) -> Method:

@@ -201,8 +201,7 @@ def widen_start(
     new inputs standardised with the statistics of ``train`` (the training frames'
     :class:`~c3po.train.phase2_direct.DirectData` in the phase-3 input); ``start`` itself when the
     input is phase 2's."""
-    from c3po.policies.actor import ActorMean, PriorResidual, base_net, make_policy, members
-    from c3po.policies.model_config import ModelConfig
+    from c3po.policies.actor import ActorMean, PriorResidual, base_net, members
 
     s = start.state
     old = PolicyIO.of(s["model"])
@@ -216,12 +215,22 @@ def widen_start(
             net = member.rewrap(net, start.io.frame_dim(latent, ctx.robot.n))
         wide_members.append(net)
     net = wide_members[0] if len(wide_members) == 1 else ActorMean(wide_members)
-    wide = make_policy(net, s["action_dim"], ModelConfig(**s["model"]))
-    shapes = wide.state_dict()
-    wide.load_state_dict({k: v for k, v in start.policy.state_dict().items()
-                          if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
     state = {**s, "actor_in": start.io.input_dim(int(models.skeleton.latent_dim), ctx.robot.n)}
-    return dataclasses.replace(start, policy=wide, actor_net=net, state=state)
+    return dataclasses.replace(start, policy=_policy_around(start, net), actor_net=net, state=state)
+
+
+def _policy_around(start: StartPolicy, net: torch.nn.Module) -> Any:
+    """A Gaussian policy around the actor ``net`` that replaces ``start``'s (its own modules,
+    not copied), with ``start.policy``'s parameters wherever the two agree in name and shape
+    (the log-std)."""
+    from c3po.policies.actor import make_policy
+    from c3po.policies.model_config import ModelConfig
+
+    policy = make_policy(net, start.state["action_dim"], ModelConfig(**start.state["model"]))
+    shapes = policy.state_dict()
+    policy.load_state_dict({k: v for k, v in start.policy.state_dict().items()
+                            if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
+    return policy
 
 
 def keep_arms(start: StartPolicy, phase2: StartPolicy, ctx: RunContext,
@@ -230,20 +239,16 @@ def keep_arms(start: StartPolicy, phase2: StartPolicy, ctx: RunContext,
     actor (``phase3.keep_arms``): a frozen copy of the phase-2 actor ``phase2`` commands the
     joints that move an arm keypoint, ``start``'s actor the others; the state records the
     phase-2 actor's input size and options (``"kept"``), which rebuild it on loading."""
-    from c3po.policies.actor import keep_joints, make_policy
-    from c3po.policies.model_config import ModelConfig
+    from c3po.policies.actor import keep_joints
 
     s = phase2.state
     old = PolicyIO.of(s["model"])
     cols = widened_columns(old, start.io, int(models.skeleton.latent_dim), ctx.robot.n)
     kept = copy.deepcopy(phase2.actor_net)  # widening shares layers with the phase-2 actor
     net = keep_joints(start.actor_net, kept, seen_joints(ctx.robot), cols)
-    policy = make_policy(net, s["action_dim"], ModelConfig(**start.state["model"]))
-    shapes = policy.state_dict()
-    policy.load_state_dict({k: v for k, v in start.policy.state_dict().items()
-                            if k in shapes and v.shape == shapes[k].shape}, strict=False)  # fmt: skip
     state = {**start.state, "kept": {"actor_in": int(s["actor_in"]), "model": dict(s["model"])}}
-    return dataclasses.replace(start, policy=policy, actor_net=net, state=state)
+    return dataclasses.replace(start, policy=_policy_around(start, net), actor_net=net,
+                               state=state)  # fmt: skip
 
 
 def widen_input(
