@@ -88,3 +88,19 @@ def test_robot_recipes_default_to_the_best_measured_configuration(robot):
     assert (model.actor_input, model.action, model.history) == ("keypoints", "joints", 2)
     assert p2.direct.window == 16
     assert load_recipe(f"{robot}-paper").phase2.model.actor_input == "z_skel"
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_latent_recipes_are_the_papers_policy_on_covering_phase_1_models(robot):
+    """<robot>-latent: phases 2 and 3 exactly the paper's, phase 1 covering the arm workspace
+    with at least one latent dimension per arm joint and trained on real motion too."""
+    from c3po.robots import load_robot
+
+    cfg, paper = to_dict(load_recipe(f"{robot}-latent")), to_dict(load_recipe(f"{robot}-paper"))
+    assert (cfg["name"], cfg["robot"]) == (f"{robot}-latent", robot)
+    for key in ("phases", "budget", "phase2", "phase3"):
+        assert cfg[key] == paper[key], key
+    p1 = cfg["phase1"]
+    assert p1["joint_coverage"] == 1.0
+    assert p1["robot_latent_dim"] >= len(load_robot(robot).groups["arm"])
+    assert "hdm05" in cfg["data"] and paper["phase1"]["joint_coverage"] == 0.0

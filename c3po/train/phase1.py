@@ -135,8 +135,21 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
     cfg = recipe.phase1
     seed = int(recipe.seed)
     skel_train, skel_test, skel_clean = load_skeletons(recipe.data, cfg.max_skeleton_frames, seed)
+    q_train, q_test = robot_frames(recipe, robot)
+    hands = set(robot.groups.get("hand", []))
+    return Phase1Data(
+        skel_train, skel_test, skel_clean, q_train, q_test,
+        [i for i in range(robot.n) if i not in hands],
+    )  # fmt: skip
+
+
+def robot_frames(recipe: DictConfig, robot: Robot) -> tuple[torch.Tensor, torch.Tensor]:
+    """The robot VAE's training and held-out frames ``[M, n]`` for a resolved recipe: the
+    augmented reference motions, split, with ``phase1.joint_coverage`` of the training frames'
+    arms drawn within the limits."""
     from c3po.reference import reference_dataset
 
+    cfg, seed = recipe.phase1, int(recipe.seed)
     q, _ = reference_dataset(
         robot,
         frames_per_class=int(cfg.frames_per_class),
@@ -145,12 +158,7 @@ def load_data(recipe: DictConfig, robot: Robot) -> Phase1Data:
         seed=seed,
     )
     q_train, q_test = split_frames(torch.as_tensor(q, dtype=torch.float32), cfg.test_fraction, seed)
-    q_train = cover_joint_space(q_train, robot, float(cfg.joint_coverage), seed)
-    hands = set(robot.groups.get("hand", []))
-    return Phase1Data(
-        skel_train, skel_test, skel_clean, q_train, q_test,
-        [i for i in range(q.shape[1]) if i not in hands],
-    )  # fmt: skip
+    return cover_joint_space(q_train, robot, float(cfg.joint_coverage), seed), q_test
 
 
 def cover_joint_space(q: torch.Tensor, robot: Robot, share: float, seed: int = 0) -> torch.Tensor:
