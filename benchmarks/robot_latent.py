@@ -39,7 +39,7 @@ from c3po.train.phase1 import VAETrainer, latent_stats, robot_error_deg, robot_f
 from c3po.train.recipe import load_recipe
 
 
-def test_frames(path: str, count: int) -> torch.Tensor:
+def scored_frames(path: str, count: int) -> torch.Tensor:
     test = load_prepared(path).test
     x = torch.as_tensor(test.clean if test.clean is not None else test.x, dtype=torch.float32)
     return x[torch.linspace(0, len(x) - 1, min(count, len(x))).round().long()]
@@ -50,9 +50,7 @@ def train_robot_vae(recipe, robot) -> tuple[Phase1Models, dict[str, float]]:
     q_train, q_test = robot_frames(recipe, robot)
     torch.manual_seed(int(recipe.seed) + 1000)
     vae = robot_vae(robot.n, int(cfg.robot_latent_dim))
-    trainer = VAETrainer(
-        vae, lr=cfg.lr, weight_decay=cfg.weight_decay, batch_size=cfg.batch_size, beta=cfg.beta
-    )
+    trainer = VAETrainer.for_config(vae, cfg)
     t0 = time.perf_counter()
     for epoch in range(int(cfg.epochs)):
         trainer.epoch(q_train, torch.Generator().manual_seed(int(recipe.seed) * 1009 + epoch))
@@ -75,7 +73,7 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=1000)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    x = test_frames(args.data, args.frames)
+    x = scored_frames(args.data, args.frames)
     robot = load_robot(load_recipe(args.recipe).robot)
     q_star = Oracle(robot)(x)
     joint = float(per_frame_reward(robot, x, q_star).mean())

@@ -5,8 +5,9 @@
 # <robot>-latent recipes; the <robot>-paper recipes keep the paper's phase 1 for reproduction.
 #
 # The paper's robot VAE (7-d, learned from the reference motions only) decodes to few of the arm
-# postures people make: on HDM05's held-out actor its best latent per frame commands 0.75 where
-# the best joints command 0.98. What closes that gap (docs/walls.md, "The robot latent"):
+# postures people make: on HDM05's held-out actor its best latent per frame commands 0.78 where
+# the best joints command 0.98. What closes that gap (docs/walls.md, "The robot latent on real
+# motion"):
 base: _paper
 data: synthetic+hdm05
 phase1:

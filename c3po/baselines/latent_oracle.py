@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import torch
 
 from c3po.baselines.base import Method
+from c3po.baselines.oracle import neighbours
 from c3po.objectives import arm_keypoints, phase2_reward
 from c3po.utils.threads import torch_threads
 
@@ -133,9 +134,7 @@ class LatentOracle(Method):
             for k in range(self.neighbour_rounds):
                 # Frames come in temporal order: a neighbour's code is often in the right basin
                 # (round k looks 2**k frames back and ahead, as the joint oracle does).
-                shift = min(2**k, max(t - 1, 1))
-                before = torch.cat((u[:1].expand(shift, -1), u[:-shift]))[:t]
-                after = torch.cat((u[shift:], u[-1:].expand(shift, -1)))[:t]
+                before, after = neighbours(u, 2**k)
                 q2, r2, u2 = self._search_all(target, torch.stack((u, before, after), dim=1))
                 better = r2 > reward
                 q, reward = torch.where(better[:, None], q2, q), torch.maximum(reward, r2)

@@ -56,6 +56,16 @@ def side_scores(target_kp: torch.Tensor, robot_kp: torch.Tensor) -> torch.Tensor
     return torch.stack((per_segment[..., :2].sum(-1), per_segment[..., 2:].sum(-1)), -1)
 
 
+def neighbours(x: torch.Tensor, shift: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """The rows of ``x [T, ...]`` ``shift`` frames before and after each row (the first and
+    the last row past the ends; ``shift`` capped at ``T - 1``)."""
+    t = x.shape[0]
+    shift = min(shift, max(t - 1, 1))
+    before = torch.cat((x[:1].expand(shift, *x.shape[1:]), x[:-shift]))[:t]
+    after = torch.cat((x[shift:], x[-1:].expand(shift, *x.shape[1:])))[:t]
+    return before, after
+
+
 class Oracle(Method):
     """Per-frame maximum of the phase-2 reward (see the module docstring).
 
@@ -185,9 +195,7 @@ class Oracle(Method):
         for k in range(self.neighbour_rounds):
             # Frames come in temporal order: a neighbour's optimum is often in the right basin.
             # Round k looks 2**k frames back and ahead, so a good basin spreads quickly.
-            shift = min(2**k, max(b - 1, 1))
-            before = torch.cat((q[:1].expand(shift, -1), q[:-shift]))[:b]
-            after = torch.cat((q[shift:], q[-1:].expand(shift, -1)))[:b]
+            before, after = neighbours(q, 2**k)
             seeded = self._combine(target, torch.stack((q, before, after)))
             q = self._combine(target, torch.stack((q, self._polish(target, seeded))))
         return q, spread

@@ -202,6 +202,14 @@ class VAETrainer:
         self.beta = float(beta)
         self.optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
 
+    @classmethod
+    def for_config(cls, model: VAE, cfg: Phase1Config) -> VAETrainer:
+        """A trainer with a recipe's ``phase1`` step, weight decay, batch size and KL weight."""
+        return cls(
+            model, lr=cfg.lr, weight_decay=cfg.weight_decay, batch_size=cfg.batch_size,
+            beta=cfg.beta,
+        )  # fmt: skip
+
     def num_batches(self, n: int) -> int:
         return math.ceil(n / self.batch_size)
 
@@ -322,16 +330,7 @@ def fit(
     from c3po.utils.progress import progress as progress_display
 
     if trainers is None:
-        trainers = tuple(
-            VAETrainer(
-                m,
-                lr=cfg.lr,
-                weight_decay=cfg.weight_decay,
-                batch_size=cfg.batch_size,
-                beta=cfg.beta,
-            )
-            for m in (skel, rob)
-        )
+        trainers = (VAETrainer.for_config(skel, cfg), VAETrainer.for_config(rob, cfg))
     ts, tr = trainers
     per_epoch = ts.num_batches(len(data.skeleton_train)) + tr.num_batches(len(data.robot_train))
     bar = progress_display(
@@ -390,12 +389,7 @@ def run(ctx: RunContext) -> dict[str, Any]:
     skel, rob = make_models(robot.n, cfg.normalize, data, cfg.robot_latent_dim)
     device = torch.device(ctx.recipe.device)  # training there; evaluated and saved on the CPU
     skel, rob = skel.to(device), rob.to(device)
-    trainers = tuple(
-        VAETrainer(
-            m, lr=cfg.lr, weight_decay=cfg.weight_decay, batch_size=cfg.batch_size, beta=cfg.beta
-        )
-        for m in (skel, rob)
-    )
+    trainers = (VAETrainer.for_config(skel, cfg), VAETrainer.for_config(rob, cfg))
     start_epoch = 0
     partial = ctx.load_partial(1)
     if partial is not None:
